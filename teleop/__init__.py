@@ -1,0 +1,5 @@
+"""Master devices, master-slave mapping, scenarios, the loop, sessions and the silsim CLI."""
+
+from teleop.errors import TeleopError
+
+__all__ = ["TeleopError"]

@@ -1,0 +1,88 @@
+"""The one `silsim` entry point.
+
+Each subcommand lives in the package that owns it, as a module with two functions:
+`add_arguments(parser: argparse.ArgumentParser) -> None` and `main(args) -> int`.
+Modules are imported only when their subcommand runs, so `silsim --help` stays fast and
+`robot`/`haptics` commands work without torch. User errors (any package's root error) print
+one line on stderr and exit 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+# subcommand -> (module, one-line help). "bench X" entries become `silsim bench X`.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "rcm-check": ("robot.rcm_check", "sample the workspace, solve RCM IK, check every bound"),
+    "dataset": ("perception.dataset_cli", "render a labelled force dataset from the simulator"),
+    "train": ("perception.train_cli", "train the force regressor on a dataset"),
+    "evaluate": ("perception.evaluate_cli", "evaluate a checkpoint: metrics, plots, stress tests"),
+}
+BENCHES: dict[str, tuple[str, str]] = {
+    "haptics": ("haptics.bench", "lag/noise of the 5-sample mean vs the Kalman smoother"),
+    "sim": ("robot.bench", "physics steps/s, real-time factor and render cost"),
+    "perception": ("perception.bench", "per-prediction latency at the shipped and 384 px sizes"),
+}
+
+
+def _user_errors() -> tuple[type[Exception], ...]:
+    """Every package's root error (importing the errors modules is cheap)."""
+    from haptics.errors import HapticsError
+    from perception.errors import PerceptionError
+    from robot.errors import RobotError
+    from teleop.errors import TeleopError
+
+    return (RobotError, HapticsError, PerceptionError, TeleopError)
+
+
+def _add(subparsers: argparse._SubParsersAction, name: str, module: str, help_: str) -> None:
+    parser = subparsers.add_parser(name, help=help_, description=help_)
+    parser.set_defaults(_module=module)
+    try:
+        importlib.import_module(module).add_arguments(parser)
+    except ModuleNotFoundError as exc:
+        if exc.name != module:
+            raise
+        parser.set_defaults(_missing=module)
+
+
+def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
+    """The parser; only the module of the subcommand named in argv is imported."""
+    parser = argparse.ArgumentParser(prog="silsim", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    wanted = next((a for a in argv if not a.startswith("-")), None)
+    for name, (module, help_) in COMMANDS.items():
+        if wanted == name:
+            _add(sub, name, module, help_)
+        else:
+            sub.add_parser(name, help=help_, add_help=False).set_defaults(_module=module)
+    bench = sub.add_parser("bench", help="benchmarks that print their figures as JSON")
+    bench_sub = bench.add_subparsers(dest="bench", required=True, metavar="BENCH")
+    rest = list(argv)[list(argv).index("bench") + 1 :] if wanted == "bench" else []
+    bench_wanted = next((a for a in rest if not a.startswith("-")), None)
+    for name, (module, help_) in BENCHES.items():
+        if bench_wanted == name:
+            _add(bench_sub, name, module, help_)
+        else:
+            bench_sub.add_parser(name, help=help_, add_help=False).set_defaults(_module=module)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(argv).parse_args(argv)
+    if getattr(args, "_missing", None):
+        print(f"silsim: {args.command}: not built yet ({args._missing} is missing)", file=sys.stderr)
+        return 2
+    try:
+        return int(importlib.import_module(args._module).main(args))
+    except _user_errors() as exc:
+        print(f"silsim {args.command}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

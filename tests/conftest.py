@@ -1,0 +1,6 @@
+"""Shared test set-up: headless rendering and fixed seeds."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("OMP_NUM_THREADS", "2")
