@@ -1,5 +1,161 @@
 """Errors of the perception package: one root, specific subclasses that keep the offending data."""
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 
 class PerceptionError(Exception):
     """Root of every error the perception package raises for bad input, data or checkpoints."""
+
+
+def _first(items: Sequence[object], n: int = 6) -> str:
+    shown = ", ".join(repr(i) for i in list(items)[:n])
+    more = len(items) - n
+    return shown + (f", ... (+{more} more)" if more > 0 else "")
+
+
+class InvalidConfig(PerceptionError):
+    """A configuration field is out of its valid range."""
+
+    def __init__(self, field: str, value: object, valid: str) -> None:
+        self.field, self.value, self.valid = field, value, valid
+        super().__init__(f"invalid {field}={value!r}: must be {valid}")
+
+
+class DatasetNotFound(PerceptionError):
+    """The dataset root or its labels.csv does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        super().__init__(f"dataset not found: {path} (expected a folder holding labels.csv)")
+
+
+class LabelsColumnMissing(PerceptionError):
+    """labels.csv lacks one or more required columns."""
+
+    def __init__(self, path: str, missing: Sequence[str], required: Sequence[str]) -> None:
+        self.path, self.missing, self.required = path, list(missing), list(required)
+        super().__init__(
+            f"{path}: missing column(s) {', '.join(self.missing)}; "
+            f"required columns: {', '.join(self.required)}"
+        )
+
+
+class InvalidForceLabel(PerceptionError):
+    """A force_n entry is not a finite, non-negative number."""
+
+    def __init__(self, path: str, row: int, filename: str, value: str) -> None:
+        self.path, self.row, self.filename, self.value = path, row, filename, value
+        super().__init__(
+            f"{path} row {row} ({filename!r}): force_n={value!r} is not a finite number >= 0 "
+            "(valid: a decimal number of newtons, e.g. 2.35)"
+        )
+
+
+class InvalidLabelField(PerceptionError):
+    """Another labels.csv entry (t_s, sequence_id, view, path) is malformed."""
+
+    def __init__(self, path: str, row: int, column: str, value: str, valid: str) -> None:
+        self.path, self.row, self.column, self.value = path, row, column, value
+        super().__init__(f"{path} row {row}: {column}={value!r} is invalid; valid: {valid}")
+
+
+class ImageFileMissing(PerceptionError):
+    """A labels.csv row points to an image file that does not exist."""
+
+    def __init__(self, path: str, row: int, image_path: str) -> None:
+        self.path, self.row, self.image_path = path, row, image_path
+        super().__init__(
+            f"{path} row {row}: image file {image_path!r} does not exist "
+            "(paths are relative to the dataset root)"
+        )
+
+
+class ImageFormatError(PerceptionError):
+    """An image (file or frame) has the wrong shape or dtype."""
+
+    def __init__(self, source: str, shape: tuple, dtype: str, expected: str) -> None:
+        self.source, self.shape, self.dtype, self.expected = source, tuple(shape), dtype, expected
+        super().__init__(
+            f"{source}: image of shape {self.shape} and dtype {dtype} is not valid; "
+            f"expected {expected}"
+        )
+
+
+class NonFiniteFrame(PerceptionError):
+    """A frame holds NaN or infinite values; no estimate is made from it."""
+
+    def __init__(self, source: str, n_bad: int) -> None:
+        self.source, self.n_bad = source, n_bad
+        super().__init__(f"{source}: frame holds {n_bad} NaN/inf value(s); refusing to estimate")
+
+
+class SplitError(PerceptionError):
+    """A split cannot be made (too few sequences/frames, unknown split kind)."""
+
+    def __init__(self, reason: str, choices: Sequence[str] = ()) -> None:
+        self.reason, self.choices = reason, list(choices)
+        extra = f"; valid choices: {', '.join(self.choices)}" if self.choices else ""
+        super().__init__(f"cannot split dataset: {reason}{extra}")
+
+
+class DatasetWriteError(PerceptionError):
+    """The dataset writer was given data it cannot store consistently."""
+
+    def __init__(self, root: str, reason: str) -> None:
+        self.root, self.reason = root, reason
+        super().__init__(f"dataset {root}: {reason}")
+
+
+class CheckpointError(PerceptionError):
+    """A checkpoint file is missing, unreadable or not a silsim force checkpoint."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path, self.reason = path, reason
+        super().__init__(f"checkpoint {path}: {reason}")
+
+
+class CheckpointMismatch(CheckpointError):
+    """A checkpoint of another architecture, input size or format than the one asked for."""
+
+    def __init__(self, path: str, field: str, found: object, expected: object) -> None:
+        self.field, self.found, self.expected = field, found, expected
+        super().__init__(path, f"{field} is {found!r}, expected {expected!r}")
+
+
+class PretrainedWeightsMismatch(PerceptionError):
+    """A pretrained backbone state dict does not match the backbone's keys/shapes."""
+
+    def __init__(
+        self,
+        path: str,
+        missing: Sequence[str],
+        unexpected: Sequence[str],
+        wrong_shape: Sequence[str],
+    ) -> None:
+        self.path = path
+        self.missing, self.unexpected, self.wrong_shape = (
+            list(missing),
+            list(unexpected),
+            list(wrong_shape),
+        )
+        parts = []
+        if self.missing:
+            parts.append(f"{len(self.missing)} missing key(s): {_first(self.missing)}")
+        if self.unexpected:
+            parts.append(f"{len(self.unexpected)} unexpected key(s): {_first(self.unexpected)}")
+        if self.wrong_shape:
+            parts.append(f"{len(self.wrong_shape)} wrong shape(s): {_first(self.wrong_shape)}")
+        super().__init__(
+            f"pretrained backbone {path} does not fit EfficientNetV2-B0 "
+            f"(keys as in ForceRegressor.backbone.state_dict()): {'; '.join(parts)}"
+        )
+
+
+class UnknownChoice(PerceptionError):
+    """A named option (perturbation kind, backend, split) is not one of the valid ones."""
+
+    def __init__(self, what: str, value: object, choices: Sequence[str]) -> None:
+        self.what, self.value, self.choices = what, value, list(choices)
+        super().__init__(f"unknown {what} {value!r}; valid choices: {', '.join(self.choices)}")

@@ -1,0 +1,91 @@
+"""The EfficientNetV2-B0 regressor: exact parameter counts, shapes, MC-dropout, pretrained load."""
+
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from perception.errors import CheckpointError, InvalidConfig, PretrainedWeightsMismatch
+from perception.network import (
+    EMBEDDING_DIM,
+    ForceRegressor,
+    NetworkConfig,
+    count_parameters,
+    load_pretrained_backbone,
+)
+
+
+def test_parameter_counts_match_keras_exactly():
+    count = count_parameters(ForceRegressor())
+    assert count.trainable == 7_171_473
+    assert count.keras_total == 7_232_081  # paper: 7,232,083
+    assert count.bn_statistics == 60_608
+
+
+def test_forward_shapes_and_channels_last():
+    torch.manual_seed(0)
+    model = ForceRegressor().eval()
+    x = torch.rand(2, 3, 64, 64)
+    with torch.no_grad():
+        y = model(x)
+        emb = model.embed(x)
+        y_cl = model.to(memory_format=torch.channels_last)(x.to(memory_format=torch.channels_last))
+    assert y.shape == (2,)
+    assert emb.shape == (2, EMBEDDING_DIM)
+    assert torch.allclose(y, y_cl, atol=1e-5)
+
+
+def test_mc_forward_spreads_only_with_dropout():
+    torch.manual_seed(0)
+    model = ForceRegressor(NetworkConfig(head_dropout_p=0.3)).eval()
+    x = torch.rand(1, 3, 32, 32)
+    with torch.no_grad():
+        samples = model.mc_forward(x, 8)
+        det = model(x)
+        det2 = model(x)
+    assert samples.shape == (8, 1)
+    assert samples.std() > 0
+    assert torch.equal(det, det2)  # eval: deterministic
+
+
+def test_bad_config_rejected():
+    with pytest.raises(InvalidConfig, match="head_dropout_p"):
+        NetworkConfig(head_dropout_p=1.5)
+
+
+def test_load_pretrained_backbone_from_file(tmp_path):
+    torch.manual_seed(1)
+    source = ForceRegressor()
+    path = tmp_path / "backbone.pt"
+    torch.save(source.backbone.state_dict(), path)
+    target = ForceRegressor()
+    load_pretrained_backbone(target, path)
+    for k, v in source.backbone.state_dict().items():
+        assert torch.equal(target.backbone.state_dict()[k], v)
+    # a full regressor state dict (backbone.* keys) works too
+    full = tmp_path / "full.pt"
+    torch.save(source.state_dict(), full)
+    load_pretrained_backbone(ForceRegressor(), full)
+
+
+def test_load_pretrained_backbone_mismatch(tmp_path):
+    state = ForceRegressor().backbone.state_dict()
+    state["stem.0.weight"] = torch.zeros(16, 3, 3, 3)
+    del state["head.1.bias"]
+    state["extra.weight"] = torch.zeros(1)
+    path = tmp_path / "bad.pt"
+    torch.save(state, path)
+    with pytest.raises(PretrainedWeightsMismatch) as err:
+        load_pretrained_backbone(ForceRegressor(), path)
+    assert err.value.missing == ["head.1.bias"]
+    assert err.value.unexpected == ["extra.weight"]
+    assert "stem.0.weight" in err.value.wrong_shape[0]
+    with pytest.raises(CheckpointError, match="does not exist"):
+        load_pretrained_backbone(ForceRegressor(), tmp_path / "nope.pt")
+
+
+def test_import_perception_does_not_import_torch():
+    code = "import sys, perception; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
