@@ -1,5 +1,152 @@
 """Errors of the robot package: one root, specific subclasses that keep the offending data."""
 
+from __future__ import annotations
+
+from collections.abc import Iterable
+
 
 class RobotError(Exception):
     """Root of every error the robot package raises for bad input or an impossible request."""
+
+
+# --- kinematics (model, loop closures, IK) -------------------------------------------------
+
+
+class InvalidGeometry(RobotError):
+    """A geometry or config field is out of range."""
+
+    def __init__(self, field: str, value: object, reason: str) -> None:
+        self.field, self.value, self.reason = field, value, reason
+        super().__init__(f"{field}={value!r}: {reason}")
+
+
+class MalformedUrdf(RobotError):
+    """The URDF (or the loop-closure file) cannot be read or does not describe the robot."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path, self.reason = path, reason
+        super().__init__(f"{path}: {reason}")
+
+
+class FrameNotFound(RobotError):
+    """A frame name is not in the model."""
+
+    def __init__(self, name: str, available: Iterable[str]) -> None:
+        self.name, self.available = name, sorted(available)
+        shown = ", ".join(self.available[:40]) + (" ..." if len(self.available) > 40 else "")
+        super().__init__(f"frame {name!r} not found; available: {shown}")
+
+
+class NonFiniteInput(RobotError):
+    """An input array holds NaN or inf."""
+
+    def __init__(self, argument: str, value: object) -> None:
+        self.argument, self.value = argument, value
+        super().__init__(f"{argument} must be finite, got {value!r}")
+
+
+class InvalidShape(RobotError):
+    """An input array has the wrong shape."""
+
+    def __init__(self, argument: str, shape: tuple[int, ...], expected: tuple[int, ...]) -> None:
+        self.argument, self.shape, self.expected = argument, shape, expected
+        super().__init__(f"{argument} has shape {shape}, expected {expected}")
+
+
+class JointLimitExceeded(RobotError):
+    """A solution needs a joint beyond its limit; `excess` says by how much [rad or m]."""
+
+    def __init__(self, joint: str, value: float, lower: float, upper: float) -> None:
+        self.joint, self.value, self.lower, self.upper = joint, float(value), lower, upper
+        self.limit = upper if value > upper else lower
+        self.excess = abs(self.value - self.limit)
+        super().__init__(f"joint {joint!r} needs {self.value:.6g}, outside [{lower:.6g}, "
+                         f"{upper:.6g}] by {self.excess:.6g} (rad for revolute, m for prismatic)")
+
+
+class TargetOutOfWorkspace(RobotError):
+    """A target lies outside the documented workspace (or a stated reach)."""
+
+    def __init__(self, target: str, value: object, reason: str, excess_m: float) -> None:
+        self.target, self.value, self.reason, self.excess_m = target, value, reason, excess_m
+        super().__init__(f"{target}={value!r} is out of the workspace: {reason} "
+                         f"(by {excess_m:.6g} m)")
+
+
+class SingularConfiguration(RobotError):
+    """The platform Jacobian is (near) singular: condition number above the stated bound."""
+
+    def __init__(self, what: str, condition_number: float, limit: float) -> None:
+        self.what, self.condition_number, self.limit = what, condition_number, limit
+        super().__init__(f"{what} is near-singular: condition number {condition_number:.4g} "
+                         f"> {limit:.4g}")
+
+
+class ConvergenceFailure(RobotError):
+    """An iterative solve (loop-closure projection, forward kinematics) did not converge."""
+
+    def __init__(self, what: str, residual: float, tolerance: float, iterations: int) -> None:
+        self.what, self.residual, self.tolerance, self.iterations = (what, residual, tolerance,
+                                                                    iterations)
+        super().__init__(f"{what} did not converge: residual {residual:.3g} > {tolerance:.3g} "
+                         f"after {iterations} iterations")
+
+
+# --- end of kinematics errors ----------------------------------------------------------------
+
+
+# --- simulation (MuJoCo scene, tissue, rendering) --------------------------------------------
+
+
+class SimError(RobotError):
+    """Root of the errors of the MuJoCo simulation, its scenes and its renderer."""
+
+
+class InvalidSimOption(SimError):
+    """A scene, tissue, render or randomisation option is invalid; `valid` says what is."""
+
+    def __init__(self, option: str, value: object, valid: object) -> None:
+        self.option, self.value = option, value
+        self.valid = sorted(valid) if isinstance(valid, (set, frozenset, list, tuple)) else valid
+        shown = ", ".join(map(str, self.valid)) if isinstance(self.valid, list) else self.valid
+        super().__init__(f"invalid option {option}={value!r}; valid: {shown}")
+
+
+class SimulationDiverged(SimError):
+    """The simulation produced NaN/inf or an exploding contact force at `time_s` [s]."""
+
+    def __init__(self, cause: str, time_s: float, value: float | None = None) -> None:
+        self.cause, self.time_s, self.value = cause, float(time_s), value
+        extra = "" if value is None else f" (value {value:.6g})"
+        super().__init__(f"simulation diverged at t={self.time_s:.4f} s: {cause}{extra}")
+
+
+class ToolPunchedThrough(SimError):
+    """A tool tip went through the tissue shell at `time_s` [s]."""
+
+    def __init__(self, tool: str, time_s: float, below_m: float, limit_m: float) -> None:
+        self.tool, self.time_s, self.below_m, self.limit_m = tool, float(time_s), below_m, limit_m
+        super().__init__(f"tool {tool!r} punched through the tissue at t={self.time_s:.4f} s: "
+                         f"tip {below_m * 1e3:.2f} mm beyond the deformed shell "
+                         f"(limit {limit_m * 1e3:.2f} mm); ramp the tool, never step it")
+
+
+class MujocoWarning(SimError):
+    """MuJoCo raised a warning (d.warning counter) during a run; `counts` names each."""
+
+    def __init__(self, counts: dict[str, int], time_s: float) -> None:
+        self.counts, self.time_s = dict(counts), float(time_s)
+        shown = ", ".join(f"{k} x{v}" for k, v in sorted(self.counts.items()))
+        super().__init__(f"MuJoCo warning at t={self.time_s:.4f} s: {shown}")
+
+
+class RenderUnavailable(SimError):
+    """No offscreen OpenGL context could be made (MUJOCO_GL backend `backend`)."""
+
+    def __init__(self, backend: str, reason: str) -> None:
+        self.backend, self.reason = backend, reason
+        super().__init__(f"cannot render offscreen with MUJOCO_GL={backend!r}: {reason}; "
+                         f"valid backends: egl, osmesa, glfw (egl works headless here)")
+
+
+# --- end of simulation errors ----------------------------------------------------------------
