@@ -1,0 +1,63 @@
+"""The paper's training augmentations with OpenCV (section 2.2), seeded.
+
+Rotation up to +-20 deg, shifts up to 20 % of width/height, shear, zoom in/out up to 20 %,
+horizontal flip, brightness +-20 %. Geometric parts compose into one affine warp (one
+interpolation); borders replicate the edge pixels (Keras `fill_mode="nearest"`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from perception.errors import ImageFormatError, InvalidConfig
+
+__all__ = ["AugmentConfig", "augment"]
+
+
+@dataclass(frozen=True)
+class AugmentConfig:
+    """Ranges of each augmentation; each is drawn uniformly in [-x, +x] (zoom: 1 +- x)."""
+
+    rotation_deg: float = 20.0
+    shift_fraction: float = 0.2
+    shear_deg: float = 10.0  # the paper gives no value; Keras' shear_range is in degrees
+    zoom_fraction: float = 0.2
+    horizontal_flip: bool = True
+    brightness_fraction: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name, hi in (("rotation_deg", 180.0), ("shift_fraction", 1.0), ("shear_deg", 45.0),
+                         ("zoom_fraction", 0.9), ("brightness_fraction", 1.0)):
+            v = getattr(self, name)
+            if not 0.0 <= v <= hi:
+                raise InvalidConfig(name, v, f"in [0, {hi}]")
+
+
+def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) -> np.ndarray:
+    """One random augmentation of an RGB uint8 (H, W, 3) image; same shape and dtype."""
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        raise ImageFormatError("augment", image.shape, str(image.dtype), "uint8 (H, W, 3)")
+    h, w = image.shape[:2]
+    c = config
+    angle = math.radians(rng.uniform(-c.rotation_deg, c.rotation_deg))
+    shear = math.radians(rng.uniform(-c.shear_deg, c.shear_deg))
+    zoom = rng.uniform(1.0 - c.zoom_fraction, 1.0 + c.zoom_fraction)
+    tx = rng.uniform(-c.shift_fraction, c.shift_fraction) * w
+    ty = rng.uniform(-c.shift_fraction, c.shift_fraction) * h
+    flip = c.horizontal_flip and rng.random() < 0.5
+    gain = rng.uniform(1.0 - c.brightness_fraction, 1.0 + c.brightness_fraction)
+    # A = T(centre + shift) . R . Shear . Zoom . Flip . T(-centre)
+    cos, sin = math.cos(angle), math.sin(angle)
+    rot = np.array([[cos, -sin], [sin, cos]])
+    shr = np.array([[1.0, math.tan(shear)], [0.0, 1.0]])
+    lin = rot @ shr @ np.diag([zoom * (-1.0 if flip else 1.0), zoom])
+    centre = np.array([(w - 1) / 2.0, (h - 1) / 2.0])
+    offset = centre + np.array([tx, ty]) - lin @ centre
+    matrix = np.hstack([lin, offset[:, None]])
+    out = cv2.warpAffine(image, matrix, (w, h), flags=cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_REPLICATE)
+    return cv2.convertScaleAbs(out, alpha=gain)  # saturating x gain

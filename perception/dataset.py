@@ -1,0 +1,311 @@
+"""The force dataset on disk: layout, validating loader, resumable writer.
+
+Layout (the paper's, section 2.2, plus what sequence splits need)::
+
+    ROOT/
+      labels.csv        filename,force_n,path,sequence_id,view,t_s  (one row per frame)
+      manifest.json     format id, complete sequences, generator metadata
+      2.35/seq0003_frontal_00012.png   one folder per force value (2 decimals) [N]
+
+`path` is relative to ROOT; `t_s` is the frame's simulated mid-exposure time [s]; images are
+8-bit RGB PNG. The loader checks every row (columns, finite non-negative force, files exist);
+image shape/dtype is checked when an image is read. No torch here.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import cv2
+import numpy as np
+
+from perception.errors import (
+    DatasetNotFound,
+    DatasetWriteError,
+    ImageFileMissing,
+    ImageFormatError,
+    InvalidForceLabel,
+    InvalidLabelField,
+    LabelsColumnMissing,
+)
+
+__all__ = [
+    "COLUMNS",
+    "FORMAT_ID",
+    "DatasetWriter",
+    "ForceDataset",
+    "FrameRecord",
+    "load_dataset",
+    "read_image",
+    "records_by_sequence",
+]
+
+FORMAT_ID = "silsim-force-dataset/1"
+COLUMNS = ("filename", "force_n", "path", "sequence_id", "view", "t_s")
+LABELS = "labels.csv"
+MANIFEST = "manifest.json"
+
+
+class FrameRecord(NamedTuple):
+    """One labelled frame: file name, force [N], path relative to root, sequence, view, time [s]."""
+
+    filename: str
+    force_n: float
+    path: str
+    sequence_id: str
+    view: str
+    t_s: float
+
+
+def read_image(path: str, expected_size_px: int | None = None) -> np.ndarray:
+    """Read an image file as RGB uint8 (H, W, 3); ImageFormatError if it is anything else."""
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise ImageFormatError(path, (), "unreadable", "an 8-bit RGB PNG")
+    if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+        raise ImageFormatError(path, img.shape, str(img.dtype), "uint8 of shape (H, W, 3) (RGB)")
+    if expected_size_px is not None and img.shape[:2] != (expected_size_px, expected_size_px):
+        raise ImageFormatError(
+            path, img.shape, str(img.dtype), f"shape ({expected_size_px}, {expected_size_px}, 3)"
+        )
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+
+@dataclass(frozen=True)
+class ForceDataset:
+    """A validated dataset: its root and every frame record, in labels.csv order."""
+
+    root: str
+    records: tuple[FrameRecord, ...]
+    manifest: dict
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    @property
+    def forces_n(self) -> np.ndarray:
+        """Force labels (n,) [N]."""
+        return np.array([r.force_n for r in self.records], dtype=np.float64)
+
+    @property
+    def sequence_ids(self) -> list[str]:
+        """Distinct sequence ids, in first-seen order."""
+        return list(dict.fromkeys(r.sequence_id for r in self.records))
+
+    def image_path(self, i: int) -> str:
+        return os.path.join(self.root, self.records[i].path)
+
+    def image(self, i: int) -> np.ndarray:
+        """Frame i as RGB uint8 (H, W, 3)."""
+        return read_image(self.image_path(i))
+
+
+def _parse_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(text)
+    return value
+
+
+def load_dataset(root: str | os.PathLike, check_files: bool = True) -> ForceDataset:
+    """Load and validate ROOT/labels.csv; one specific PerceptionError per kind of defect."""
+    root = os.fspath(root)
+    labels = os.path.join(root, LABELS)
+    if not os.path.isfile(labels):
+        raise DatasetNotFound(root)
+    records: list[FrameRecord] = []
+    with open(labels, newline="") as f:
+        reader = csv.DictReader(f)
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        missing = [c for c in COLUMNS if c not in header]
+        if missing:
+            raise LabelsColumnMissing(labels, missing, COLUMNS)
+        reader.fieldnames = header
+        for row_no, row in enumerate(reader, start=2):  # row 1 is the header
+            filename = (row.get("filename") or "").strip()
+            raw_force = (row.get("force_n") or "").strip()
+            try:
+                force = _parse_float(raw_force)
+            except ValueError:
+                raise InvalidForceLabel(labels, row_no, filename, raw_force) from None
+            if force < 0.0:
+                raise InvalidForceLabel(labels, row_no, filename, raw_force)
+            raw_t = (row.get("t_s") or "").strip()
+            try:
+                t_s = _parse_float(raw_t)
+            except ValueError:
+                raise InvalidLabelField(labels, row_no, "t_s", raw_t, "a finite time [s]") from None
+            rel = (row.get("path") or "").strip()
+            seq = (row.get("sequence_id") or "").strip()
+            if not seq:
+                raise InvalidLabelField(labels, row_no, "sequence_id", seq, "a non-empty id")
+            if not rel or os.path.isabs(rel):
+                raise InvalidLabelField(labels, row_no, "path", rel, "a path relative to root")
+            if check_files and not os.path.isfile(os.path.join(root, rel)):
+                raise ImageFileMissing(labels, row_no, rel)
+            records.append(
+                FrameRecord(filename, force, rel, seq, (row.get("view") or "").strip(), t_s)
+            )
+    manifest = _read_manifest(root)
+    return ForceDataset(root, tuple(records), manifest)
+
+
+def _read_manifest(root: str) -> dict:
+    path = os.path.join(root, MANIFEST)
+    if not os.path.isfile(path):
+        return {"format": FORMAT_ID, "complete_sequences": [], "meta": {}}
+    with open(path) as f:
+        return json.load(f)
+
+
+def force_folder(force_n: float) -> str:
+    """Folder name of a force value: two decimals [N] ('2.35')."""
+    return f"{force_n:.2f}"
+
+
+class DatasetWriter:
+    """Appends labelled frames to a dataset folder; resumable across runs.
+
+    Opening a folder that already holds labels.csv keeps every row of the sequences listed
+    complete in manifest.json and drops (rows and files of) any sequence left incomplete by
+    an interrupted run, so the generator regenerates exactly those. Rows are flushed as they
+    are written. Use as a context manager or call close().
+    """
+
+    def __init__(self, root: str | os.PathLike, image_size_px: int | None = None) -> None:
+        self.root = os.fspath(root)
+        self.image_size_px = image_size_px
+        os.makedirs(self.root, exist_ok=True)
+        self._labels = os.path.join(self.root, LABELS)
+        self.manifest = _read_manifest(self.root)
+        if self.manifest.get("format") != FORMAT_ID:
+            raise DatasetWriteError(self.root, f"manifest format {self.manifest.get('format')!r}"
+                                    f" is not {FORMAT_ID!r}")
+        self._complete: list[str] = list(self.manifest.get("complete_sequences", []))
+        kept = self._drop_incomplete()
+        self._counts: dict[str, int] = {}
+        self._filenames: set[str] = set()
+        for r in kept:
+            self._counts[r.sequence_id] = self._counts.get(r.sequence_id, 0) + 1
+            self._filenames.add(r.filename)
+        self._file = open(self._labels, "a", newline="")  # closed in close()
+        self._csv = csv.writer(self._file)
+        if not kept:
+            self._csv.writerow(COLUMNS)
+            self._file.flush()
+
+    def _drop_incomplete(self) -> list[FrameRecord]:
+        if not os.path.isfile(self._labels):
+            return []
+        records = load_dataset(self.root, check_files=False).records
+        done = set(self._complete)
+        kept = [r for r in records if r.sequence_id in done]
+        for r in records:
+            if r.sequence_id not in done:
+                p = os.path.join(self.root, r.path)
+                if os.path.isfile(p):
+                    os.remove(p)
+        if len(kept) != len(records) or not kept:
+            with open(self._labels, "w", newline="") as f:
+                w = csv.writer(f)
+                if kept:
+                    w.writerow(COLUMNS)
+                    w.writerows(_row(r) for r in kept)
+            if not kept:
+                os.remove(self._labels)
+        return kept
+
+    @property
+    def complete_sequences(self) -> list[str]:
+        """Sequences whose every frame is written (kept on resume)."""
+        return list(self._complete)
+
+    def is_complete(self, sequence_id: str) -> bool:
+        return sequence_id in self._complete
+
+    def set_meta(self, **meta: object) -> None:
+        """Store generator metadata (seed, size, ranges...) in manifest.json (JSON values)."""
+        self.manifest.setdefault("meta", {}).update(meta)
+        self._write_manifest()
+
+    def add(
+        self, image_rgb_uint8: np.ndarray, force_n: float, sequence_id: str, view: str, t_s: float
+    ) -> FrameRecord:
+        """Write one frame (RGB uint8 (H, W, 3)) with its force [N] and time [s]; its record."""
+        img = np.asarray(image_rgb_uint8)
+        if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+            raise ImageFormatError("DatasetWriter.add", img.shape, str(img.dtype),
+                                   "uint8 of shape (H, W, 3) (RGB)")
+        if self.image_size_px is not None and img.shape[:2] != (self.image_size_px,) * 2:
+            raise ImageFormatError("DatasetWriter.add", img.shape, str(img.dtype),
+                                   f"shape ({self.image_size_px}, {self.image_size_px}, 3)")
+        if not (math.isfinite(force_n) and force_n >= 0.0):
+            raise DatasetWriteError(self.root, f"force_n={force_n!r} is not finite and >= 0")
+        if not math.isfinite(t_s):
+            raise DatasetWriteError(self.root, f"t_s={t_s!r} is not finite")
+        if not sequence_id or any(c in sequence_id for c in ',/\\"\n'):
+            raise DatasetWriteError(self.root, f"sequence_id {sequence_id!r} must be non-empty "
+                                    "without , / \\ \" or newlines")
+        if self.is_complete(sequence_id):
+            raise DatasetWriteError(self.root, f"sequence {sequence_id!r} is already complete")
+        index = self._counts.get(sequence_id, 0)
+        filename = f"{sequence_id}_{view}_{index:05d}.png"
+        if filename in self._filenames:
+            raise DatasetWriteError(self.root, f"duplicate file name {filename!r}")
+        folder = force_folder(force_n)
+        os.makedirs(os.path.join(self.root, folder), exist_ok=True)
+        rel = f"{folder}/{filename}"
+        if not cv2.imwrite(os.path.join(self.root, rel), cv2.cvtColor(img, cv2.COLOR_RGB2BGR)):
+            raise DatasetWriteError(self.root, f"cannot write {rel}")
+        record = FrameRecord(filename, float(force_n), rel, sequence_id, view, float(t_s))
+        self._csv.writerow(_row(record))
+        self._file.flush()
+        self._counts[sequence_id] = index + 1
+        self._filenames.add(filename)
+        return record
+
+    def mark_complete(self, sequence_id: str) -> None:
+        """Record that every frame of `sequence_id` is written (survives a resume)."""
+        if sequence_id not in self._complete:
+            self._complete.append(sequence_id)
+            self._write_manifest()
+
+    def _write_manifest(self) -> None:
+        self.manifest["format"] = FORMAT_ID
+        self.manifest["complete_sequences"] = list(self._complete)
+        tmp = os.path.join(self.root, MANIFEST + ".tmp")
+        with open(tmp, "w") as f:
+            json.dump(self.manifest, f, indent=1)
+        os.replace(tmp, os.path.join(self.root, MANIFEST))  # atomic: never half a manifest
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.close()
+        if not os.path.isfile(os.path.join(self.root, MANIFEST)):
+            self._write_manifest()
+
+    def __enter__(self) -> DatasetWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _row(r: FrameRecord) -> list[str]:
+    return [r.filename, repr(r.force_n), r.path, r.sequence_id, r.view, repr(r.t_s)]
+
+
+def records_by_sequence(records: Sequence[FrameRecord]) -> dict[str, list[int]]:
+    """Frame indices of each sequence, in time order."""
+    out: dict[str, list[int]] = {}
+    for i, r in enumerate(records):
+        out.setdefault(r.sequence_id, []).append(i)
+    for idx in out.values():
+        idx.sort(key=lambda i: records[i].t_s)
+    return out

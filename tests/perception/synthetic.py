@@ -1,0 +1,44 @@
+"""A tiny synthetic force dataset written with DatasetWriter: a disc whose radius encodes force."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from perception.dataset import DatasetWriter
+
+VIEWS = ("frontal", "lateral", "oblique")
+
+
+def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str) -> np.ndarray:
+    """Pink tissue, a darker disc of radius growing with force, a grey tool bar; RGB uint8."""
+    base = np.array([190, 110, 110], np.float64) * rng.uniform(0.9, 1.1)
+    img = np.empty((size_px, size_px, 3), np.float64)
+    img[:] = base
+    img += rng.normal(0.0, 4.0, img.shape)
+    shift = {"frontal": 0.0, "lateral": 0.08, "oblique": -0.08}[view] * size_px
+    c = (int(size_px / 2 + shift), int(size_px / 2))
+    radius = round(size_px * (0.08 + 0.06 * force_n))
+    cv2.circle(img, c, radius, (120.0, 40.0, 50.0), -1)
+    cv2.line(img, (0, 0), c, (150.0, 150.0, 155.0), max(2, size_px // 12))
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def write_synthetic(
+    root, n_sequences: int = 8, frames_per_sequence: int = 8, size_px: int = 48, seed: int = 0
+) -> list[str]:
+    """Write sequences of a force ramp held at levels in 0-5 N; returns the sequence ids."""
+    rng = np.random.default_rng(seed)
+    ids = []
+    with DatasetWriter(root, image_size_px=size_px) as writer:
+        writer.set_meta(generator="tests.perception.synthetic", seed=seed)
+        for s in range(n_sequences):
+            seq = f"seq{s:03d}"
+            view = VIEWS[s % len(VIEWS)]
+            peak = rng.uniform(1.0, 5.0)
+            for k in range(frames_per_sequence):
+                force = peak * k / max(1, frames_per_sequence - 1)
+                writer.add(disc_image(force, size_px, rng, view), force, seq, view, k / 6.0)
+            writer.mark_complete(seq)
+            ids.append(seq)
+    return ids

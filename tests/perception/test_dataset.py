@@ -1,0 +1,176 @@
+"""Dataset format: writer (resumable), validating loader (one error per defect), splits."""
+
+import csv
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from perception.augment import AugmentConfig, augment
+from perception.dataset import COLUMNS, DatasetWriter, load_dataset, read_image
+from perception.errors import (
+    DatasetNotFound,
+    DatasetWriteError,
+    ImageFileMissing,
+    ImageFormatError,
+    InvalidForceLabel,
+    LabelsColumnMissing,
+    SplitError,
+)
+from perception.splits import make_split, split_by_frame, split_by_sequence
+from tests.perception.synthetic import disc_image
+
+
+def _rewrite(root, edit):
+    path = os.path.join(root, "labels.csv")
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    rows = edit(rows)
+    with open(path, "w", newline="") as f:
+        csv.writer(f).writerows(rows)
+
+
+def _copy(tiny_dataset, tmp_path):
+    dst = tmp_path / "copy"
+    shutil.copytree(tiny_dataset, dst)
+    return dst
+
+
+def test_layout_and_loader(tiny_dataset):
+    ds = load_dataset(tiny_dataset)
+    assert len(ds) == 64
+    assert len(ds.sequence_ids) == 8
+    r = ds.records[5]
+    assert r.path == f"{r.force_n:.2f}/{r.filename}"  # one folder per force value
+    img = ds.image(5)
+    assert img.shape == (48, 48, 3) and img.dtype == np.uint8
+    with open(os.path.join(tiny_dataset, "labels.csv")) as f:
+        assert f.readline().strip().split(",") == list(COLUMNS)
+    assert ds.manifest["meta"]["seed"] == 0
+
+
+def test_missing_column(tiny_dataset, tmp_path):
+    root = _copy(tiny_dataset, tmp_path)
+    _rewrite(root, lambda rows: [row[:1] + row[2:] for row in rows])  # drop force_n
+    with pytest.raises(LabelsColumnMissing, match="force_n") as err:
+        load_dataset(root)
+    assert err.value.missing == ["force_n"]
+    assert "required columns: filename, force_n, path" in str(err.value)
+
+
+@pytest.mark.parametrize("bad", ["abc", "nan", "-1.0", ""])
+def test_non_numeric_force(tiny_dataset, tmp_path, bad):
+    root = _copy(tiny_dataset, tmp_path)
+
+    def edit(rows):
+        rows[3][1] = bad
+        return rows
+
+    _rewrite(root, edit)
+    with pytest.raises(InvalidForceLabel, match="row 4") as err:
+        load_dataset(root)
+    assert err.value.value == bad
+
+
+def test_missing_image_file(tiny_dataset, tmp_path):
+    root = _copy(tiny_dataset, tmp_path)
+    ds = load_dataset(root)
+    os.remove(os.path.join(root, ds.records[10].path))
+    with pytest.raises(ImageFileMissing, match=ds.records[10].filename):
+        load_dataset(root)
+
+
+def test_missing_dataset(tmp_path):
+    with pytest.raises(DatasetNotFound):
+        load_dataset(tmp_path / "nothing")
+
+
+def test_wrong_image_shape_and_dtype(tmp_path):
+    import cv2
+
+    gray = tmp_path / "gray.png"
+    cv2.imwrite(str(gray), np.zeros((8, 8), np.uint8))
+    with pytest.raises(ImageFormatError, match="uint8 of shape"):
+        read_image(str(gray))
+    deep = tmp_path / "deep.png"
+    cv2.imwrite(str(deep), np.zeros((8, 8, 3), np.uint16))
+    with pytest.raises(ImageFormatError, match="uint16"):
+        read_image(str(deep))
+    rgb = tmp_path / "rgb.png"
+    cv2.imwrite(str(rgb), np.zeros((8, 8, 3), np.uint8))
+    with pytest.raises(ImageFormatError, match=r"shape \(16, 16, 3\)"):
+        read_image(str(rgb), expected_size_px=16)
+    with DatasetWriter(tmp_path / "w", image_size_px=16) as w:
+        with pytest.raises(ImageFormatError):
+            w.add(np.zeros((16, 16, 3), np.float32), 1.0, "s", "frontal", 0.0)
+        with pytest.raises(ImageFormatError):
+            w.add(np.zeros((8, 8, 3), np.uint8), 1.0, "s", "frontal", 0.0)
+        with pytest.raises(DatasetWriteError, match="force_n"):
+            w.add(np.zeros((16, 16, 3), np.uint8), float("nan"), "s", "frontal", 0.0)
+
+
+def test_writer_resume_keeps_complete_drops_partial(tmp_path):
+    root = tmp_path / "resume"
+    rng = np.random.default_rng(0)
+    img = disc_image(1.0, 32, rng, "frontal")
+    with DatasetWriter(root) as w:
+        for k in range(3):
+            w.add(img, 1.0 + k, "a", "frontal", k * 0.1)
+        w.mark_complete("a")
+        for k in range(2):
+            w.add(img, 2.0, "b", "lateral", k * 0.1)  # interrupted: never marked complete
+    assert len(load_dataset(root)) == 5
+    partial = [r.path for r in load_dataset(root).records if r.sequence_id == "b"]
+    with DatasetWriter(root) as w:
+        assert w.complete_sequences == ["a"]
+        assert w.is_complete("a") and not w.is_complete("b")
+        with pytest.raises(DatasetWriteError, match="already complete"):
+            w.add(img, 1.0, "a", "frontal", 9.0)
+        w.add(img, 3.0, "b", "lateral", 0.0)
+        w.mark_complete("b")
+    ds = load_dataset(root)
+    assert [r.sequence_id for r in ds.records] == ["a", "a", "a", "b"]
+    assert all(not os.path.exists(os.path.join(root, p)) for p in partial)
+    with DatasetWriter(root) as w:  # everything complete: nothing dropped, appends
+        w.add(img, 0.5, "c", "oblique", 0.0)
+        w.mark_complete("c")
+    assert len(load_dataset(root)) == 5
+
+
+def test_sequence_split_never_leaks(tiny_dataset):
+    ds = load_dataset(tiny_dataset)
+    split = split_by_sequence(ds.records, seed=3)
+    seq = [{ds.records[i].sequence_id for i in part} for part in split]
+    assert not (seq[0] & seq[2]) and not (seq[0] & seq[1]) and not (seq[1] & seq[2])
+    assert sorted(split.train + split.val + split.test) == list(range(64))
+    assert [len(s) for s in seq] == [4, 2, 2]  # 8 sequences: round(1.6)=2 val, 2 test
+    assert split == split_by_sequence(ds.records, seed=3)  # seeded
+    assert split != split_by_sequence(ds.records, seed=4)
+
+
+def test_frame_split(tiny_dataset):
+    ds = load_dataset(tiny_dataset)
+    split = split_by_frame(ds.records, seed=0)
+    assert (len(split.train), len(split.val), len(split.test)) == (38, 13, 13)
+    assert sorted(split.train + split.val + split.test) == list(range(64))
+    with pytest.raises(SplitError, match="sequence, frame"):
+        make_split(ds.records, "random")
+
+
+def test_augment_seeded_and_bounded():
+    rng_img = np.random.default_rng(0)
+    img = disc_image(2.0, 48, rng_img, "frontal")
+    cfg = AugmentConfig()
+    a = augment(img, np.random.default_rng(5), cfg)
+    b = augment(img, np.random.default_rng(5), cfg)
+    c = augment(img, np.random.default_rng(6), cfg)
+    assert a.shape == img.shape and a.dtype == np.uint8
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    none = AugmentConfig(0, 0, 0, 0, False, 0)
+    assert np.array_equal(augment(img, np.random.default_rng(0), none), img)
+    # brightness only: mean scales within +-20 %
+    bright = AugmentConfig(0, 0, 0, 0, False, 0.2)
+    for s in range(10):
+        ratio = augment(img, np.random.default_rng(s), bright).mean() / img.mean()
+        assert 0.79 < ratio < 1.21
