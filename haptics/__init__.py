@@ -1,5 +1,66 @@
 """Force-to-haptic-command mapping, band gating, warnings and the virtual Omega 7."""
 
-from haptics.errors import HapticsError
+from haptics.bands import Band, Gate, Gating, classify
+from haptics.command import ForceEstimateLike, ForceSample, HapticCommand, Mode
+from haptics.config import (
+    HapticConfig,
+    Omega7Config,
+    SmootherConfig,
+    available_presets,
+    load_preset,
+)
+from haptics.device import DeviceState, HapticDevice
+from haptics.errors import (
+    ConfigError,
+    DeviceAlreadyConnected,
+    DeviceCommandError,
+    DeviceNotConnected,
+    HapticsError,
+    PresetFormatError,
+    PresetNotFound,
+    SimTimeError,
+)
+from haptics.mapper import HapticMapper, step_lag_bound_s
+from haptics.mapping import FilterState, MappingStep, map_force
+from haptics.omega7 import RenderLog, VirtualOmega7
+from haptics.smoothers import KalmanSmoother, MeanSmoother, PassThrough, Smoother, make_smoother
+from haptics.warning import PulseTrain
 
-__all__ = ["HapticsError"]
+__all__ = [
+    "Band",
+    "ConfigError",
+    "DeviceAlreadyConnected",
+    "DeviceCommandError",
+    "DeviceNotConnected",
+    "DeviceState",
+    "FilterState",
+    "ForceEstimateLike",
+    "ForceSample",
+    "Gate",
+    "Gating",
+    "HapticCommand",
+    "HapticConfig",
+    "HapticDevice",
+    "HapticMapper",
+    "HapticsError",
+    "KalmanSmoother",
+    "MappingStep",
+    "MeanSmoother",
+    "Mode",
+    "Omega7Config",
+    "PassThrough",
+    "PresetFormatError",
+    "PresetNotFound",
+    "PulseTrain",
+    "RenderLog",
+    "SimTimeError",
+    "Smoother",
+    "SmootherConfig",
+    "VirtualOmega7",
+    "available_presets",
+    "classify",
+    "load_preset",
+    "make_smoother",
+    "map_force",
+    "step_lag_bound_s",
+]
