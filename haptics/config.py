@@ -90,14 +90,15 @@ class SmootherConfig:
     each sample weighted by R = max(sigma, sigma_floor_n)^2, NaN = missing -> predict only)
     or "none". kalman_model: "constant_velocity" (state force, rate; white-acceleration
     noise of spectral density kalman_q [N^2/s^3]) or "random_walk" (state force; white rate
-    noise of spectral density kalman_q [N^2/s]). kalman_init_sigma_n: prior std of the force
-    [N] before the first sample.
+    noise of spectral density kalman_q [N^2/s]). The default q = 0.05 halves the mean-5 step
+    lag at 6 Hz for ~1.3x its noise (python -m haptics.bench). kalman_init_sigma_n: prior
+    std of the force rate [N/s] before the first sample (the force starts at the sample).
     """
 
     kind: str = "mean"
     window: int = 5
     kalman_model: str = "constant_velocity"
-    kalman_q: float = 2.0
+    kalman_q: float = 0.05
     sigma_floor_n: float = 0.02
     kalman_init_sigma_n: float = 5.0
 
