@@ -1,0 +1,271 @@
+"""Deformable tissue: a graded full-dof elastic shell on per-vertex foundation springs.
+
+The measured recipe (DESIGN.md section 5, MuJoCo 4.0.1): a `flexcomp type="direct"` 2D shell
+of 15 x 15 vertices, 2.5 mm cells within +-10 mm of the contact site growing x1.7 to a pinned
+border at +-30 mm, two triangles per quad, built-in `<elasticity>` (young 2.85e5 Pa, poisson
+0.45, 3 mm thick), on per-vertex foundation springs (joint stiffness = k_area x the area each
+vertex covers, set after compiling). It gives smooth, monotone, hysteresis-free force-depth
+(~0.1 N at 0.4 mm ... ~5 N at 9 mm) at ~870 steps/s. Keep contacts within ~+-5 mm of the fine
+zone's centre (the shell's local origin).
+
+Stiffness can change without recompiling: the foundation springs are `jnt_stiffness` and the
+shell's elastic matrix `flex_stiffness` is linear in Young's modulus (poisson fixed), so both
+are rescaled in place (`TissueHandle.set_stiffness`). Documented range: `YOUNG_RANGE_PA` and
+`FOUNDATION_SCALE_RANGE`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from robot.errors import InvalidSimOption
+
+__all__ = [
+    "FOUNDATION_SCALE_RANGE",
+    "YOUNG_RANGE_PA",
+    "TissueConfig",
+    "TissueHandle",
+    "apply_physics_options",
+    "graded_axis_m",
+    "tissue_spec",
+]
+
+YOUNG_RANGE_PA: tuple[float, float] = (2.0e5, 4.0e5)
+"""Young's modulus range [Pa] that keeps force-depth sound (0-5 N within ~6-12 mm)."""
+FOUNDATION_SCALE_RANGE: tuple[float, float] = (0.75, 1.25)
+"""Foundation-spring scale range (x nominal) for stiffness randomisation."""
+
+
+@dataclass(frozen=True)
+class TissueConfig:
+    """The graded shell and the solver settings it was measured with (SI units)."""
+
+    half_width_m: float = 0.030
+    fine_half_width_m: float = 0.010
+    fine_cell_m: float = 0.0025
+    coarse_cells: int = 3
+    growth: float = 1.7
+    young_pa: float = 2.85e5
+    poisson: float = 0.45
+    thickness_m: float = 0.003
+    elastic_damping_s: float = 0.01
+    foundation_n_per_m3: float = 0.95 * 5.0 / 0.002**2
+    areal_density_kg_per_m2: float = 3.0
+    radius_m: float = 0.001
+    friction: float = 0.3
+    solref: tuple[float, float] = (-1.0e6, -1.0e3)
+    solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
+    timestep_s: float = 0.005
+    tolerance: float = 1e-5
+    ls_tolerance: float = 1e-6
+    iterations: int = 100
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, name: str, valid: str) -> None:
+            if not ok:
+                raise InvalidSimOption(name, getattr(self, name), valid)
+
+        need(self.half_width_m > 0, "half_width_m", "> 0")
+        need(0 < self.fine_half_width_m < self.half_width_m, "fine_half_width_m",
+             f"in (0, half_width_m={self.half_width_m})")
+        ratio = 2 * self.fine_half_width_m / self.fine_cell_m if self.fine_cell_m > 0 else 0.5
+        need(self.fine_cell_m > 0 and abs(ratio - round(ratio)) < 1e-6, "fine_cell_m",
+             "> 0 and dividing 2 * fine_half_width_m into whole cells")
+        need(1 <= self.coarse_cells <= 10, "coarse_cells", "an int in [1, 10]")
+        need(1.0 <= self.growth <= 3.0, "growth", "in [1, 3]")
+        lo, hi = YOUNG_RANGE_PA
+        need(lo <= self.young_pa <= hi, "young_pa", f"in [{lo:.3g}, {hi:.3g}] Pa")
+        need(0.0 <= self.poisson < 0.5, "poisson", "in [0, 0.5)")
+        need(0.0005 <= self.thickness_m <= 0.01, "thickness_m", "in [0.0005, 0.01] m")
+        need(self.elastic_damping_s >= 0, "elastic_damping_s", ">= 0")
+        need(self.foundation_n_per_m3 > 0, "foundation_n_per_m3", "> 0")
+        need(self.areal_density_kg_per_m2 > 0, "areal_density_kg_per_m2", "> 0")
+        need(0 < self.radius_m <= 0.005, "radius_m", "in (0, 0.005] m")
+        need(self.friction >= 0, "friction", ">= 0")
+        need(self.solref[0] < 0 and self.solref[1] < 0, "solref",
+             "direct (negative) stiffness and damping, e.g. (-1e6, -1e3)")
+        # dt = 10 ms was measured to tunnel or jump to 11 N; < 50 iterations loses contact.
+        need(0 < self.timestep_s <= 0.005, "timestep_s", "in (0, 0.005] s")
+        need(self.iterations >= 50, "iterations", ">= 50")
+        need(0 < self.tolerance <= 1e-4, "tolerance", "in (0, 1e-4]")
+
+    @property
+    def n_per_side(self) -> int:
+        """Vertices along one side of the square shell."""
+        return len(graded_axis_m(self))
+
+
+def graded_axis_m(cfg: TissueConfig) -> np.ndarray:
+    """Vertex coordinates along one axis [m]: uniform fine zone, geometric coarse cells."""
+    n_fine = round(2 * cfg.fine_half_width_m / cfg.fine_cell_m)
+    fine = np.linspace(-cfg.fine_half_width_m, cfg.fine_half_width_m, n_fine + 1)
+    widths = cfg.growth ** np.arange(1, cfg.coarse_cells + 1)
+    widths *= (cfg.half_width_m - cfg.fine_half_width_m) / widths.sum()
+    outer = cfg.fine_half_width_m + np.cumsum(widths)
+    outer[-1] = cfg.half_width_m
+    return np.concatenate([-outer[::-1], fine, outer])
+
+
+def _tributary_lengths_m(x: np.ndarray) -> np.ndarray:
+    """Length of the axis each vertex covers (half of each adjacent cell) [m]."""
+    length = np.empty_like(x)
+    length[1:-1] = (x[2:] - x[:-2]) / 2
+    length[0], length[-1] = (x[1] - x[0]) / 2, (x[-1] - x[-2]) / 2
+    return length
+
+
+def _fmt(values: np.ndarray | list[int]) -> str:
+    items = np.ravel(values).tolist()
+    return " ".join(f"{v:.9g}" if isinstance(v, float) else str(v) for v in items)
+
+
+def _shell_mjcf(cfg: TissueConfig, name: str, material: str) -> str:
+    x = graded_axis_m(cfg)
+    n = len(x)
+    gx, gy = np.meshgrid(x, x, indexing="ij")  # vertex id = i * n + j, i along x
+    points = np.stack([gx.ravel(), gy.ravel(), np.zeros(n * n)], axis=1)
+    elements: list[int] = []
+    for i in range(n - 1):
+        for j in range(n - 1):
+            a, b, c, d = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
+            elements += [a, b, c, a, c, d]
+    border = [i * n + j for i in range(n) for j in range(n) if i in (0, n - 1) or j in (0, n - 1)]
+    texcoord = (points[:, :2] + cfg.half_width_m) / (2 * cfg.half_width_m)
+    mass_kg = cfg.areal_density_kg_per_m2 * (2 * cfg.half_width_m) ** 2
+    return f"""<mujoco>
+  <worldbody>
+    <body name="{name}">
+      <flexcomp name="{name}" type="direct" dim="2" dof="full" radius="{cfg.radius_m}"
+                mass="{mass_kg:.9g}" material="{material}"
+                point="{_fmt(points)}" element="{_fmt(elements)}" texcoord="{_fmt(texcoord)}">
+        <contact condim="3" friction="{cfg.friction}" solref="{_fmt(np.array(cfg.solref))}"
+                 solimp="{_fmt(np.array(cfg.solimp))}" selfcollide="none"/>
+        <elasticity young="{cfg.young_pa}" poisson="{cfg.poisson}"
+                    damping="{cfg.elastic_damping_s}" thickness="{cfg.thickness_m}"
+                    elastic2d="both"/>
+        <pin id="{_fmt(border)}"/>
+      </flexcomp>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def tissue_spec(cfg: TissueConfig, *, texture_rgb: np.ndarray | None = None,
+                name: str = "tissue", specular: float = 0.6,
+                shininess: float = 0.85) -> mujoco.MjSpec:
+    """A spec holding body `name` with the shell (fine-zone centre at the body origin, normal +z).
+
+    Attach it where the tissue goes (`parent.attach(spec, frame=...)`) or use it as the scene's
+    root. `texture_rgb` (uint8 HxWx3) becomes material `name` (else a plain pink material).
+    Physics options are not part of an attached spec: call `apply_physics_options` on the root.
+    """
+    spec = mujoco.MjSpec.from_string(_shell_mjcf(cfg, name, name))
+    mat = spec.add_material(name=name, specular=specular, shininess=shininess, reflectance=0.0)
+    if texture_rgb is None:
+        mat.rgba = [0.85, 0.5, 0.5, 1.0]
+    else:
+        img = np.ascontiguousarray(texture_rgb, dtype=np.uint8)
+        if img.ndim != 3 or img.shape[2] != 3:
+            raise InvalidSimOption("texture_rgb.shape", img.shape, "(H, W, 3) uint8")
+        tex = spec.add_texture(name=name, type=mujoco.mjtTexture.mjTEXTURE_2D,
+                               width=img.shape[1], height=img.shape[0], nchannel=3)
+        tex.data = img.tobytes()
+        mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
+    return spec
+
+
+def apply_physics_options(spec: mujoco.MjSpec, cfg: TissueConfig) -> None:
+    """The solver settings the shell needs: discrete integrator, CG, refsafe off, dt 5 ms."""
+    opt = spec.option
+    opt.timestep = cfg.timestep_s
+    opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    opt.solver = mujoco.mjtSolver.mjSOL_CG
+    opt.tolerance = cfg.tolerance
+    opt.ls_tolerance = cfg.ls_tolerance
+    opt.iterations = cfg.iterations
+    opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_REFSAFE)
+    spec.memory = max(spec.memory, 200 * 2**20)
+
+
+class TissueHandle:
+    """The compiled shell in a model: foundation springs, stiffness rescaling, deflection.
+
+    Binding sets the foundation springs (they depend on each vertex's covered area, which the
+    compiler does not know). Nothing here recompiles.
+    """
+
+    def __init__(self, model: mujoco.MjModel, cfg: TissueConfig, name: str = "tissue") -> None:
+        flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, name)
+        if flex_id < 0:
+            names = [model.flex(i).name for i in range(model.nflex)]
+            raise InvalidSimOption("tissue name", name, names or ["(no flex in model)"])
+        self.model, self.cfg, self.name, self.flex_id = model, cfg, name, flex_id
+        x = graded_axis_m(cfg)
+        n = len(x)
+        length = _tributary_lengths_m(x)
+        adr, num = model.flex_vertadr[flex_id], model.flex_vertnum[flex_id]
+        self.vert_body = np.array(model.flex_vertbodyid[adr:adr + num])
+        body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        self.body_id = body_id
+        joints, stiff = [], []
+        for v, b in enumerate(self.vert_body):
+            if b == body_id or model.body_jntnum[b] == 0:
+                continue  # pinned border vertex
+            i, j = divmod(v, n)
+            k = cfg.foundation_n_per_m3 * length[i] * length[j]
+            ja = model.body_jntadr[b]
+            for q in range(ja, ja + model.body_jntnum[b]):
+                joints.append(q)
+                stiff.append(k)
+        self.joint_ids = np.array(joints, dtype=np.int64)
+        self.nominal_stiffness_n_per_m = np.array(stiff)
+        # Both elastic blocks are linear in Young's modulus at fixed poisson (checked in tests).
+        self.nominal_flex_stiffness = np.array(self._slice("flex_stiffness"))
+        self.nominal_flex_bending = np.array(self._slice("flex_bending"))
+        self.centre_vertex = (n // 2) * n + n // 2
+        self.young_pa, self.foundation_scale = cfg.young_pa, 1.0
+        self.set_stiffness(cfg.young_pa, 1.0)
+
+    def _slice(self, field: str) -> np.ndarray:
+        """This flex's block of a per-flex array (`flex_stiffness`, `flex_bending`), a view."""
+        m = self.model
+        arr = getattr(m, field)
+        adr = getattr(m, field + "adr")
+        start = int(adr[self.flex_id])
+        end = int(adr[self.flex_id + 1]) if self.flex_id + 1 < m.nflex else arr.shape[0]
+        return arr[start:end]
+
+    def set_stiffness(self, young_pa: float, foundation_scale: float = 1.0) -> None:
+        """Rescale the shell's Young's modulus [Pa] and the foundation springs (x nominal)."""
+        lo, hi = YOUNG_RANGE_PA
+        if not lo <= young_pa <= hi:
+            raise InvalidSimOption("young_pa", young_pa, f"in [{lo:.3g}, {hi:.3g}] Pa")
+        flo, fhi = FOUNDATION_SCALE_RANGE
+        if not flo <= foundation_scale <= fhi:
+            raise InvalidSimOption("foundation_scale", foundation_scale, f"in [{flo}, {fhi}]")
+        self.model.jnt_stiffness[self.joint_ids] = foundation_scale * self.nominal_stiffness_n_per_m
+        scale = young_pa / self.cfg.young_pa
+        self._slice("flex_stiffness")[:] = self.nominal_flex_stiffness * scale
+        self._slice("flex_bending")[:] = self.nominal_flex_bending * scale
+        self.young_pa, self.foundation_scale = float(young_pa), float(foundation_scale)
+
+    def vertices_w(self, data: mujoco.MjData) -> np.ndarray:
+        """World positions of the shell's vertices [m], (n*n, 3)."""
+        adr = self.model.flex_vertadr[self.flex_id]
+        return np.array(data.flexvert_xpos[adr:adr + len(self.vert_body)])
+
+    def rest_vertices_w(self, data: mujoco.MjData) -> np.ndarray:
+        """Undeformed vertex positions in world [m] (from the shell body's pose)."""
+        x = graded_axis_m(self.cfg)
+        gx, gy = np.meshgrid(x, x, indexing="ij")
+        local = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+        R = data.xmat[self.body_id].reshape(3, 3)
+        return data.xpos[self.body_id] + local @ R.T
+
+    def normal_w(self, data: mujoco.MjData) -> np.ndarray:
+        """The undeformed shell's outward normal in world (the body's +z)."""
+        return np.array(data.xmat[self.body_id].reshape(3, 3)[:, 2])
+
