@@ -20,6 +20,14 @@ class InvalidGeometry(RobotError):
         super().__init__(f"{field}={value!r}: {reason}")
 
 
+class InvalidArgument(RobotError):
+    """A command-line or call argument is out of range."""
+
+    def __init__(self, argument: str, value: object, reason: str) -> None:
+        self.argument, self.value, self.reason = argument, value, reason
+        super().__init__(f"{argument}={value!r}: {reason}")
+
+
 class MalformedUrdf(RobotError):
     """The URDF (or the loop-closure file) cannot be read or does not describe the robot."""
 
@@ -65,12 +73,15 @@ class JointLimitExceeded(RobotError):
 
 
 class TargetOutOfWorkspace(RobotError):
-    """A target lies outside the documented workspace (or a stated reach)."""
+    """A target lies outside the documented workspace or the robot's reach; `excess` says by
+    how much, in `unit`."""
 
-    def __init__(self, target: str, value: object, reason: str, excess_m: float) -> None:
-        self.target, self.value, self.reason, self.excess_m = target, value, reason, excess_m
+    def __init__(self, target: str, value: object, reason: str, excess: float,
+                 unit: str = "m") -> None:
+        self.target, self.value, self.reason = target, value, reason
+        self.excess, self.unit = float(excess), unit
         super().__init__(f"{target}={value!r} is out of the workspace: {reason} "
-                         f"(by {excess_m:.6g} m)")
+                         f"(by {self.excess:.6g} {unit})")
 
 
 class SingularConfiguration(RobotError):
