@@ -11,3 +11,13 @@ def tiny_dataset(tmp_path_factory):
     root = tmp_path_factory.mktemp("tiny_dataset")
     write_synthetic(root, n_sequences=8, frames_per_sequence=8, size_px=48, seed=0)
     return root
+
+
+@pytest.fixture(scope="session")
+def trained(tiny_dataset, tmp_path_factory):
+    """Two epochs at 32 px on the tiny dataset: (TrainResult, checkpoint path)."""
+    from perception.train import TrainConfig, train
+
+    out = tmp_path_factory.mktemp("model") / "model.pt"
+    cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0)
+    return train(tiny_dataset, out, cfg, progress=False)

@@ -1,0 +1,98 @@
+"""Training: two real epochs on the synthetic set (loss falls), checkpoint contents and errors."""
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+import torch
+
+from perception.checkpoint import load_checkpoint, save_checkpoint
+from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig
+from perception.network import ARCHITECTURE_ID, ForceRegressor
+from perception.train import TrainConfig
+
+
+def test_two_epochs_loss_falls(trained):
+    h = trained.history
+    assert len(h) == 2
+    assert all(np.isfinite([r.train_loss, r.val_loss]).all() for r in h)
+    assert h[1].train_loss < h[0].train_loss
+    assert os.path.getsize(trained.curve_png) > 1000
+    assert trained.sigma_p95_n > 0
+
+
+def test_checkpoint_contents(trained):
+    ck = load_checkpoint(trained.checkpoint_path, expected_input_size_px=32)
+    assert ck.input_size_px == 32
+    assert ck.sigma_p95_n == pytest.approx(trained.sigma_p95_n)
+    assert ck.training["frames"] == {"train": 32, "val": 16, "test": 16}
+    assert ck.training["split"]["kind"] == "sequence"
+    assert ck.metrics["test_mae_n"] == pytest.approx(trained.test_mae_n)
+    assert not ck.model.training
+    payload = torch.load(trained.checkpoint_path, weights_only=True)
+    assert payload["architecture"] == ARCHITECTURE_ID
+    assert payload["state_dict"]["head.fc1.weight"].dtype == torch.float16  # shipped fp16
+    assert payload["normalisation"]["mean"] == [0.485, 0.456, 0.406]
+
+
+def test_checkpoint_of_another_architecture_or_size(trained, tmp_path):
+    with pytest.raises(CheckpointMismatch, match="input_size_px is 32, expected 384"):
+        load_checkpoint(trained.checkpoint_path, expected_input_size_px=384)
+    payload = torch.load(trained.checkpoint_path, weights_only=True)
+    payload["architecture"] = "resnet50/v1"
+    other = tmp_path / "other.pt"
+    torch.save(payload, other)
+    with pytest.raises(CheckpointMismatch, match="architecture is 'resnet50/v1'") as err:
+        load_checkpoint(other)
+    assert err.value.expected == ARCHITECTURE_ID
+    payload = torch.load(trained.checkpoint_path, weights_only=True)
+    payload["state_dict"]["head.fc1.weight"] = torch.zeros(512, 1280)
+    torch.save(payload, other)
+    with pytest.raises(CheckpointMismatch, match="weights"):
+        load_checkpoint(other)
+    torch.save(ForceRegressor().state_dict(), other)  # a bare state dict, not a checkpoint
+    with pytest.raises(CheckpointMismatch, match="format"):
+        load_checkpoint(other)
+    (tmp_path / "junk.pt").write_text("not torch")
+    with pytest.raises(CheckpointError, match="not a readable"):
+        load_checkpoint(tmp_path / "junk.pt")
+
+
+def test_fp32_roundtrip_exact(tmp_path):
+    torch.manual_seed(0)
+    m = ForceRegressor().eval()
+    save_checkpoint(tmp_path / "a.pt", m, 64, 0.1, 8, fp16=False)
+    ck = load_checkpoint(tmp_path / "a.pt")
+    x = torch.rand(1, 3, 64, 64)
+    with torch.no_grad():
+        assert torch.equal(m(x), ck.model(x))
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("input_size_px", 40), ("lr", 0.0), ("split", "random"), ("batch_size", 1),
+     ("min_lr", 1.0), ("head_dropout_p", 1.0)],
+)
+def test_bad_train_config(field, value):
+    with pytest.raises(InvalidConfig, match=field):
+        dataclasses.replace(TrainConfig(), **{field: value})
+
+
+def test_optuna_search_sqlite(tiny_dataset, tmp_path):
+    optuna = pytest.importorskip("optuna")
+    from perception.tune import SearchSpace, tune
+
+    base = TrainConfig(input_size_px=32, augment=False)
+    space = SearchSpace(batch_size=(8, 16), lr=(1e-4, 5e-4), early_stop_patience_epochs=(1, 2),
+                        epochs=(1, 1))
+    out = tmp_path / "best.pt"
+    res = tune(tiny_dataset, out, 2, base=base, space=space, progress=False)
+    assert res.storage.startswith("sqlite:///") and res.n_trials == 2
+    assert os.path.isfile(out) and load_checkpoint(out).input_size_px == 32
+    study = optuna.load_study(study_name=res.study_name, storage=res.storage)
+    assert len(study.trials) == 2  # persisted in the SQLite file
+    assert set(res.best_params) == {"batch_size", "lr", "early_stop_patience_epochs", "epochs"}
+    with pytest.raises(InvalidConfig, match="optuna_storage"):
+        tune(tiny_dataset, out, 1, storage="nosuchdb://x", base=base, space=space,
+             progress=False)
