@@ -39,7 +39,10 @@ def effective_gain(sigma_n: float, gain: float, sigma_half_n: float) -> float:
         return 0.0
     if math.isinf(sigma_half_n):
         return gain
-    return gain / (1.0 + (sigma_n / sigma_half_n) ** 2)
+    ratio = sigma_n / sigma_half_n
+    if ratio > 1e150:  # ratio**2 would overflow; the gain is 0 to double precision anyway
+        return 0.0
+    return gain / (1.0 + ratio * ratio)
 
 
 def dead_band(y: float, deadband: float) -> float:

@@ -7,7 +7,8 @@ Models (SmootherConfig.kalman_model):
 Measurement: z = F with R = max(sigma, sigma_floor_n)^2, so an uncertain estimate moves the
 state less. A missing sample (NaN/inf force, NaN/inf/negative sigma) runs the prediction only,
 so the output coasts on the model and its variance grows. The filter starts at the first
-valid sample (F = z, dF/dt = 0) with no start-up transient.
+valid sample (F = z, dF/dt = 0) with no start-up transient, and starts again there after a
+gap longer than MAX_GAP_S. A sigma above MAX_SIGMA_N carries no information: missing.
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ from filterpy.kalman import KalmanFilter
 
 from haptics.config import SmootherConfig
 
-__all__ = ["KalmanSmoother"]
+__all__ = ["MAX_GAP_S", "MAX_SIGMA_N", "KalmanSmoother"]
+
+MAX_GAP_S = 60.0
+MAX_SIGMA_N = 1e6
 
 
 class KalmanSmoother:
@@ -58,10 +62,13 @@ class KalmanSmoother:
         """Smoothed force [N] after the estimate force_n [N] +- sigma_n [N] at t_s [s]."""
         if not (math.isfinite(t_s) and t_s > self._last_t_s):
             return self._last
-        valid = math.isfinite(force_n) and math.isfinite(sigma_n) and sigma_n >= 0.0
+        valid = math.isfinite(force_n) and 0.0 <= sigma_n <= MAX_SIGMA_N
         r_n2 = max(sigma_n if valid else 0.0, self.config.sigma_floor_n) ** 2
+        if self._started and t_s - self._last_t_s > MAX_GAP_S:
+            self._started = False
         if not self._started:
             if not valid:
+                self._last_t_s = t_s
                 return self._last
             self._kf.x = np.zeros((self._kf.dim_x, 1))
             self._kf.x[0, 0] = force_n

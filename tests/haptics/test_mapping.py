@@ -1,0 +1,209 @@
+"""The Bounds of the mapping (hypothesis) and the mapper's behaviour over time."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from haptics import (
+    Band,
+    ForceSample,
+    Gate,
+    HapticConfig,
+    HapticMapper,
+    Mode,
+    SmootherConfig,
+    load_preset,
+    map_force,
+    step_lag_bound_s,
+)
+from haptics.mapping import FilterState
+
+any_float = st.floats(allow_nan=True, allow_infinity=True)
+samples = st.builds(ForceSample, any_float, any_float, any_float)
+configs = st.builds(
+    HapticConfig,
+    gain=st.floats(0.1, 20.0),
+    deadband=st.floats(0.0, 0.5),
+    tau_s=st.floats(0.0, 2.0),
+    u_max=st.floats(0.05, 1.0),
+    sigma_half_n=st.floats(0.01, 10.0),
+    sigma_gate_n=st.one_of(st.just(math.inf), st.floats(0.01, 5.0)),
+    smoother=st.sampled_from([SmootherConfig(kind=k) for k in ("mean", "kalman", "none")]),
+)
+FINITE_NUMERIC = dict(sigma_gate_n=math.inf)
+
+
+def _check_bounded(cmd, cfg):
+    assert math.isfinite(cmd.amplitude)
+    assert -cfg.u_max <= cmd.amplitude <= cfg.u_max
+    if cmd.mode is Mode.WARNING:
+        assert cmd.amplitude == 0.0 and cmd.force_display_n is None
+        assert cmd.vibration == cfg.warning and cmd.gate is not Gate.NONE
+    else:
+        assert cmd.vibration is None and cmd.gate is Gate.NONE
+        assert cmd.force_display_n is not None and math.isfinite(cmd.force_display_n)
+
+
+@settings(max_examples=60, deadline=None)
+@given(configs, st.lists(samples, min_size=1, max_size=15))
+def test_every_input_sequence_gives_a_bounded_command(cfg, seq):
+    mapper = HapticMapper(cfg)
+    for s in seq:
+        cmd = mapper.update(s)
+        _check_bounded(cmd, cfg)
+        if not all(math.isfinite(v) for v in s):
+            assert cmd.mode is Mode.WARNING  # NaN/inf never yields a numeric cue
+
+
+@settings(max_examples=150, deadline=None)
+@given(samples, st.one_of(st.none(), st.builds(FilterState, st.floats(-1, 1), any_float)))
+def test_pure_map_is_bounded_from_any_state(s, state):
+    cfg = HapticConfig()
+    step = map_force(s, cfg, state)
+    _check_bounded(step.command, cfg)
+    if not all(math.isfinite(v) for v in s):
+        assert step.command.mode is Mode.WARNING
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(-0.5, 4.5, exclude_max=True), st.floats(-0.5, 4.5, exclude_max=True),
+       st.floats(0.0, 3.0), configs)
+def test_monotone_in_force_within_green_and_yellow(f1, f2, sigma, cfg):
+    cfg = cfg.replace(**FINITE_NUMERIC)
+    lo, hi = sorted((f1, f2))
+    u_lo = map_force(ForceSample(lo, sigma, 0.0), cfg).command
+    u_hi = map_force(ForceSample(hi, sigma, 0.0), cfg).command
+    assert u_lo.band in (Band.GREEN, Band.YELLOW) and u_hi.band in (Band.GREEN, Band.YELLOW)
+    assert u_lo.mode is not Mode.WARNING and u_hi.mode is not Mode.WARNING
+    assert u_lo.amplitude <= u_hi.amplitude
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.floats(0.0, 4.49), st.floats(0.0, 1e3), st.floats(0.0, 1e3))
+def test_amplitude_never_rises_when_sigma_rises(force_n, s1, s2):
+    cfg = HapticConfig()
+    lo, hi = sorted((s1, s2))
+    a_lo = map_force(ForceSample(force_n, lo, 0.0), cfg).command.amplitude
+    a_hi = map_force(ForceSample(force_n, hi, 0.0), cfg).command.amplitude
+    assert a_hi <= a_lo
+
+
+def test_monotone_over_a_fine_sweep_with_smoothing_state():
+    """Steady state through the mapper (mean-5 + first order) is monotone too."""
+    cfg = load_preset("paper")
+    finals = []
+    for f in np.linspace(-0.5, 4.49, 60):
+        m = HapticMapper(cfg)
+        for k in range(12):
+            c = m.update(ForceSample(float(f), 0.1, k / 6))
+        finals.append(c.amplitude)
+    assert np.all(np.diff(finals) >= 0.0)
+    assert finals[0] == 0.0 and finals[-1] > 0.8
+
+
+@pytest.mark.parametrize("red_min_n", [4.5, 4.0, 3.5])
+def test_warning_fires_exactly_at_red_threshold(red_min_n):
+    cfg = HapticConfig(red_min_n=red_min_n)
+    below = map_force(ForceSample(math.nextafter(red_min_n, 0.0), 0.1, 0.0), cfg).command
+    at = map_force(ForceSample(red_min_n, 0.1, 0.0), cfg).command
+    assert below.mode is Mode.NUMERIC and below.force_display_n is not None
+    assert at.mode is Mode.WARNING and at.band is Band.RED and at.force_display_n is None
+
+
+def test_warning_fires_exactly_above_sigma_gate():
+    cfg = HapticConfig(sigma_gate_n=0.25)
+    at = map_force(ForceSample(2.0, 0.25, 0.0), cfg).command
+    above = map_force(ForceSample(2.0, math.nextafter(0.25, 1.0), 0.0), cfg).command
+    assert at.mode is Mode.NUMERIC
+    assert above.mode is Mode.WARNING and above.gate is Gate.SIGMA
+
+
+def test_red_warning_is_immediate_even_behind_the_mean_smoother():
+    mapper = HapticMapper(load_preset("paper"))
+    for k in range(5):
+        assert mapper.update(ForceSample(1.0, 0.1, k / 6)).mode is Mode.NUMERIC
+    assert mapper.update(ForceSample(9.0, 0.1, 5 / 6)).mode is Mode.WARNING
+    # back in range: the number is shown again, smoothed over the 9 N clipped to 5 N
+    back = mapper.update(ForceSample(1.0, 0.1, 6 / 6))
+    assert back.mode is Mode.NUMERIC and back.force_display_n == pytest.approx((4 + 5) / 5)
+
+
+@pytest.mark.parametrize("preset", ["paper", "default"])
+@pytest.mark.parametrize("kind", ["mean", "none"])
+def test_one_newton_step_reaches_90_percent_within_documented_lag(preset, kind):
+    cfg = load_preset(preset)
+    cfg = cfg.replace(smoother=SmootherConfig(kind=kind))
+    bound_s = step_lag_bound_s(cfg)
+    dt_s = 1.0 / cfg.update_rate_hz
+    for f0 in (0.0, 1.0, 2.0):  # 0->1, 1->2, 2->3 N
+        mapper = HapticMapper(cfg)
+        t = [k * dt_s for k in range(30)]
+        u = [mapper.update(ForceSample(f0 + (k >= 10), 0.1, tk)).amplitude
+             for k, tk in enumerate(t)]
+        u0, u1 = u[9], u[-1]
+        assert u1 > u0
+        reached = next(t[k] - t[10] for k in range(10, 30) if u[k] - u0 >= 0.9 * (u1 - u0))
+        assert reached <= bound_s + 1e-9
+
+
+def test_documented_lag_of_the_paper_preset():
+    # mean of 5 at 6 Hz (4 updates) + first order tau 0.05 s (1 update): 4 / 6 s
+    assert step_lag_bound_s(load_preset("paper")) == pytest.approx(4 / 6)
+    assert step_lag_bound_s(HapticConfig(smoother=SmootherConfig(kind="kalman"))) is None
+
+
+def test_stale_time_stamps_hold_the_amplitude():
+    cfg = HapticConfig(smoother=SmootherConfig(kind="none"), tau_s=0.0)
+    m = HapticMapper(cfg)
+    a1 = m.update(ForceSample(2.0, 0.1, 1.0)).amplitude
+    dup = m.update(ForceSample(4.0, 0.1, 1.0))  # duplicate time stamp: ignored
+    old = m.update(ForceSample(0.0, 0.1, 0.5))  # out of order: ignored
+    assert dup.amplitude == a1 and old.amplitude == a1 and old.mode is Mode.NUMERIC
+    assert m.update(ForceSample(3.0, 0.1, 1.1)).amplitude > a1  # fresh: accepted
+    # a stale estimate that trips a gate still warns
+    assert m.update(ForceSample(4.8, 0.1, 0.2)).mode is Mode.WARNING
+
+
+def test_nan_sample_warns_and_then_numeric_resumes_from_held_state():
+    cfg = HapticConfig(smoother=SmootherConfig(kind="none"))
+    m = HapticMapper(cfg)
+    a = m.update(ForceSample(2.0, 0.1, 0.0)).amplitude
+    w = m.update(ForceSample(math.nan, 0.1, 1 / 6))
+    assert w.mode is Mode.WARNING and w.band is Band.UNKNOWN and w.gate is Gate.INVALID
+    assert m.state.y == a and m.state.t_s == 1 / 6
+    assert m.update(ForceSample(2.0, 0.1, 2 / 6)).amplitude == pytest.approx(a)
+
+
+def test_idle_inside_dead_band_and_display():
+    cfg = HapticConfig(deadband=0.05)
+    c = map_force(ForceSample(0.2, 0.0, 0.0), cfg).command  # x = 0.04 < 0.05
+    assert c.mode is Mode.IDLE and c.amplitude == 0.0 and c.force_display_n == 0.2
+
+
+def test_command_contract_and_t_issued():
+    c = map_force(ForceSample(1.0, 0.1, 2.0), HapticConfig(), t_issued_s=2.04).command
+    amplitude, mode, vibration, t_issued_s = c[:4]
+    assert (mode, vibration, t_issued_s) == (Mode.NUMERIC, None, 2.04)
+    assert amplitude == pytest.approx(1.0 / 5.0 / (1 + (0.1 / 0.5) ** 2) - 0.02)
+    assert not c.warning
+    assert map_force(ForceSample(1.0, 0.1, math.nan), HapticConfig()).command.t_issued_s == 0.0
+
+
+def test_accepts_any_estimate_like_object():
+    class Est:
+        force_n = np.float32(1.0)
+        sigma_n = np.float64(0.1)
+        t_exposure_s = 0.5
+        extra = "ignored"
+
+    c = HapticMapper().update(Est())
+    assert c.mode is Mode.NUMERIC and isinstance(c.amplitude, float)
+    class Bad:
+        force_n = "one"
+        sigma_n = None
+        t_exposure_s = object()
+
+    assert HapticMapper().update(Bad()).mode is Mode.WARNING
