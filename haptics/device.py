@@ -20,7 +20,29 @@ from haptics.command import HapticCommand
 from haptics.errors import DeviceAlreadyConnected, DeviceCommandError, DeviceNotConnected
 from haptics.warning import PulseTrain
 
-__all__ = ["DeviceState", "HapticDevice"]
+__all__ = ["DeviceState", "HapticDevice", "as_scalar", "as_vector"]
+
+
+def as_vector(name: str, value: object, n: int, unit: str) -> NDArray[np.float64]:
+    """value as a finite float vector of shape (n,), else DeviceCommandError."""
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        v = np.full(0, np.nan)
+    if v.shape != (n,) or not np.all(np.isfinite(v)):
+        raise DeviceCommandError(name, value, f"{n} finite numbers [{unit}]")
+    return v
+
+
+def as_scalar(name: str, value: object, unit: str) -> float:
+    """value as a finite float, else DeviceCommandError."""
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        v = math.nan
+    if not math.isfinite(v):
+        raise DeviceCommandError(name, value, f"a finite number [{unit}]")
+    return v
 
 
 class DeviceState(NamedTuple):
@@ -100,13 +122,8 @@ class HapticDevice(ABC):
         """Command a translational force (3,) [N] and a gripper force [N]; the device holds
         them (zero-order hold) until the next call, saturated to its envelope."""
         self._require("send_force")
-        f = np.asarray(force_n, dtype=float)
-        if f.shape != (3,) or not np.all(np.isfinite(f)):
-            raise DeviceCommandError("force_n", force_n, "3 finite numbers [N]")
-        g = float(gripper_force_n)
-        if not math.isfinite(g):
-            raise DeviceCommandError("gripper_force_n", gripper_force_n, "a finite number [N]")
-        self._send_force(f, g)
+        self._send_force(as_vector("force_n", force_n, 3, "N"),
+                         as_scalar("gripper_force_n", gripper_force_n, "N"))
 
     def vibrate(self, pattern: PulseTrain | None) -> None:
         """Play a vibrotactile pulse train from now on (None stops it)."""
@@ -120,8 +137,8 @@ class HapticDevice(ABC):
         """Render a HapticCommand: amplitude * force_max_n along the unit `direction` and
         amplitude * gripper_force_max_n on the gripper (the paper maps both the same way),
         and its vibration (the warning pattern, or none)."""
-        d = np.asarray(direction, dtype=float)
-        norm = float(np.linalg.norm(d)) if d.shape == (3,) else math.nan
+        d = as_vector("direction", direction, 3, "-")
+        norm = float(np.linalg.norm(d))
         if not (math.isfinite(norm) and norm > 0.0):
             raise DeviceCommandError("direction", direction, "3 finite numbers, not all zero")
         a = float(command.amplitude)

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from haptics.config import Omega7Config
-from haptics.device import DeviceState, HapticDevice
+from haptics.device import DeviceState, HapticDevice, as_scalar, as_vector
 from haptics.errors import DeviceCommandError, SimTimeError
 from haptics.warning import PulseTrain
 
@@ -81,27 +81,20 @@ class VirtualOmega7(HapticDevice):
                    buttons: tuple[bool, ...] | None = None) -> None:
         """Place the simulated hand: position (3,) [m] (clamped to the workspace sphere),
         rotation (3x3, the passive wrist), gripper angle [rad] (clamped to [0, max])."""
-        p = np.asarray(position_m, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise DeviceCommandError("position_m", position_m, "3 finite numbers [m]")
+        p = as_vector("position_m", position_m, 3, "m")
         r = float(np.linalg.norm(p))
         if r > self.config.workspace_radius_m:
             p = p * (self.config.workspace_radius_m / r)
         T = self._T_base_handle.copy()
         T[:3, 3] = p
         if rotation is not None:
-            R = np.asarray(rotation, dtype=float)
-            if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or not (
-                np.linalg.det(R) > 0
-            ):
+            R = as_vector("rotation", np.ravel(rotation), 9, "-").reshape(3, 3)
+            if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or not np.linalg.det(R) > 0:
                 raise DeviceCommandError("rotation", rotation, "a 3x3 rotation matrix")
             T[:3, :3] = R
         self._T_base_handle = T
         if gripper_angle_rad is not None:
-            g = float(gripper_angle_rad)
-            if not math.isfinite(g):
-                raise DeviceCommandError("gripper_angle_rad", gripper_angle_rad,
-                                         "a finite angle [rad]")
+            g = as_scalar("gripper_angle_rad", gripper_angle_rad, "rad")
             self._gripper_angle_rad = min(max(g, 0.0), self.config.gripper_angle_max_rad)
         if buttons is not None:
             if len(buttons) != len(self._buttons):
@@ -116,12 +109,19 @@ class VirtualOmega7(HapticDevice):
 
     def step(self, dt_s: float) -> None:
         """Run the servo for dt_s [s] of simulated time."""
-        self.advance_to(self._t_s + float(dt_s))
+        try:
+            t_s = self._t_s + float(dt_s)
+        except (TypeError, ValueError):
+            t_s = math.nan
+        self.advance_to(t_s)
 
     def advance_to(self, t_s: float) -> None:
         """Run every servo tick up to and including t_s [s]."""
         self._require("advance_to")
-        t_s = float(t_s)
+        try:
+            t_s = float(t_s)
+        except (TypeError, ValueError):
+            t_s = math.nan
         if not math.isfinite(t_s) or t_s < self._t_s:
             raise SimTimeError(t_s, self._t_s)
         period_s = 1.0 / self.config.servo_rate_hz

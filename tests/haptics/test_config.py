@@ -93,7 +93,7 @@ def test_nested_config_errors(cls, kwargs, field):
 
 
 def test_smoother_kind_error_lists_choices():
-    with pytest.raises(ConfigError, match="mean.*kalman.*none"):
+    with pytest.raises(ConfigError, match=r"mean.*kalman.*none"):
         SmootherConfig(kind="median")
 
 
