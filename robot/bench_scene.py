@@ -37,7 +37,7 @@ from robot.errors import InvalidSimOption
 from robot.randomize import DomainRandomizer, RandomizationConfig
 from robot.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim_contact import ContactForce, tip_contact_force
-from robot.sim_guard import check_finite, check_force, check_punch_through, check_warnings
+from robot.sim_guard import check_force, check_punch_through, check_step
 from robot.texture import mucosa_texture
 from robot.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
 
@@ -279,12 +279,11 @@ class BenchScene:
             self._t_state_s = d.time  # mj_step solves contacts for the state at this time
             mujoco.mj_step(m, d)
             self._steps += 1
-            check_finite(d)
+            check_step(d, self._t_state_s)
             force = self.contact_force()
             self._last_force = force
             check_force(force.force_n, self.config.force_limit_n, self._t_state_s, "tip")
             self._check_punch()
-            check_warnings(d)
             out.append(BenchSample(self._t_state_s, float(self._cmd[0]), self.depth_m,
                                    float(self._cmd[1]), self.traction_m, force.force_w_n,
                                    force.force_n))

@@ -7,7 +7,7 @@ import numpy as np
 
 from robot.errors import MujocoWarning, SimulationDiverged, ToolPunchedThrough
 
-__all__ = ["check_finite", "check_force", "check_punch_through", "check_warnings",
+__all__ = ["check_finite", "check_force", "check_punch_through", "check_step", "check_warnings",
            "warning_counts"]
 
 _WARNING_NAMES = [name.removeprefix("mjWARN_").lower()
@@ -22,11 +22,31 @@ def warning_counts(data: mujoco.MjData) -> dict[str, int]:
             if data.warning[i].number}
 
 
-def check_warnings(data: mujoco.MjData) -> None:
-    """Raise MujocoWarning if any MuJoCo warning counter is non-zero."""
+_STATE_WARNINGS = ("badqpos", "badqvel", "badqacc")
+
+
+def check_warnings(data: mujoco.MjData, time_s: float | None = None) -> None:
+    """Raise on any non-zero MuJoCo warning counter.
+
+    MuJoCo resets the state itself when it finds a NaN/inf/huge qpos, qvel or qacc; that is a
+    divergence (SimulationDiverged), not something to step on from. Other warnings (contact or
+    constraint buffer full, bad ctrl) raise MujocoWarning. `time_s` defaults to data.time.
+    """
     counts = warning_counts(data)
-    if counts:
-        raise MujocoWarning(counts, data.time)
+    if not counts:
+        return
+    t = data.time if time_s is None else time_s
+    bad = [w for w in _STATE_WARNINGS if w in counts]
+    if bad:
+        raise SimulationDiverged(f"MuJoCo found a NaN/inf/huge {bad[0][3:]} ({bad[0]} warning) "
+                                 "and reset the state", t)
+    raise MujocoWarning(counts, t)
+
+
+def check_step(data: mujoco.MjData, time_s: float) -> None:
+    """All state checks after one mj_step of the state at `time_s` [s]."""
+    check_warnings(data, time_s)
+    check_finite(data)
 
 
 def check_finite(data: mujoco.MjData) -> None:

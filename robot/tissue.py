@@ -57,7 +57,8 @@ class TissueConfig:
     radius_m: float = 0.001
     friction: float = 0.3
     solref: tuple[float, float] = (-1.0e6, -1.0e3)
-    solimp: tuple[float, float, float] = (0.95, 0.99, 0.0005)
+    # dmin 0.5 (not the probe's 0.95): a softer first 0.5 mm removes contact chatter at onset.
+    solimp: tuple[float, float, float] = (0.5, 0.99, 0.0005)
     timestep_s: float = 0.005
     tolerance: float = 1e-5
     ls_tolerance: float = 1e-6
@@ -200,7 +201,8 @@ class TissueHandle:
     def __init__(self, model: mujoco.MjModel, cfg: TissueConfig, name: str = "tissue") -> None:
         flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, name)
         if flex_id < 0:
-            names = [model.flex(i).name for i in range(model.nflex)]
+            names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_FLEX, i)
+                     for i in range(model.nflex)]
             raise InvalidSimOption("tissue name", name, names or ["(no flex in model)"])
         self.model, self.cfg, self.name, self.flex_id = model, cfg, name, flex_id
         x = graded_axis_m(cfg)
