@@ -1,0 +1,89 @@
+"""Guardrails on a raw estimate (the paper's section 2.2): clip, bands, High/Unknown gate.
+
+(i) Numbers are clipped to [0, 5] N, the trained range. (ii) At >= 4.5 N, or when the
+MC-dropout sigma exceeds the validation 95th percentile stored with the checkpoint, the value
+is withheld: band `high_unknown`, `withheld=True` (the interface shows "High/Unknown" and the
+haptic side warns). `force_n` still holds the clipped number for logging; consumers must not
+display or render it as a force while `withheld` is set.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import NamedTuple
+
+from perception.errors import InvalidConfig
+
+__all__ = [
+    "GREEN_MAX_N",
+    "RED_MIN_N",
+    "Band",
+    "ForceEstimate",
+    "GuardrailConfig",
+    "apply_guardrails",
+    "band_of",
+]
+
+GREEN_MAX_N = 3.0  # Green [0, 3) N
+RED_MIN_N = 4.5  # Yellow [3, 4.5] N, Red > 4.5 N
+
+
+class Band(StrEnum):
+    """Force band of an estimate; HIGH_UNKNOWN when the value is withheld."""
+
+    GREEN = "green"
+    YELLOW = "yellow"
+    RED = "red"
+    HIGH_UNKNOWN = "high_unknown"
+
+
+def band_of(force_n: float) -> Band:
+    """Numeric band of a force [N]: Green < 3, Yellow 3..4.5, Red > 4.5."""
+    if force_n < GREEN_MAX_N:
+        return Band.GREEN
+    return Band.YELLOW if force_n <= RED_MIN_N else Band.RED
+
+
+class ForceEstimate(NamedTuple):
+    """One guarded estimate: force [N] (clipped), sigma [N], mid-exposure time [s], band,
+    whether the number is withheld (High/Unknown), and the unclipped network output [N]."""
+
+    force_n: float
+    sigma_n: float
+    t_exposure_s: float
+    band: Band
+    withheld: bool
+    raw_force_n: float
+
+
+@dataclass(frozen=True)
+class GuardrailConfig:
+    """Clip range [N], High/Unknown threshold [N] and the sigma gate [N]."""
+
+    min_force_n: float = 0.0
+    max_force_n: float = 5.0
+    high_force_n: float = 4.5
+    sigma_gate_n: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not self.min_force_n < self.high_force_n <= self.max_force_n:
+            raise InvalidConfig("high_force_n", self.high_force_n,
+                                f"in ({self.min_force_n}, {self.max_force_n}]")
+        if not self.sigma_gate_n > 0:
+            raise InvalidConfig("sigma_gate_n", self.sigma_gate_n, "> 0 (inf: no gate)")
+
+
+def apply_guardrails(
+    raw_force_n: float, sigma_n: float, t_exposure_s: float, config: GuardrailConfig
+) -> ForceEstimate:
+    """Clip, gate and band one raw estimate. A non-finite output is withheld at the maximum."""
+    raw, sigma = float(raw_force_n), float(sigma_n)
+    if not (math.isfinite(raw) and math.isfinite(sigma)):
+        return ForceEstimate(config.max_force_n, math.inf, t_exposure_s, Band.HIGH_UNKNOWN,
+                             True, raw)
+    force = min(max(raw, config.min_force_n), config.max_force_n)
+    withheld = force >= config.high_force_n or sigma > config.sigma_gate_n
+    band = Band.HIGH_UNKNOWN if withheld else band_of(force)
+    return ForceEstimate(force, sigma, float(t_exposure_s), band, withheld, raw)

@@ -1,0 +1,85 @@
+"""Inference: guardrails, MC-dropout sigma, ONNX vs torch agreement, bad frames."""
+
+import math
+
+import numpy as np
+import pytest
+
+from perception.checkpoint import load_checkpoint
+from perception.errors import ImageFormatError, InvalidConfig, NonFiniteFrame, UnknownChoice
+from perception.estimator import ForceEstimator
+from perception.guardrails import Band, GuardrailConfig, apply_guardrails, band_of
+from tests.perception.synthetic import disc_image
+
+
+def test_bands():
+    assert [band_of(f) for f in (0.0, 2.99, 3.0, 4.5, 4.51)] == [
+        Band.GREEN, Band.GREEN, Band.YELLOW, Band.YELLOW, Band.RED]
+
+
+def test_guardrails_clip_and_gate():
+    g = GuardrailConfig(sigma_gate_n=0.2)
+    e = apply_guardrails(-0.3, 0.05, 1.5, g)
+    assert (e.force_n, e.band, e.withheld, e.raw_force_n, e.t_exposure_s) == (
+        0.0, Band.GREEN, False, -0.3, 1.5)
+    e = apply_guardrails(7.0, 0.05, 0.0, g)
+    assert e.force_n == 5.0 and e.withheld and e.band == Band.HIGH_UNKNOWN
+    assert apply_guardrails(4.5, 0.0, 0.0, g).withheld  # >= 4.5 N
+    assert not apply_guardrails(4.49, 0.0, 0.0, g).withheld
+    assert apply_guardrails(3.2, 0.0, 0.0, g).band == Band.YELLOW
+    e = apply_guardrails(1.0, 0.21, 0.0, g)  # sigma above the validation p95
+    assert e.withheld and e.band == Band.HIGH_UNKNOWN
+    e = apply_guardrails(float("nan"), 0.0, 0.0, g)
+    assert e.withheld and e.force_n == 5.0 and math.isinf(e.sigma_n)
+    with pytest.raises(InvalidConfig):
+        GuardrailConfig(high_force_n=6.0)
+
+
+def _frames(n, size=48):
+    rng = np.random.default_rng(3)
+    return [disc_image(f, size, rng, "frontal") for f in np.linspace(0.5, 4.0, n)]
+
+
+def test_onnx_and_torch_agree(trained):
+    ck = trained.checkpoint_path
+    onnx = ForceEstimator.from_checkpoint(ck, backend="onnx", seed=1)
+    torch_ = ForceEstimator.from_checkpoint(ck, backend="torch", seed=1)
+    assert onnx.backend == "onnx" and torch_.backend == "torch"
+    frames = _frames(6)
+    a = onnx.estimate_batch(frames, list(range(6)))
+    b = torch_.estimate_batch(frames, list(range(6)))
+    for x, y in zip(a, b, strict=True):
+        assert abs(x.raw_force_n - y.raw_force_n) < 1e-4
+        assert abs(x.sigma_n - y.sigma_n) < 1e-4
+        assert x.band == y.band and x.withheld == y.withheld
+    auto = ForceEstimator.from_checkpoint(ck)
+    assert auto.backend == "onnx" and auto.fallback_reason == ""
+
+
+def test_estimate_matches_model_and_has_sigma(trained):
+    import torch
+
+    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch")
+    frame = _frames(1)[0]
+    e = est.estimate(frame, t_exposure_s=0.25)
+    x = torch.from_numpy(frame.transpose(2, 0, 1)[None].astype(np.float32) / 255.0)
+    x = torch.nn.functional.interpolate(x, size=32, mode="area")
+    with torch.no_grad():
+        direct = float(load_checkpoint(trained.checkpoint_path).model(x)[0])
+    assert abs(e.raw_force_n - direct) < 2e-2  # cv2 INTER_AREA vs torch area resize
+    assert e.sigma_n > 0 and e.t_exposure_s == 0.25
+    assert 0.0 <= e.force_n <= 5.0
+
+
+def test_bad_frames_never_estimated(trained):
+    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch")
+    nan = np.full((48, 48, 3), 0.5, np.float32)
+    nan[0, 0, 0] = np.nan
+    with pytest.raises(NonFiniteFrame, match="frame 0"):
+        est.estimate(nan)
+    with pytest.raises(ImageFormatError):
+        est.estimate(np.zeros((48, 48), np.uint8))
+    with pytest.raises(ImageFormatError, match="int32"):
+        est.estimate(np.zeros((48, 48, 3), np.int32))
+    with pytest.raises(UnknownChoice, match="auto, onnx, torch"):
+        ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="tensorrt")
