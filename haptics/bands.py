@@ -9,7 +9,9 @@ force_min_valid_n (out of the trained range). The numeric value is withheld and 
 - RED: force >= red_min_n (the warning fires exactly at the threshold);
 - SIGMA: sigma > sigma_gate_n (the validation 95th percentile, passed in).
 
-Gating judges the incoming (unsmoothed) estimate so a warning never waits for a smoother.
+The mapping (haptics.mapping) classifies the larger of the raw and the smoothed force, so a
+warning never waits for a smoother (raw), and no number at or above red_min_n is ever shown
+while the smoothed value comes back down (smoothed).
 """
 
 from __future__ import annotations

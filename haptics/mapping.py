@@ -49,7 +49,8 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
               t_issued_s: float | None = None) -> MappingStep:
     """Map one estimate to a command.
 
-    estimate: force_n [N], sigma_n [N], t_exposure_s [s]; gating judges these raw values.
+    estimate: force_n [N], sigma_n [N], t_exposure_s [s]; gating judges the raw values, and
+        the band the larger of the raw and the smoothed force.
     state: the previous FilterState (None before the first estimate).
     smoothed_force_n: the smoother's output [N] to use for the magnitude (default: the raw
         force). t_issued_s: issue time [s] (default: the exposure time, or the last one).
@@ -57,11 +58,14 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
     force_n = _as_float(estimate.force_n)
     sigma_n = _as_float(estimate.sigma_n)
     t_s = _as_float(estimate.t_exposure_s)
-    gating = classify(force_n, sigma_n, config, t_s)
-
     magnitude_n = force_n
     if smoothed_force_n is not None and math.isfinite(_as_float(smoothed_force_n)):
         magnitude_n = _as_float(smoothed_force_n)
+    gating = classify(force_n, sigma_n, config, t_s)
+    if gating.gate is not Gate.INVALID and magnitude_n > force_n:
+        # judge the larger of raw and smoothed: the warning starts with the raw estimate and
+        # lasts while the smoothed value (the number that would be shown) is still in Red
+        gating = classify(magnitude_n, sigma_n, config, t_s)
     target = math.nan
     if math.isfinite(magnitude_n) and math.isfinite(sigma_n) and sigma_n >= 0.0:
         x = scale_to_unit(magnitude_n, config.force_max_pred_n, config.clip_min_n)

@@ -45,6 +45,7 @@ def _check_bounded(cmd, cfg):
     else:
         assert cmd.vibration is None and cmd.gate is Gate.NONE
         assert cmd.force_display_n is not None and math.isfinite(cmd.force_display_n)
+        assert cmd.force_display_n < cfg.red_min_n  # never a number in Red
 
 
 @settings(max_examples=60, deadline=None)
@@ -119,6 +120,15 @@ def test_warning_fires_exactly_above_sigma_gate():
     above = map_force(ForceSample(2.0, math.nextafter(0.25, 1.0), 0.0), cfg).command
     assert at.mode is Mode.NUMERIC
     assert above.mode is Mode.WARNING and above.gate is Gate.SIGMA
+
+
+def test_warning_lasts_while_the_smoothed_value_is_red():
+    mapper = HapticMapper(load_preset("paper"))
+    modes = [mapper.update(ForceSample(f, 0.1, k / 6)).mode
+             for k, f in enumerate([5.0] * 6 + [4.0] * 6)]
+    # raw 4 N is Yellow, but the mean of 5 is 4.8, 4.6, then 4.4 N: two more warnings
+    assert modes[:8] == [Mode.WARNING] * 8
+    assert modes[8:] == [Mode.NUMERIC] * 4
 
 
 def test_red_warning_is_immediate_even_behind_the_mean_smoother():
