@@ -50,7 +50,10 @@ class RobotModel:
     _frame_names: tuple[str, ...] = field(default=(), repr=False)
 
     def frame_id(self, name: str) -> int:
-        """Index of frame `name`; raises FrameNotFound listing the frames."""
+        """Index of frame `name` (the link's BODY frame where a joint shares the name, as the
+        jaws do); raises FrameNotFound listing the frames."""
+        if self.model.existFrame(name, pin.FrameType.BODY):
+            return int(self.model.getFrameId(name, pin.FrameType.BODY))
         if not self.model.existFrame(name):
             raise FrameNotFound(name, available=self.frame_names)
         return int(self.model.getFrameId(name))
@@ -105,9 +108,10 @@ def load_model(urdf_path: Path | str = DEFAULT_URDF,
     ids, cms = [], []
     for c in closures:
         for frame in (c.frame_a, c.frame_b):
-            if not model.existFrame(frame):
+            if not model.existFrame(frame, pin.FrameType.BODY):
                 raise FrameNotFound(frame, available=names)
-        fa, fb = model.getFrameId(c.frame_a), model.getFrameId(c.frame_b)
+        fa, fb = (model.getFrameId(c.frame_a, pin.FrameType.BODY),
+                  model.getFrameId(c.frame_b, pin.FrameType.BODY))
         ids.append((int(fa), int(fb)))
         cms.append(constraint_model(model, model.frames[fa], model.frames[fb], c.name))
     data = model.createData()

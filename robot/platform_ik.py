@@ -44,7 +44,9 @@ class PlatformIkResult(NamedTuple):
     ujoint_a_rad: np.ndarray  # (6,) first U angle [rad]
     ujoint_b_rad: np.ndarray  # (6,) second U angle [rad]
     leg_directions: np.ndarray  # (6, 3) unit vectors U centre -> anchor, world
-    condition_number: float  # of the scaled platform Jacobian (angular part x 1/anchor radius)
+    rail_jacobian: np.ndarray  # (6, 6) rail rates [m/s] from (v [m/s], omega [rad/s]) of the
+    # platform origin, world axes
+    condition_number: float  # of rail_jacobian with its angular columns x 1/anchor radius
 
 
 class PlatformFkResult(NamedTuple):
@@ -95,6 +97,7 @@ class PlatformLegs:
     @classmethod
     def from_model(cls, robot: RobotModel) -> PlatformLegs:
         m = robot.model
+        _require(m.existJointName("platform_free"), robot, "no joint named platform_free")
         pf = robot.joint_id("platform_free")
         _require(m.joints[pf].shortname() == "JointModelFreeFlyer" and m.parents[pf] == 0,
                  robot, "platform_free must be a floating joint on the world")
@@ -143,6 +146,8 @@ class PlatformLegs:
         object.__setattr__(self, "_leg_base_w", self.rail_origin_w + self.ucentre_offset_w)
         object.__setattr__(self, "_leg_length_sq", self.leg_length_m**2)
         object.__setattr__(self, "_inv_leg_length", 1.0 / self.leg_length_m)
+        object.__setattr__(self, "_column_scale",
+                           np.array([1.0, 1.0, 1.0, *([1.0 / self.anchor_radius_m] * 3)]))
         object.__setattr__(self, "_joint_identity",
                            bool(np.allclose(self.M_world_platformjoint, np.eye(4), atol=0.0)))
 
@@ -166,7 +171,7 @@ class PlatformLegs:
         disc = dw * dw - (d * d).sum(axis=1) + self._leg_length_sq
         if (disc < 0.0).any():
             i = int(np.argmin(disc))
-            horiz = float(np.sqrt(dw[i] ** 2 - disc[i]))
+            horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
             raise TargetOutOfWorkspace("T_world_platform", p.round(6).tolist(),
                                        f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
                                        f"{horiz:.6g} m from its rail > leg length)",
@@ -176,16 +181,16 @@ class PlatformLegs:
         local = np.einsum("ikj,ik->ij", self.R_world_ua, leg)  # R^T leg, per leg
         ub = np.arcsin(np.clip(-local[:, 0], -1.0, 1.0))
         ua = np.arctan2(local[:, 1], -local[:, 2])
-        # Scaled platform Jacobian: rail rate = l.(v + w x r) / (l.axis); angular columns
-        # x 1/anchor radius so that the condition number is unit-free.
+        # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating |a - u| = L).
         jac = np.empty((LEG_COUNT, 6))
         inv = 1.0 / (leg * w).sum(axis=1)
         jac[:, :3] = leg * inv[:, None]
-        inv = inv / self.anchor_radius_m
         jac[:, 3] = (r[:, 1] * leg[:, 2] - r[:, 2] * leg[:, 1]) * inv
         jac[:, 4] = (r[:, 2] * leg[:, 0] - r[:, 0] * leg[:, 2]) * inv
         jac[:, 5] = (r[:, 0] * leg[:, 1] - r[:, 1] * leg[:, 0]) * inv
-        ev = np.linalg.eigvalsh(jac.T @ jac)
+        # Angular columns x 1/anchor radius: a unit-free condition number.
+        scaled = jac * self._column_scale
+        ev = np.linalg.eigvalsh(scaled.T @ scaled)
         cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float("inf")
         if check:
             for label, values, lim in (("rail_{}", rails, self.rail_limits_m),
@@ -198,7 +203,7 @@ class PlatformLegs:
                                              float(lim[i, 0]), float(lim[i, 1]))
             if not cond <= condition_limit:
                 raise SingularConfiguration("platform Jacobian", cond, condition_limit)
-        return PlatformIkResult(rails, ua, ub, leg, cond)
+        return PlatformIkResult(rails, ua, ub, leg, jac, cond)
 
     def write_q(self, q: np.ndarray, T_world_platform: np.ndarray,
                 sol: PlatformIkResult) -> None:

@@ -1,0 +1,182 @@
+"""Each kinematics error type on bad input: malformed URDF, unknown frame, target outside the
+workspace, joint limits, singular poses, NaN input, bad shapes; the CLI turns them into exit 2."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from robot.errors import (
+    FrameNotFound,
+    InvalidGeometry,
+    InvalidShape,
+    JointLimitExceeded,
+    MalformedUrdf,
+    NonFiniteInput,
+    RobotError,
+    SingularConfiguration,
+    TargetOutOfWorkspace,
+)
+from robot.frames import frame_jacobian, frame_pose
+from robot.geometry import ParaSilsrobGeometry
+from robot.loop_closure import project_to_constraints
+from robot.model import DEFAULT_CLOSURES, DEFAULT_URDF, load_model
+from robot.platform_ik import PlatformLegs, platform_fk
+from robot.rcm_ik import RcmIkConfig, RcmIkSolver
+from robot.workspace import Workspace
+
+CENTRE = np.array([0.0, 0.0, -0.1])
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_model()
+
+
+@pytest.fixture(scope="module")
+def solver(robot):
+    return RcmIkSolver(robot)
+
+
+def test_every_error_is_a_robot_error():
+    for cls in (FrameNotFound, InvalidGeometry, InvalidShape, JointLimitExceeded, MalformedUrdf,
+                NonFiniteInput, SingularConfiguration, TargetOutOfWorkspace):
+        assert issubclass(cls, RobotError)
+
+
+def test_malformed_urdf(tmp_path):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'>")  # truncated XML
+    with pytest.raises(MalformedUrdf) as info:
+        load_model(bad)
+    assert info.value.path == str(bad)
+    with pytest.raises(MalformedUrdf, match="no such file"):
+        load_model(tmp_path / "missing.urdf")
+
+
+def test_malformed_loop_closure_file(tmp_path):
+    bad = tmp_path / "closures.toml"
+    bad.write_text('[[closure]]\nname = "s1"\ntype = "hinge"\nframe_a = "a"\nframe_b = "b"\n')
+    with pytest.raises(MalformedUrdf, match="valid types"):
+        load_model(DEFAULT_URDF, bad)
+
+
+def test_missing_loop_closure_frame_lists_the_frames(tmp_path):
+    text = DEFAULT_CLOSURES.read_text().replace('"anchor_3"', '"anchor_33"')
+    path = tmp_path / "closures.toml"
+    path.write_text(text)
+    with pytest.raises(FrameNotFound) as info:
+        load_model(DEFAULT_URDF, path)
+    assert info.value.name == "anchor_33"
+    assert "anchor_3" in info.value.available and "tip_left" in info.value.available
+
+
+def test_urdf_without_the_platform_structure(tmp_path):
+    text = DEFAULT_URDF.read_text().replace('type="floating"', 'type="fixed"')
+    path = tmp_path / "fixed_platform.urdf"
+    path.write_text(text)
+    with pytest.raises(MalformedUrdf, match="platform_free"):
+        PlatformLegs.from_model(load_model(path))
+
+
+def test_unknown_frame(robot):
+    with pytest.raises(FrameNotFound, match="tip_lft") as info:
+        frame_pose(robot, robot.neutral(), "tip_lft")
+    assert "tip_left" in info.value.available
+    with pytest.raises(FrameNotFound):
+        frame_jacobian(robot, robot.neutral(), "nope")
+
+
+def test_nan_and_shape_input(robot, solver):
+    q = robot.neutral()
+    q[5] = math.nan
+    with pytest.raises(NonFiniteInput):
+        frame_pose(robot, q, "tip_left")
+    with pytest.raises(InvalidShape):
+        frame_pose(robot, np.zeros(3), "tip_left")
+    with pytest.raises(NonFiniteInput) as info:
+        solver.solve([math.nan, 0, -0.1], CENTRE, [0, 0, -1])
+    assert info.value.argument == "tip_left_w"
+    with pytest.raises(NonFiniteInput):
+        solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=math.inf)
+    with pytest.raises(NonFiniteInput):
+        solver.legs.ik(np.full((4, 4), math.nan))
+    with pytest.raises(NonFiniteInput):
+        platform_fk(solver.legs, [0.7, 0.7, math.nan, 0.7, 0.7, 0.7])
+    with pytest.raises(NonFiniteInput):
+        project_to_constraints(robot, q)
+
+
+def test_target_outside_the_workspace(solver):
+    with pytest.raises(TargetOutOfWorkspace) as info:
+        Workspace().check_target([0.0, 0.05, -0.1], "tip_left")
+    assert info.value.excess == pytest.approx(0.02)
+    Workspace().check_target(CENTRE)  # inside: no error
+    with pytest.raises(TargetOutOfWorkspace, match="into the patient"):
+        solver.solve(CENTRE, CENTRE, [0.0, 0.0, 1.0])
+    with pytest.raises(TargetOutOfWorkspace, match="non-zero"):
+        solver.solve(CENTRE, CENTRE, [0.0, 0.0, 0.0])
+    T = np.eye(4)
+    T[:3, 3] = [0.5, 0.0, 0.2]  # platform 500 mm sideways: the far legs cannot reach
+    with pytest.raises(TargetOutOfWorkspace, match="cannot reach") as info:
+        solver.legs.ik(T)
+    assert info.value.excess > 0
+
+
+@pytest.mark.parametrize(("tip", "joint"), [
+    ([0.0, 0.0, -0.30], "insertion_left"),  # too deep: 300 mm > 200 mm + jaw
+    ([0.0, 0.0, 0.05], "yaw_left"),  # above the port: shaft would point up
+    ([-0.008, 0.12, -0.1], "pitch_left"),  # 50 deg sideways
+])
+def test_instrument_joint_limits_name_the_joint_and_the_excess(solver, tip, joint):
+    with pytest.raises(JointLimitExceeded) as info:
+        solver.solve(tip, CENTRE, [0, 0, -1])
+    err = info.value
+    assert err.joint == joint
+    assert err.excess > 0 and err.excess == pytest.approx(abs(err.value - err.limit))
+
+
+def test_camera_and_platform_limits(solver):
+    with pytest.raises(JointLimitExceeded) as info:
+        solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=0.2)
+    assert info.value.joint == "camera_insertion"
+    assert info.value.excess == pytest.approx(0.2 + 0.05 - 0.15)
+    T = np.eye(4)
+    T[2, 3] = 0.35  # platform 150 mm up: sliders at 900 mm > 850 mm
+    with pytest.raises(JointLimitExceeded) as info:
+        solver.legs.ik(T)
+    assert info.value.joint.startswith("rail_")
+    assert info.value.excess == pytest.approx(0.9005092 - 0.85, abs=1e-6)
+    T = np.eye(4)
+    T[:3, 3] = [-0.31, 0.0, 0.25]  # 310 mm sideways: legs 1 and 2 tilt 61.5 deg
+    with pytest.raises(JointLimitExceeded) as info:
+        solver.legs.ik(T)
+    assert info.value.joint == "ujoint_1_b"
+    assert info.value.excess == pytest.approx(np.radians(1.5), abs=np.radians(0.1))
+    with pytest.raises(JointLimitExceeded, match="rail_2"):
+        platform_fk(solver.legs, [0.7, 0.9, 0.7, 0.7, 0.7, 0.7])
+
+
+def test_near_singular_platform_is_detected(robot):
+    strict = RcmIkSolver(robot, RcmIkConfig(condition_limit=4.0))  # nominal is 4.24
+    with pytest.raises(SingularConfiguration) as info:
+        strict.solve(CENTRE, CENTRE, [0, 0, -1])
+    assert info.value.condition_number > 4.0
+
+
+def test_invalid_configs():
+    with pytest.raises(InvalidGeometry):
+        ParaSilsrobGeometry(leg_length_m=-1.0)
+    with pytest.raises(InvalidGeometry):
+        Workspace(box_size_m=(0.06, 0.0, 0.04))
+    with pytest.raises(InvalidGeometry):
+        RcmIkConfig(port_radius_m=math.nan)
+
+
+def test_cli_user_error_exits_2_with_one_line():
+    out = subprocess.run([sys.executable, "-m", "teleop.cli", "rcm-check", "--samples", "0"],
+                         capture_output=True, text=True, timeout=60, check=False)
+    assert out.returncode == 2
+    assert len(out.stderr.strip().splitlines()) == 1 and "samples" in out.stderr
