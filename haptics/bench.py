@@ -171,7 +171,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"{name:12s}" + "".join(f"{row[c]:21.4f}" for c in cols))
     print("full mapping, 90 % step lag of the command [s] (bound):")
     for name, row in result["mapping"].items():
-        print(f"  {name:10s} {row['step_lag_90_s']:.4f} (bound {row['step_lag_bound_s']}); "
+        bound = row["step_lag_bound_s"]
+        bound_text = "n/a" if bound is None else f"{bound:.4f}"
+        print(f"  {name:10s} {row['step_lag_90_s']:.4f} (bound {bound_text}); "
               f"rendered at {row['servo_rate_hz']:g} Hz: {row['device_step_lag_90_s']:.4f}")
     return 0
 
