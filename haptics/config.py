@@ -123,7 +123,8 @@ class HapticConfig:
 
     force_max_pred_n: largest force the estimator predicts [N] (the 0-5 N trained range);
         estimates are clipped to [clip_min_n, force_max_pred_n] before scaling.
-    device_force_max_n: device force the top of the predicted range maps onto [N].
+    device_force_max_n: device force the top of the predicted range maps onto [N], at most
+        the device's force_max_n (which the device multiplies the unitless command by).
     gain: k [-], multiplies the normalised force. deadband: delta [-], subtracted from the
         gained magnitude (cues below it are zero). tau_s: first-order smoothing time constant
         [s] (0 = off). u_max: saturation of the unitless command [-], in (0, 1].

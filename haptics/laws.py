@@ -2,8 +2,10 @@
 
 1. Linear scaling (paper Eq. 3): the predicted range maps onto the device range,
        F_dev = clip(F_hat, clip_min_n, F_max_pred) * F_max_dev / F_max_pred        [N]
-   and the command is that force normalised by the device maximum,
-       x = F_dev / F_max_dev = clip(F_hat, clip_min_n, F_max_pred) / F_max_pred    [-].
+   and the command is that force normalised by the device's full range F_full (the
+   Omega 7's 12 N, which the device multiplies the command by when it renders it),
+       x = F_dev / F_full = clip(F_hat, clip_min_n, F_max_pred) / F_max_pred * F_max_dev / F_full
+   so with F_max_dev = F_full = 12 N the 0-5 N range spans x in [0, 1].
 2. Gain, scheduled by the uncertainty (falls monotonically as sigma rises):
        k_eff(sigma) = k / (1 + (sigma / sigma_half)^2),   y = k_eff * x
    k_eff(0) = k, k_eff(sigma_half) = k / 2, -> 0 as sigma -> inf; a NaN, inf or negative
@@ -26,11 +28,15 @@ __all__ = ["dead_band", "effective_gain", "first_order", "saturate", "scale_to_u
            "steps_to_90_percent"]
 
 
-def scale_to_unit(force_n: float, force_max_pred_n: float, clip_min_n: float = 0.0) -> float:
-    """Normalised command x [-] of an estimate force_n [N] (step 1); NaN stays NaN."""
+def scale_to_unit(force_n: float, force_max_pred_n: float, clip_min_n: float = 0.0,
+                  full_scale: float = 1.0) -> float:
+    """Normalised command x [-] of an estimate force_n [N] (step 1); NaN stays NaN.
+
+    full_scale: F_max_dev / F_full [-], the part of the device range the predicted range uses.
+    """
     if math.isnan(force_n):
         return math.nan
-    return min(max(force_n, clip_min_n), force_max_pred_n) / force_max_pred_n
+    return min(max(force_n, clip_min_n), force_max_pred_n) / force_max_pred_n * full_scale
 
 
 def effective_gain(sigma_n: float, gain: float, sigma_half_n: float) -> float:

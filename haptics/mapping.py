@@ -68,7 +68,8 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
         gating = classify(magnitude_n, sigma_n, config, t_s)
     target = math.nan
     if math.isfinite(magnitude_n) and math.isfinite(sigma_n) and sigma_n >= 0.0:
-        x = scale_to_unit(magnitude_n, config.force_max_pred_n, config.clip_min_n)
+        x = scale_to_unit(magnitude_n, config.force_max_pred_n, config.clip_min_n,
+                          config.device_force_max_n / config.device.force_max_n)
         k = effective_gain(sigma_n, config.gain, config.sigma_half_n)
         target = dead_band(k * x, config.deadband)
 

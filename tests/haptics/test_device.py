@@ -158,6 +158,15 @@ def test_vibration_pattern_is_rendered_on_top_and_keeps_phase():
         assert dev.log().vibration[-1] == 0.0
 
 
+def test_device_force_max_sets_the_rendered_force():
+    cfg = load_preset("default").replace(device_force_max_n=6.0, gain=1.0, deadband=0.0)
+    cmd = HapticMapper(cfg).update(ForceSample(4.0, 0.0, 0.0))
+    with VirtualOmega7(FAST) as dev:
+        dev.render(cmd)
+        dev.step(0.01)
+        assert dev.rendered_force_n[2] == pytest.approx(4.8)  # 4 N of 0-5 N -> 4.8 of 6 N
+
+
 def test_render_a_command_and_disconnect_zeroes():
     cfg = load_preset("default")
     mapper = HapticMapper(cfg)

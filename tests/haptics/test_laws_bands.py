@@ -26,6 +26,7 @@ def test_scale_is_linear_and_clipped():
     assert scale_to_unit(50.0, 5.0) == 1.0
     assert scale_to_unit(-1.0, 5.0) == 0.0
     assert math.isnan(scale_to_unit(math.nan, 5.0))
+    assert scale_to_unit(5.0, 5.0, full_scale=0.5) == 0.5  # 5 N -> 6 N of a 12 N device
 
 
 def test_gain_law():
