@@ -7,7 +7,8 @@ force_min_valid_n (out of the trained range). The numeric value is withheld and 
 
 - INVALID: force, sigma or time stamp NaN/inf, sigma negative, or force out of range;
 - RED: force >= red_min_n (the warning fires exactly at the threshold);
-- SIGMA: sigma > sigma_gate_n (the validation 95th percentile, passed in).
+- SIGMA: sigma > sigma_gate_n (the validation 95th percentile, passed in);
+- UPSTREAM: the estimate carries `withheld=True` (perception's own guardrail fired).
 
 The mapping (haptics.mapping) classifies the larger of the raw and the smoothed force, so a
 warning never waits for a smoother (raw), and no number at or above red_min_n is ever shown
@@ -39,6 +40,7 @@ class Gate(Enum):
     INVALID = "invalid"
     RED = "red"
     SIGMA = "sigma"
+    UPSTREAM = "upstream"  # the estimator itself flagged the estimate withheld
 
 
 class Gating(NamedTuple):

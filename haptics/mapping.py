@@ -50,7 +50,8 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
     """Map one estimate to a command.
 
     estimate: force_n [N], sigma_n [N], t_exposure_s [s]; gating judges the raw values, and
-        the band the larger of the raw and the smoothed force.
+        the band the larger of the raw and the smoothed force. An optional attribute
+        `withheld` set to True (the estimator's own guardrail) also gives the warning.
     state: the previous FilterState (None before the first estimate).
     smoothed_force_n: the smoother's output [N] to use for the magnitude (default: the raw
         force). t_issued_s: issue time [s] (default: the exposure time, or the last one).
@@ -66,6 +67,8 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
         # judge the larger of raw and smoothed: the warning starts with the raw estimate and
         # lasts while the smoothed value (the number that would be shown) is still in Red
         gating = classify(magnitude_n, sigma_n, config, t_s)
+    if gating.gate is Gate.NONE and getattr(estimate, "withheld", False) is True:
+        gating = gating._replace(gate=Gate.UPSTREAM)
     target = math.nan
     if math.isfinite(magnitude_n) and math.isfinite(sigma_n) and sigma_n >= 0.0:
         x = scale_to_unit(magnitude_n, config.force_max_pred_n, config.clip_min_n,

@@ -1,6 +1,7 @@
 """The Bounds of the mapping (hypothesis) and the mapper's behaviour over time."""
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -217,3 +218,16 @@ def test_accepts_any_estimate_like_object():
         t_exposure_s = object()
 
     assert HapticMapper().update(Bad()).mode is Mode.WARNING
+
+
+def test_upstream_withheld_flag_warns():
+    class Est(NamedTuple):
+        force_n: float
+        sigma_n: float
+        t_exposure_s: float
+        withheld: bool
+
+    m = HapticMapper()
+    assert m.update(Est(1.0, 0.1, 0.0, False)).mode is Mode.NUMERIC
+    w = m.update(Est(1.0, 0.1, 0.2, True))
+    assert w.mode is Mode.WARNING and w.gate is Gate.UPSTREAM and w.band is Band.GREEN
