@@ -1,0 +1,101 @@
+"""The dataset generator: the paper's layout from the bench scene, resumable, deterministic."""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from perception.dataset import load_dataset
+from perception.dataset_gen import PROTOCOLS, Protocol, generate_dataset, sequence_plan
+from perception.errors import DatasetWriteError
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny")
+    result = generate_dataset(root, sequences=3, seed=7, protocol="tiny", progress=False)
+    return root, result
+
+
+def test_layout_follows_the_paper(tiny):
+    root, result = tiny
+    ds = load_dataset(root)
+    assert len(ds) == result.frames > 0
+    assert sorted(set(ds.sequence_ids)) == ["seq0000", "seq0001", "seq0002"]
+    for r in ds.records:
+        folder = r.path.split("/")[0]
+        assert abs(float(folder) - r.force_n) <= 0.005 + 1e-9  # one folder per force value
+        assert r.view in ("frontal", "lateral", "oblique")
+    assert {r.view for r in ds.records} == {"frontal", "lateral", "oblique"}
+    img = ds.image(0)
+    assert img.shape == (48, 48, 3) and img.dtype == np.uint8
+
+
+def test_labels_are_true_forces_covering_the_levels(tiny):
+    root, _ = tiny
+    ds = load_dataset(root)
+    forces = ds.forces_n
+    assert forces.min() == 0.0  # hover frames before contact
+    p = PROTOCOLS["tiny"]
+    for k in range(3):
+        plan = sequence_plan(7, k, p, ("frontal", "lateral", "oblique"))
+        f = forces[[i for i, r in enumerate(ds.records) if r.sequence_id == plan.sequence_id]]
+        # The closed loop reaches and holds every planned level (tolerance 0.03 N).
+        for level in plan.levels_n:
+            assert np.min(np.abs(f - level)) < 0.05, (plan, level)
+        assert f.max() < max(plan.levels_n) + 0.1
+    # Time stamps rise within each sequence at the recording rate.
+    for seq in set(ds.sequence_ids):
+        t = np.array([r.t_s for r in ds.records if r.sequence_id == seq])
+        assert np.allclose(np.diff(t), 1 / PROTOCOLS["tiny"].record_rate_hz, atol=1e-6)
+
+
+def test_same_seed_same_labels_and_resume_adds_only_missing(tiny, tmp_path):
+    root, result = tiny
+    partial = tmp_path / "resume"
+    first = generate_dataset(partial, sequences=2, seed=7, protocol="tiny", progress=False)
+    more = generate_dataset(partial, sequences=3, seed=7, protocol="tiny", progress=False)
+    assert first.sequences_generated == 2 and more.sequences_generated == 1
+    assert more.frames == result.frames
+    a, b = load_dataset(root), load_dataset(partial)
+    assert [r.filename for r in a.records] == [r.filename for r in b.records]
+    np.testing.assert_array_equal(a.forces_n, b.forces_n)
+
+
+def test_other_seed_in_same_folder_is_refused(tiny):
+    root, _ = tiny
+    with pytest.raises(DatasetWriteError, match="another seed/protocol"):
+        generate_dataset(root, sequences=3, seed=8, protocol="tiny", progress=False)
+
+
+def test_unknown_protocol_and_bad_fields_are_refused(tmp_path):
+    with pytest.raises(DatasetWriteError, match="choose one of"):
+        generate_dataset(tmp_path, protocol="nope", progress=False)
+    with pytest.raises(DatasetWriteError, match="levels"):
+        Protocol(levels=0)
+    with pytest.raises(DatasetWriteError, match="sequences"):
+        generate_dataset(tmp_path, sequences=0, protocol="tiny", progress=False)
+
+
+def test_plan_draws_one_level_per_force_bin_and_cycles_views():
+    p = PROTOCOLS["paper"]
+    views = ("frontal", "lateral", "oblique")
+    plans = [sequence_plan(0, k, p, views) for k in range(6)]
+    assert [pl.view for pl in plans] == list(views) * 2
+    width = p.force_max_n / p.levels
+    for pl in plans:
+        assert sorted(int(f // width) for f in pl.levels_n) == list(range(p.levels))
+    assert plans[0] == sequence_plan(0, 0, p, views)
+
+
+def test_cli_prints_one_json_object(tmp_path):
+    out = tmp_path / "cli"
+    res = subprocess.run([sys.executable, "-m", "teleop.cli", "dataset", "--out", str(out),
+                          "--sequences", "1", "--protocol", "tiny", "--json"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    figures = json.loads(res.stdout)
+    assert figures["frames"] == len(load_dataset(out)) and os.path.isfile(out / "labels.csv")
