@@ -6,6 +6,34 @@ import os as _os
 if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
     _os.environ["MUJOCO_GL"] = "egl"
 
+import importlib as _importlib
+
 from robot.errors import RobotError
 
-__all__ = ["RobotError"]
+# Kinematics exports, imported lazily (Pinocchio loads only when one is used): name -> module.
+_KINEMATICS = {
+    "ACTIVE_JOINTS": "robot.model",
+    "RobotModel": "robot.model",
+    "load_model": "robot.model",
+    "ParaSilsrobGeometry": "robot.geometry",
+    "project_to_constraints": "robot.loop_closure",
+    "closure_residual": "robot.loop_closure",
+    "PlatformLegs": "robot.platform_ik",
+    "platform_fk": "robot.platform_ik",
+    "frame_pose": "robot.frames",
+    "frame_jacobian": "robot.frames",
+    "shaft_lines": "robot.frames",
+    "RcmIkSolver": "robot.rcm_ik",
+    "RcmIkConfig": "robot.rcm_ik",
+    "RcmSolution": "robot.rcm_ik",
+    "Workspace": "robot.workspace",
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _KINEMATICS:
+        return getattr(_importlib.import_module(_KINEMATICS[name]), name)
+    raise AttributeError(f"module 'robot' has no attribute {name!r}")
+
+
+__all__ = ["RobotError", *_KINEMATICS]

@@ -157,7 +157,8 @@ class RenderUnavailable(SimError):
     def __init__(self, backend: str, reason: str) -> None:
         self.backend, self.reason = backend, reason
         super().__init__(f"cannot render offscreen with MUJOCO_GL={backend!r}: {reason}; "
-                         f"valid backends: egl, osmesa, glfw (egl works headless here)")
+                         f"valid backends: egl, osmesa, glfw (egl works headless here; "
+                         f"MUJOCO_GL is read when mujoco is first imported: import robot first)")
 
 
 # --- end of simulation errors ----------------------------------------------------------------

@@ -146,6 +146,9 @@ class PlatformLegs:
         object.__setattr__(self, "_leg_base_w", self.rail_origin_w + self.ucentre_offset_w)
         object.__setattr__(self, "_leg_length_sq", self.leg_length_m**2)
         object.__setattr__(self, "_inv_leg_length", 1.0 / self.leg_length_m)
+        limits = np.stack((self.rail_limits_m, self.ua_limits_rad, self.ub_limits_rad))
+        object.__setattr__(self, "_lower", limits[:, :, 0].copy())
+        object.__setattr__(self, "_upper", limits[:, :, 1].copy())
         object.__setattr__(self, "_column_scale",
                            np.array([1.0, 1.0, 1.0, *([1.0 / self.anchor_radius_m] * 3)]))
         object.__setattr__(self, "_joint_identity",
@@ -179,7 +182,8 @@ class PlatformLegs:
         rails = dw + np.sqrt(disc)
         leg = (d - rails[:, None] * w) * self._inv_leg_length[:, None]
         local = np.einsum("ikj,ik->ij", self.R_world_ua, leg)  # R^T leg, per leg
-        ub = np.arcsin(np.clip(-local[:, 0], -1.0, 1.0))
+        # No clip: |local| = 1, and a NaN (U axis along the leg) fails the limit check below.
+        ub = np.arcsin(-local[:, 0])
         ua = np.arctan2(local[:, 1], -local[:, 2])
         # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating |a - u| = L).
         jac = np.empty((LEG_COUNT, 6))
@@ -193,17 +197,23 @@ class PlatformLegs:
         ev = np.linalg.eigvalsh(scaled.T @ scaled)
         cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float("inf")
         if check:
-            for label, values, lim in (("rail_{}", rails, self.rail_limits_m),
-                                       ("ujoint_{}_a", ua, self.ua_limits_rad),
-                                       ("ujoint_{}_b", ub, self.ub_limits_rad)):
-                excess = np.maximum(lim[:, 0] - values, values - lim[:, 1])
-                i = int(np.argmax(excess))
-                if excess[i] > 0.0:
-                    raise JointLimitExceeded(label.format(i + 1), float(values[i]),
-                                             float(lim[i, 0]), float(lim[i, 1]))
+            values = np.stack((rails, ua, ub))
+            inside = (values >= self._lower) & (values <= self._upper)  # False for NaN
+            if not inside.all():
+                self._raise_limit(values, inside)
             if not cond <= condition_limit:
                 raise SingularConfiguration("platform Jacobian", cond, condition_limit)
         return PlatformIkResult(rails, ua, ub, leg, jac, cond)
+
+    def _raise_limit(self, values: np.ndarray, inside: np.ndarray) -> None:
+        """JointLimitExceeded for the first kind (rails, then U a, U b) out of its limits,
+        naming its leg with the largest excess."""
+        kind = int(np.argmin(inside.all(axis=1)))
+        excess = np.maximum(self._lower[kind] - values[kind], values[kind] - self._upper[kind])
+        i = int(np.argmax(np.where(np.isnan(excess), np.inf, excess)))
+        label = ("rail_{}", "ujoint_{}_a", "ujoint_{}_b")[kind].format(i + 1)
+        raise JointLimitExceeded(label, float(values[kind, i]), float(self._lower[kind, i]),
+                                 float(self._upper[kind, i]))
 
     def write_q(self, q: np.ndarray, T_world_platform: np.ndarray,
                 sol: PlatformIkResult) -> None:

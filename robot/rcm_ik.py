@@ -197,10 +197,16 @@ class RcmIkSolver:
         (default from the config); roll_rad / jaw_rad: instrument roll and jaw opening
         (left, right). Raises JointLimitExceeded, TargetOutOfWorkspace, SingularConfiguration,
         NonFiniteInput, InvalidShape."""
-        tips = np.stack([_vec3(tip_left_w, "tip_left_w"), _vec3(tip_right_w, "tip_right_w")])
+        tips = np.array((tip_left_w, tip_right_w), dtype=float)
+        if tips.shape != (2, 3):
+            _vec3(tip_left_w, "tip_left_w")
+            _vec3(tip_right_w, "tip_right_w")
+        if not np.isfinite(tips).all():
+            name = "tip_left_w" if not np.isfinite(tips[0]).all() else "tip_right_w"
+            raise NonFiniteInput(name, tips.tolist())
         depth = _scalar(self.config.camera_depth_default_m if camera_depth_m is None
                         else camera_depth_m, "camera_depth_m")
-        roll = np.array([_scalar(roll_rad[0], "roll_rad[0]"), _scalar(roll_rad[1], "roll_rad[1]")])
+        roll = (_scalar(roll_rad[0], "roll_rad[0]"), _scalar(roll_rad[1], "roll_rad[1]"))
         jaw = (_scalar(jaw_rad[0], "jaw_rad[0]"), _scalar(jaw_rad[1], "jaw_rad[1]"))
         T = self.platform_pose(view_dir_w, _scalar(view_roll_rad, "view_roll_rad"))
         R, p = T[:3, :3], T[:3, 3]
@@ -214,14 +220,15 @@ class RcmIkSolver:
         u = v / dist[:, None]
         angles = np.empty((2, 4))
         angles[:, 0] = np.arctan2(-u[:, 0], -u[:, 2])  # yaw
-        angles[:, 1] = np.arcsin(np.clip(u[:, 1], -1.0, 1.0))  # pitch
+        angles[:, 1] = np.arcsin(u[:, 1])  # pitch (|u| = 1)
         angles[:, 2] = dist - self.tip_offset_m  # insertion
         angles[:, 3] = roll
-        bad = (angles < self.module_lower) | (angles > self.module_upper)
-        if bad.any():
-            excess = np.where(bad, np.maximum(self.module_lower - angles,
-                                              angles - self.module_upper), 0.0)
-            s, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        inside = (angles >= self.module_lower) & (angles <= self.module_upper)  # False for NaN
+        if not inside.all():
+            excess = np.where(inside, -np.inf, np.maximum(self.module_lower - angles,
+                                                           angles - self.module_upper))
+            s, j = np.unravel_index(int(np.argmax(np.nan_to_num(excess, nan=np.inf))),
+                                    excess.shape)
             raise JointLimitExceeded(self.module_names[s][j], float(angles[s, j]),
                                      float(self.module_lower[s, j]),
                                      float(self.module_upper[s, j]))

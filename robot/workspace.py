@@ -34,7 +34,7 @@ class Workspace:
     """
 
     site_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
-    box_size_m: tuple[float, float, float] = (0.060, 0.060, 0.040)
+    box_size_m: tuple[float, float, float] = (0.080, 0.080, 0.060)
     view_cone_half_angle_rad: float = math.radians(15.0)
     camera_depth_min_m: float = 0.020
     camera_depth_max_m: float = 0.040

@@ -110,8 +110,9 @@ def test_nan_and_shape_input(robot, solver):
 
 
 def test_target_outside_the_workspace(solver):
+    ws = Workspace()
     with pytest.raises(TargetOutOfWorkspace) as info:
-        Workspace().check_target([0.0, 0.05, -0.1], "tip_left")
+        ws.check_target([0.0, ws.box_size_m[1] / 2 + 0.02, -0.1], "tip_left")
     assert info.value.excess == pytest.approx(0.02)
     Workspace().check_target(CENTRE)  # inside: no error
     with pytest.raises(TargetOutOfWorkspace, match="into the patient"):
