@@ -1,0 +1,55 @@
+"""Evaluation end to end on the tiny trained model: metrics.json, plots, baselines, stress."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from perception.errors import InvalidConfig
+from perception.evaluate import EvaluateConfig, evaluate, summarise
+from teleop.cli import main as silsim
+
+
+def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
+    out = tmp_path / "eval"
+    rep = evaluate(tiny_dataset, trained.checkpoint_path, out,
+                   EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False))
+    m = json.loads((out / "metrics.json").read_text())
+    assert m == rep.metrics
+    assert m["split"]["matches_training_split"] is True
+    assert m["n_frames"] == 16
+    # the test MAE recorded at training equals the evaluation's (same frames, same model)
+    assert m["cnn"]["regression"]["mae"] == pytest.approx(trained.test_mae_n, abs=0.05)
+    assert [r["model"] for r in m["table"]] == ["cnn", "linear", "polynomial2"]
+    assert len(m["perturbations"]) == 15
+    assert {r["kind"] for r in m["perturbations"]} == {
+        "smoke", "blood", "glare", "occlusion", "motion_blur"}
+    for name in ("pred_vs_true", "calibration", "bland_altman", "per_bin_error",
+                 "residual_time", "perturbations"):
+        assert os.path.getsize(out / f"{name}.png") > 1000
+    assert set(m["cnn"]["crossing_lag"]) == {"3.0", "4.5"}
+
+
+def test_summarise_perfect_estimate():
+    t = np.tile(np.arange(10) / 6.0, 2)
+    y = np.r_[np.linspace(0, 5, 10), np.linspace(0, 4, 10)]
+    s = summarise(t, y, y.copy(), np.array(["a"] * 10 + ["b"] * 10))
+    assert s["regression"].mae == 0 and s["regression"].r2 == 1
+    assert s["bands"].miss_red.rate == 0 and s["bands"].false_red.rate == 0
+    assert s["crossing_lag"]["3.0"].lags_s == [0.0, 0.0]
+    assert s["cross_correlation"]["median_lag_s"] == 0.0
+    assert s["calibration"].slope == pytest.approx(1.0)
+
+
+def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
+    rc = silsim(["evaluate", "--data", str(tiny_dataset), "--model", trained.checkpoint_path,
+                 "--out", str(tmp_path / "e"), "--json", "--quiet", "--no-baselines"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["table"][0]["model"] == "cnn"
+    with pytest.raises(InvalidConfig):
+        EvaluateConfig(part="holdout")
+    rc = silsim(["evaluate", "--data", str(tmp_path / "none"), "--model",
+                 trained.checkpoint_path, "--out", str(tmp_path / "e2")])
+    assert rc == 2
