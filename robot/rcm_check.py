@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from robot.clearance import shaft_clearance
 from robot.errors import InvalidArgument, RobotError
 from robot.frames import shaft_lines
 from robot.loop_closure import closure_residual
@@ -68,6 +69,7 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
     sides = ("left", "right", "camera")
     rcm_err = {s: [] for s in sides}
     tip_err, closure, roundtrip, margin, solve_s, view_err = [], [], [], [], [], []
+    clearance = []
     failures: dict[str, int] = {}
     r_inst, r_cam = config.instrument_shaft_radius_m, config.camera_shaft_radius_m
     incision = np.zeros(3)
@@ -96,6 +98,8 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
             float(np.linalg.norm(lines.rcm_w["right"] - incision)) + r_inst,
             rcm_err["camera"][-1] + r_cam))
         closure.append(closure_residual(robot, sol.q).max_m)
+        clearance.append(shaft_clearance(robot, sol.q, camera_radius_m=r_cam,
+                                         instrument_radius_m=r_inst))
         fk = platform_fk(solver.legs, sol.q[solver.legs.q_idx_rail])
         # Round trip measured at the anchors: covers platform position and orientation.
         a_ik = solver.legs.anchor_p @ sol.T_world_platform[:3, :3].T + sol.T_world_platform[:3, 3]
@@ -105,6 +109,9 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
 
     def mx(values: list[float]) -> float | None:
         return float(np.max(values)) if values else None
+
+    def mn(values: list[float]) -> float | None:
+        return float(np.min(values)) if values else None
 
     def p99(values: list[float]) -> float | None:
         return float(np.percentile(values, 99)) if values else None
@@ -122,11 +129,19 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
         "rcm_error_right_p99_m": p99(rcm_err["right"]),
         "rcm_error_camera_max_m": mx(rcm_err["camera"]),
         "rcm_error_camera_p99_m": p99(rcm_err["camera"]),
-        "port_margin_min_m": float(np.min(margin)) if margin else None,
+        "port_margin_min_m": mn(margin),
         "loop_closure_residual_max_m": mx(closure),
         "fk_ik_roundtrip_max_m": mx(roundtrip),
         "tip_error_max_m": mx(tip_err),
         "view_dir_error_max": mx(view_err),
+        # Information, not a bound of the issue: the IK lets shafts cross below the port.
+        "shaft_clearance": {
+            "camera_left_min_m": mn([c.camera_left_m for c in clearance]),
+            "camera_right_min_m": mn([c.camera_right_m for c in clearance]),
+            "left_right_min_m": mn([c.left_right_m for c in clearance]),
+            "overlap_rate": (sum(c.min_m < 0.0 for c in clearance) / len(clearance)
+                             if clearance else None),
+        },
         "ik_solve_us": {"median": float(np.median(us)) if solved else None,
                         "p95": float(np.percentile(us, 95)) if solved else None},
         "workspace": {"site_centre_w_m": list(ws.site_centre_w_m),
@@ -134,7 +149,8 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
                       "view_cone_half_angle_rad": ws.view_cone_half_angle_rad,
                       "camera_depth_m": [ws.camera_depth_min_m, ws.camera_depth_max_m],
                       "view_roll_max_rad": ws.view_roll_max_rad,
-                      "port_radius_m": ws.port_radius_m},
+                      "port_radius_m": ws.port_radius_m,
+                      "handed": ws.handed},
     }
     bounds = {}
     for name, bound in BOUNDS.items():
@@ -154,6 +170,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="number of random workspace samples (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    parser.add_argument("--collision-free", action="store_true",
+                        help="sample the shaft-collision-free workspace variant (camera tip at "
+                             "the incision, each tip on its own side) instead of the full one")
+
+
+def _g(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"
 
 
 def _table(report: dict) -> str:
@@ -161,6 +184,11 @@ def _table(report: dict) -> str:
              f"(seed {report['seed']}), failures: {report['failures'] or 'none'}",
              f"ik_solve_us: median {report['ik_solve_us']['median']:.1f}, "
              f"p95 {report['ik_solve_us']['p95']:.1f}" if report["solved"] else "no solves",
+             "shaft overlap (information, not a bound): {} of samples; min clearance [m] "
+             "camera-left {}, camera-right {}, left-right {}".format(
+                 *(_g(report["shaft_clearance"][k]) for k in (
+                     "overlap_rate", "camera_left_min_m", "camera_right_min_m",
+                     "left_right_min_m"))),
              f"{'bound':<30} {'value':>12} {'':2} {'limit':>10}  ok"]
     for name, b in report["bounds"].items():
         value = "n/a" if b["value"] is None else f"{b['value']:.3g}"
@@ -174,7 +202,8 @@ def _table(report: dict) -> str:
 def main(args: argparse.Namespace) -> int:
     if args.samples < 1:
         raise InvalidArgument("--samples", args.samples, "must be >= 1")
-    report = run_check(args.samples, args.seed)
+    workspace = Workspace.collision_free() if args.collision_free else Workspace()
+    report = run_check(args.samples, args.seed, workspace)
     if args.json:
         print(json.dumps(report))
     else:

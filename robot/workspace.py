@@ -30,7 +30,8 @@ class Workspace:
     Both instrument tips may be anywhere in the box while the camera views it: view direction
     within `view_cone_half_angle_rad` of straight down (the axis from the incision through the
     site centre), camera tip `camera_depth_*_m` below the incision, view roll in
-    +-`view_roll_max_rad`.
+    +-`view_roll_max_rad`. `handed`: the left tip is drawn in the box's -x half and the right
+    tip in its +x half (in the world frame), so the shafts need not cross.
     """
 
     site_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
@@ -40,6 +41,13 @@ class Workspace:
     camera_depth_max_m: float = 0.040
     view_roll_max_rad: float = math.radians(15.0)
     port_radius_m: float = 0.014
+    handed: bool = False
+
+    @classmethod
+    def collision_free(cls) -> Workspace:
+        """The shaft-collision-free variant: camera tip at the incision plane (it looks
+        through the port) and each tip on its own side of the site."""
+        return cls(camera_depth_min_m=0.0, camera_depth_max_m=0.0, handed=True)
 
     def __post_init__(self) -> None:
         if any(not (math.isfinite(s) and s > 0) for s in self.box_size_m):
@@ -73,6 +81,9 @@ class Workspace:
         """n requests: tips uniform in the box, view directions uniform in the cone."""
         centre, half = np.asarray(self.site_centre_w_m), np.asarray(self.box_size_m) / 2
         tips = centre + rng.uniform(-1.0, 1.0, size=(2, n, 3)) * half
+        if self.handed:
+            tips[0, :, 0] = centre[0] - np.abs(tips[0, :, 0] - centre[0])
+            tips[1, :, 0] = centre[0] + np.abs(tips[1, :, 0] - centre[0])
         # Uniform on the spherical cap around -z: cos(theta) uniform in [cos(max), 1].
         cos_t = rng.uniform(math.cos(self.view_cone_half_angle_rad), 1.0, n)
         sin_t = np.sqrt(1.0 - cos_t**2)
