@@ -96,3 +96,29 @@ def test_xyzquat_matches_pinocchio(legs):
         T = pose(rv, [0.01, 0.02, 0.03])
         np.testing.assert_allclose(pin.XYZQUATToSE3(pose_to_xyzquat(T)).homogeneous, T,
                                    atol=1e-12)
+
+
+def test_constraint_models_agree_with_the_frame_pairs(robot, legs):
+    """The RigidConstraintModels join the right frames: c1Mc2 distances equal the world gaps,
+    and each constraint Jacobian spans the same rows as the frame-Jacobian difference."""
+    rng = np.random.default_rng(9)
+    T = pose([0.1, 0.0, -0.05], [0.0, 0.0, 0.01])
+    q = robot.neutral()
+    legs.write_q(q, T, legs.ik(T))
+    q = pin.integrate(robot.model, q, rng.normal(scale=0.02, size=robot.model.nv))
+    res = closure_residual(robot, q)
+    m, d = robot.model, robot.data
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for k, (cm, cd) in enumerate(zip(robot.constraints, robot.constraint_datas, strict=True)):
+        assert cm.residualSize() == 3
+        cm.calc(m, d, cd)
+        assert np.linalg.norm(cd.c1Mc2.translation) == pytest.approx(
+            np.linalg.norm(res.per_closure_m[k]), abs=1e-15)
+        fa, fb = robot.closure_frame_ids[k]
+        mine = (pin.getFrameJacobian(m, d, fb, lwa)[:3] - pin.getFrameJacobian(m, d, fa, lwa)[:3])
+        theirs = pin.getConstraintJacobian(m, d, cm, cd)
+        A, *_ = np.linalg.lstsq(mine.T, theirs.T, rcond=None)  # theirs = A^T mine
+        np.testing.assert_allclose(A.T @ mine, theirs, atol=1e-9)
+        assert abs(np.linalg.det(A)) > 1e-6
