@@ -351,13 +351,16 @@ class BenchScene:
         active = self.model.light_active
         for v, lid in self._light_ids.items():
             active[lid] = v == view
-        frame_k = self.pacer.frame_at_step(self._steps)
+        frame_k = self.pacer.frame_at_step(max(self._steps - 1, 0))
         return self._renderer.render(self.data, view, t_exposure_s=self._t_state_s,
                                      index=frame_k)
 
     def frame_due(self) -> bool:
-        """True when the latest step is one of the 60 FPS frame steps."""
-        return self.pacer.frame_at_step(self._steps) is not None
+        """True when the latest step's state is one of the 60 FPS frames (frame k: k/60 s).
+
+        After n steps the kinematics and contacts are those of state n - 1 (time `time_s`).
+        """
+        return self._steps > 0 and self.pacer.frame_at_step(self._steps - 1) is not None
 
     def close(self) -> None:
         """Release the renderer."""

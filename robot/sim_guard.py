@@ -18,8 +18,8 @@ _WARNING_NAMES = [name.removeprefix("mjWARN_").lower()
 
 def warning_counts(data: mujoco.MjData) -> dict[str, int]:
     """MuJoCo's warning counters that are non-zero, by name (e.g. {'badqacc': 3})."""
-    return {name: int(data.warning[i].number) for i, name in enumerate(_WARNING_NAMES)
-            if data.warning[i].number}
+    numbers = data.warning.number
+    return {name: int(numbers[i]) for i, name in enumerate(_WARNING_NAMES) if numbers[i]}
 
 
 _STATE_WARNINGS = ("badqpos", "badqvel", "badqacc")
@@ -32,9 +32,9 @@ def check_warnings(data: mujoco.MjData, time_s: float | None = None) -> None:
     divergence (SimulationDiverged), not something to step on from. Other warnings (contact or
     constraint buffer full, bad ctrl) raise MujocoWarning. `time_s` defaults to data.time.
     """
-    counts = warning_counts(data)
-    if not counts:
+    if not data.warning.number.any():
         return
+    counts = warning_counts(data)
     t = data.time if time_s is None else time_s
     bad = [w for w in _STATE_WARNINGS if w in counts]
     if bad:
@@ -53,8 +53,9 @@ def check_finite(data: mujoco.MjData) -> None:
     """Raise SimulationDiverged if the state holds NaN or inf."""
     for name in ("qpos", "qvel", "qacc"):
         arr = getattr(data, name)
-        if not np.all(np.isfinite(arr)):
-            raise SimulationDiverged(f"non-finite {name}", data.time)
+        if not np.isfinite(arr.sum()):  # one reduction; NaN/inf anywhere poisons the sum
+            if not np.all(np.isfinite(arr)):
+                raise SimulationDiverged(f"non-finite {name}", data.time)
 
 
 def check_force(force_n: float, limit_n: float, time_s: float, tool: str) -> None:

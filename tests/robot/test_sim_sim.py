@@ -1,0 +1,136 @@
+"""Simulation of the robot in the scene: scripted motion, loops, RCM error, forces, frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robot.errors import InvalidSimOption, SimulationDiverged, ToolPunchedThrough
+from robot.model import load_model
+from robot.rcm_ik import RcmIkSolver
+from robot.scene import build_scene
+from robot.sim import SimConfig, Simulation
+from robot.sim_guard import warning_counts
+from robot.sim_script import PressAndWobble
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return build_scene()
+
+
+@pytest.fixture(scope="module")
+def ik():
+    return RcmIkSolver(load_model())
+
+
+def _run(sim: Simulation, ik: RcmIkSolver, seconds: float, render_every: int = 0) -> dict:
+    script = PressAndWobble()
+    rows, frames = [], []
+    n = round(seconds / sim.dt_s)
+    for k in range(n):
+        sim.set_solution(script.solve(ik, k * sim.dt_s))
+        sim.step()
+        r = sim.reading()
+        rows.append([r.t_s, r.tools["right"].contact.force_n, r.tools["left"].contact.force_n,
+                     r.tools["right"].shaft.rcm_error_m, r.tools["left"].shaft.rcm_error_m,
+                     r.camera_shaft.rcm_error_m, r.closure_residual_m,
+                     min(r.tools[s].shaft.port_clearance_m for s in ("left", "right")),
+                     *r.tools["right"].T_world_tip[:3, 3]])
+        if render_every and sim.frame_due():
+            frames.append(sim.render())
+    return {"trace": np.array(rows), "frames": frames}
+
+
+def _check_bounds(trace: np.ndarray) -> None:
+    assert np.percentile(trace[:, 3:6], 99, axis=0).max() <= 0.5e-3  # dynamic RCM error p99
+    assert trace[:, 6].max() <= 1e-4  # loop closures hold while moving
+    assert trace[:, 7].min() > 0  # shafts stay inside the port
+
+
+@pytest.fixture(scope="module")
+def run2s(scene, ik):
+    sim = Simulation(SimConfig(render_size_px=96), scene=scene)
+    out = _run(sim, ik, 2.0, render_every=1)
+    out["sim"] = sim
+    return out
+
+
+def test_scripted_2s_bounds_and_no_warnings(run2s) -> None:
+    trace, sim = run2s["trace"], run2s["sim"]
+    _check_bounds(trace)
+    assert warning_counts(sim.data) == {}
+    assert trace[-1, 1] > 1.0  # the right tool presses the tissue
+    assert trace[:, 2].max() == 0.0  # the left tool stays above it
+    assert np.all(np.diff(trace[:, 0]) == pytest.approx(sim.dt_s))
+
+
+@pytest.mark.slow
+def test_scripted_10s_bounds_and_no_warnings(scene, ik) -> None:
+    sim = Simulation(scene=scene)
+    out = _run(sim, ik, 10.0)
+    _check_bounds(out["trace"])
+    assert warning_counts(sim.data) == {}
+    assert out["trace"][:, 1].max() > 2.5
+
+
+def test_frames_at_60fps_with_sim_time_stamps(run2s) -> None:
+    frames = run2s["frames"]
+    assert len(frames) == 120
+    t = np.array([f.t_exposure_s for f in frames])
+    k = np.array([f.index for f in frames])
+    assert np.array_equal(k, np.arange(120))
+    assert np.all(t >= k / 60 - 1e-12) and np.all(t - k / 60 < 0.005 + 1e-12)
+    first, last = frames[0].image, frames[-1].image
+    assert first.shape == (96, 96, 3) and first.std() > 10
+    assert np.abs(first.astype(float) - last.astype(float)).mean() > 0.5  # robot moved
+
+
+def test_same_script_same_trace_bit_for_bit(scene, ik) -> None:
+    a = _run(Simulation(scene=scene), ik, 1.5)["trace"]
+    b = _run(Simulation(scene=scene), ik, 1.5)["trace"]
+    assert a[-1, 1] > 0.1 and np.array_equal(a, b)
+
+
+def test_targets_are_slew_limited(scene) -> None:
+    sim = Simulation(scene=scene)
+    q0 = sim.data.ctrl[sim._act_index["insertion_left"]]
+    sim.set_targets({"insertion_left": q0 - 0.05})  # a 50 mm jump in the request
+    sim.step(10)
+    moved = q0 - sim.data.ctrl[sim._act_index["insertion_left"]]
+    assert moved == pytest.approx(10 * sim.dt_s * sim.config.max_speed_m_per_s)
+
+
+def test_bad_targets(scene) -> None:
+    sim = Simulation(scene=scene)
+    with pytest.raises(InvalidSimOption, match="rail_1"):
+        sim.set_targets({"rail_7": 0.7})
+    with pytest.raises(InvalidSimOption, match="finite"):
+        sim.set_targets({"rail_1": float("nan")})
+    with pytest.raises(InvalidSimOption, match="left"):
+        sim.contact_force("middle")
+    with pytest.raises(InvalidSimOption, match="render_size_px"):
+        SimConfig(render_size_px=5)
+
+
+def test_tool_punched_through_is_detected(scene) -> None:
+    sim = Simulation(scene=scene)
+    sim.step(2)
+    # Teleport the right instrument 15 mm deeper (a step, not a ramp): it lands below the shell.
+    m = sim.model
+    adr = m.jnt_qposadr[m.joint("insertion_right").id]
+    sim.data.qpos[adr] += 0.015
+    sim.set_targets({"insertion_right": float(sim.data.qpos[adr])})
+    sim.data.ctrl[sim._act_index["insertion_right"]] = sim.data.qpos[adr]
+    with pytest.raises(ToolPunchedThrough, match="tip_right") as err:
+        sim.step(5)
+    assert err.value.time_s == pytest.approx(0.01)
+
+
+def test_divergence_is_detected(scene) -> None:
+    sim = Simulation(scene=scene)
+    sim.step(4)
+    sim.data.qvel[3] = np.inf
+    with pytest.raises(SimulationDiverged, match="qvel") as err:
+        sim.step()
+    assert err.value.time_s == pytest.approx(0.02)
