@@ -4,9 +4,10 @@
 closures of `loop_closures.toml` become site-to-site `connect` equalities; position actuators
 drive the rails, the camera insertion, every module joint and the jaws; a blunt contact
 sphere at each `tip_*` frame (the closed jaws' rounded end); the single port at the incision;
-the graded tissue shell ~100 mm below it (fine zone centred on the workspace target site) over a
-mucosa-textured backdrop; the endoscope camera and its light at the `camera` frame. The home
-keyframe is the RCM IK's assembled configuration, so the closures start satisfied.
+the graded tissue shell ~100 mm below it (fine zone centred on the workspace target site) in
+a rigid mucosa-textured skirt (the opened wall); the endoscope camera and its light at the
+`camera` frame. The home configuration (`SceneModel.qpos_home`) is the RCM IK's assembled
+one, so the closures start satisfied.
 
 Robot geoms collide only with the tissue (contype 0, conaffinity 1 vs the flex's 1/1), so the
 camera and instrument shafts that pass within 0.5 mm at the port never touch each other.
@@ -27,7 +28,7 @@ from robot.errors import InvalidSimOption
 from robot.geometry import SIDES
 from robot.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.rcm_ik import RcmIkSolver, RcmSolution
-from robot.texture import mucosa_texture
+from robot.texture import MucosaTextureConfig, mucosa_texture
 from robot.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
 
 __all__ = ["SITE_FRAMES", "HomePose", "SceneConfig", "SceneModel", "build_scene",
@@ -59,7 +60,9 @@ class SceneConfig:
 
     urdf_path: Path = DEFAULT_URDF
     closures_path: Path = DEFAULT_CLOSURES
-    tissue: TissueConfig = field(default_factory=TissueConfig)
+    tissue: TissueConfig = field(
+        default_factory=lambda: TissueConfig(skirt_half_width_m=0.10))
+    """The graded shell with a rigid skirt: the wall fills the endoscope's whole view."""
     tissue_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
     texture_seed: int = 0
     tip_radius_m: float = 0.0025
@@ -114,6 +117,9 @@ class SceneModel:
     tip_geoms: dict[str, np.ndarray]
     """Per instrument side, the geom ids that count as its tip (contact sphere + jaws)."""
     compile_s: float
+    """`spec.compile()` alone [s]."""
+    build_s: float
+    """The whole build: URDF parse, IK home, spec edits, texture, compile [s]."""
 
 
 def _kind(joint: str) -> str:
@@ -165,9 +171,8 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     spec = mujoco.MjSpec.from_file(str(cfg.urdf_path))
     apply_physics_options(spec, cfg.tissue)
     spec.visual.global_.offwidth = spec.visual.global_.offheight = 640
-    spec.visual.headlight.ambient = [0.1, 0.1, 0.1]
-    spec.visual.headlight.diffuse = [0.1, 0.1, 0.1]
-    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    # The endoscope's own light is the only light (a second one costs per-pixel shading).
+    spec.visual.headlight.active = 0
     spec.visual.quality.shadowsize = 0
     spec.visual.quality.offsamples = cfg.msaa_samples
 
@@ -176,7 +181,10 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         if cfg.gravity_compensation:
             body.gravcomp = 1.0  # the controller's gravity feed-forward
     for geom in spec.geoms:
-        geom.contype, geom.conaffinity = 0, (1 if geom.contype or geom.conaffinity else 0)
+        collides = bool(geom.contype or geom.conaffinity)
+        geom.contype, geom.conaffinity = 0, int(collides)
+        if collides:
+            geom.group = 3  # the URDF's collision copy of a visual: hidden (saves render time)
 
     for name in SITE_FRAMES:
         body = spec.body(name)
@@ -216,14 +224,14 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         spec.body(f"tip_{side}").add_geom(
             name=f"tip_{side}_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[cfg.tip_radius_m, 0, 0], material=steel.name, contype=0, conaffinity=1,
-            condim=3, friction=[cfg.tissue.friction, 0.005, 0.0001], mass=0.0)
+            condim=3, friction=[cfg.tissue.friction, 0.005, 0.0001], mass=0.0, group=1)
 
     camera = spec.body("camera")
     camera.add_camera(name="endoscope", fovy=cfg.fovy_deg)  # frame: optical axis -z, +y up
     camera.add_light(name="endoscope_light", pos=[0.0, 0.0, -0.001], dir=[0.0, 0.0, -1.0],
                      diffuse=list(cfg.light_diffuse), specular=[0.35, 0.35, 0.35],
                      cutoff=70.0, exponent=1.5, castshadow=False,
-                     attenuation=[1.0, 0.0, 0.0])
+                     attenuation=[1.0, 0.0, 0.0], ambient=[0.12, 0.1, 0.1])
 
     # Port: a dark ring at the incision (visual), its centre a site.
     world = spec.worldbody
@@ -238,21 +246,16 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
                               r * math.cos(a1), r * math.sin(a1), 0.0],
                       material=ring.name, contype=0, conaffinity=0, group=1)
 
-    texture = mucosa_texture(cfg.texture_seed)
+    # The texture keeps the bench scene's pixels per mm over the skirt's wider extent.
+    extent = max(cfg.tissue.skirt_half_width_m, cfg.tissue.half_width_m)
+    texture = mucosa_texture(cfg.texture_seed,
+                             MucosaTextureConfig().scaled(extent / cfg.tissue.half_width_m))
     tspec = tissue_spec(cfg.tissue, texture_rgb=texture)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
-    # Backdrop: the opened esophageal wall beyond the shell (visual; the shell sits on it).
-    wall = spec.add_material(name="wall", specular=0.5, shininess=0.8, texrepeat=[4, 4],
-                             texuniform=False)
-    wall.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "tissue_tissue"
-    backdrop_z = cfg.tissue_centre_w_m[2] - cfg.tissue.radius_m - 0.0005
-    # A thin box, not a plane: planes render as a fine grid of quads (~10 ms at 384 px).
-    world.add_geom(name="backdrop", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.12, 0.12, 0.0005],
-                   pos=[cfg.tissue_centre_w_m[0], cfg.tissue_centre_w_m[1], backdrop_z - 0.0005],
-                   material=wall.name, contype=0, conaffinity=0)
-
+    t_compile = time.perf_counter()
     model = spec.compile()
+    compile_s = time.perf_counter() - t_compile
     tissue = TissueHandle(model, cfg.tissue, name="tissue_tissue")
     # Near clip is a fraction of the model extent (~1 m here): 2 mm keeps close tools visible.
     model.vis.map.znear = 0.002 / model.stat.extent
@@ -267,4 +270,4 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
                     if model.geom_bodyid[g] == b and model.geom_conaffinity[g]]
         tip_geoms[side] = np.array(ids)
     return SceneModel(model, cfg, tissue, home, qpos_home, ctrl_home, tuple(closures),
-                      tip_geoms, time.perf_counter() - t0)
+                      tip_geoms, compile_s, time.perf_counter() - t0)

@@ -6,7 +6,7 @@ seed always gives the same texture and no image has to be shipped.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -34,6 +34,7 @@ class MucosaTextureConfig:
     n_vessels: int = 9
     vessel_width_px: tuple[int, int] = (1, 4)
     vessel_alpha: float = 0.75
+    segment_px: float = 12.8
 
     def __post_init__(self) -> None:
         if not 16 <= self.size_px <= 4096:
@@ -51,6 +52,16 @@ class MucosaTextureConfig:
             raise InvalidSimOption("vessel_width_px", self.vessel_width_px, "1 <= min <= max")
         if not 0.0 <= self.vessel_alpha <= 1.0:
             raise InvalidSimOption("vessel_alpha", self.vessel_alpha, "a float in [0, 1]")
+        if not self.segment_px > 0:
+            raise InvalidSimOption("segment_px", self.segment_px, "> 0")
+
+    def scaled(self, factor: float) -> MucosaTextureConfig:
+        """The same look (features of the same size per pixel) over `factor` x the side."""
+        if not 1.0 <= factor <= 8.0:
+            raise InvalidSimOption("factor", factor, "in [1, 8]")
+        return replace(self, size_px=round(self.size_px * factor),
+                       base_cells=max(1, round(self.base_cells * factor)),
+                       n_vessels=round(self.n_vessels * factor * factor))
 
 
 def _noise(rng: np.random.Generator, cfg: MucosaTextureConfig) -> np.ndarray:
@@ -82,7 +93,7 @@ def _vessels(rng: np.random.Generator, cfg: MucosaTextureConfig) -> np.ndarray:
     while stack:
         p, heading, width, depth = stack.pop()
         n_seg = int(rng.integers(12, 30))
-        step = size / 40.0
+        step = cfg.segment_px
         pts = [p.copy()]
         for _ in range(n_seg):
             heading += float(rng.normal(0.0, 0.35))
@@ -101,14 +112,16 @@ def mucosa_texture(seed: int, config: MucosaTextureConfig | None = None) -> np.n
     """A mucosa-like RGB texture, uint8 (size, size, 3), the same for the same seed."""
     cfg = config or MucosaTextureConfig()
     rng = np.random.default_rng(seed)
-    base = _noise(rng, cfg)[..., None]
-    dark = np.array(cfg.pink_dark_rgb, np.float32)
-    light = np.array(cfg.pink_light_rgb, np.float32)
-    img = dark + (light - dark) * base
+    base = _noise(rng, cfg)
     # Fine speckle (gland openings): a high-frequency octave, darker where it is low.
     speckle = cv2.resize(rng.random((cfg.size_px // 4, cfg.size_px // 4)).astype(np.float32),
                          (cfg.size_px, cfg.size_px), interpolation=cv2.INTER_LINEAR)
-    img *= (0.92 + 0.08 * speckle)[..., None]
-    alpha = (cfg.vessel_alpha * _vessels(rng, cfg))[..., None]
-    img = img * (1.0 - alpha) + np.array(cfg.vessel_rgb, np.float32) * alpha
-    return np.clip(np.round(img), 0, 255).astype(np.uint8)
+    shade = 0.92 + 0.08 * speckle
+    alpha = cfg.vessel_alpha * _vessels(rng, cfg)
+    keep = 1.0 - alpha
+    img = np.empty((cfg.size_px, cfg.size_px, 3), np.uint8)
+    for c in range(3):  # float32 per channel: a 1.7k texture in ~0.1 s
+        dark, light = float(cfg.pink_dark_rgb[c]), float(cfg.pink_light_rgb[c])
+        ch = (dark + (light - dark) * base) * shade * keep + float(cfg.vessel_rgb[c]) * alpha
+        img[..., c] = np.clip(ch + 0.5, 0.0, 255.0).astype(np.uint8)
+    return img

@@ -1,0 +1,146 @@
+"""`silsim bench sim`: physics steps/s, real-time factor and render cost of the default scene.
+
+The default scene (robot + tissue) runs the scripted press-and-wobble motion (RCM IK every
+physics step, the right tool pressing the tissue) in lockstep on one thread, rendering the
+endoscope at 60 FPS of simulated time at `--size`. Render cost is also measured alone at
+384, 224 and 128 px. Timings on a shared machine are inflated by the other load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+from robot.errors import InvalidSimOption
+
+__all__ = ["SimBenchResult", "add_arguments", "main", "run_bench"]
+
+
+class RenderCost(NamedTuple):
+    median: float
+    p95: float
+
+
+class SimBenchResult(NamedTuple):
+    """Figures of one benchmark run."""
+
+    seconds_simulated: float
+    size_px: int
+    physics_steps_per_s: float
+    real_time_factor: float
+    render_ms: dict[str, RenderCost]
+    model_compile_s: float
+    scene_build_s: float
+    time_share: dict[str, float]
+    frames: int
+    nv: int
+    max_force_right_n: float
+    rcm_error_p99_m: float
+    closure_residual_max_m: float
+
+    def to_json(self) -> dict:
+        d = self._asdict()
+        d["render_ms"] = {k: v._asdict() for k, v in self.render_ms.items()}
+        return d
+
+
+def _render_cost(sim: object, size: int, n: int) -> RenderCost:
+    from robot.render import EndoscopeRenderer
+
+    r = EndoscopeRenderer(sim.model, size)  # type: ignore[attr-defined]
+    try:
+        r.render(sim.data, "endoscope")  # type: ignore[attr-defined]
+        ts = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            r.render(sim.data, "endoscope")  # type: ignore[attr-defined]
+            ts.append(time.perf_counter() - t0)
+    finally:
+        r.close()
+    return RenderCost(float(np.median(ts) * 1e3), float(np.percentile(ts, 95) * 1e3))
+
+
+def run_bench(seconds: float = 5.0, size_px: int = 224,
+              render_sizes: tuple[int, ...] = (384, 224, 128)) -> SimBenchResult:
+    """Build the default scene, run it in lockstep for `seconds` of sim time, measure."""
+    from robot.model import load_model
+    from robot.rcm_ik import RcmIkSolver
+    from robot.scene import SceneConfig, build_scene
+    from robot.sim import SimConfig, Simulation
+    from robot.sim_script import PressAndWobble
+
+    if not 0.1 <= seconds <= 600:
+        raise InvalidSimOption("seconds", seconds, "in [0.1, 600] s")
+    cfg = SimConfig(scene=SceneConfig(), render_size_px=size_px)
+    scene = build_scene(cfg.scene)
+    sim = Simulation(cfg, scene=scene)
+    ik = RcmIkSolver(load_model())
+    script = PressAndWobble()
+    n = round(seconds / sim.dt_s)
+    t_phys = t_ctrl = t_render = 0.0
+    frames = 0
+    rcm, residual, force = [], 0.0, 0.0
+    wall0 = time.perf_counter()
+    for k in range(n):
+        t0 = time.perf_counter()
+        sim.set_solution(script.solve(ik, k * sim.dt_s))
+        t1 = time.perf_counter()
+        sim.step()
+        t2 = time.perf_counter()
+        t_ctrl += t1 - t0
+        t_phys += t2 - t1
+        if sim.frame_due():
+            sim.render()
+            frames += 1
+            t_render += time.perf_counter() - t2
+            r = sim.reading()  # ground truth at frame times (what a dataset/loop would log)
+            rcm.append(max(r.tools[s].shaft.rcm_error_m for s in r.tools))
+            residual = max(residual, r.closure_residual_m)
+            force = max(force, r.tools["right"].contact.force_n)
+    wall = time.perf_counter() - wall0
+    sim.close()
+    costs = {str(s): _render_cost(sim, s, 60) for s in render_sizes}
+    other = max(wall - t_phys - t_ctrl - t_render, 0.0)
+    share = {"physics": t_phys / wall, "control_ik": t_ctrl / wall,
+             "render": t_render / wall, "other": other / wall}
+    return SimBenchResult(
+        seconds_simulated=n * sim.dt_s, size_px=size_px, physics_steps_per_s=n / t_phys,
+        real_time_factor=n * sim.dt_s / wall, render_ms=costs,
+        model_compile_s=scene.compile_s, scene_build_s=scene.build_s, time_share=share,
+        frames=frames, nv=int(sim.model.nv), max_force_right_n=force,
+        rcm_error_p99_m=float(np.percentile(rcm, 99)) if rcm else float("nan"),
+        closure_residual_max_m=residual)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds [s]")
+    parser.add_argument("--size", type=int, default=224,
+                        help="endoscope render size during the run [px] (the CNN input size)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def main(args: argparse.Namespace) -> int:
+    if not 16 <= args.size <= 2048:
+        raise InvalidSimOption("--size", args.size, "an int in [16, 2048]")
+    print(f"bench sim: {args.seconds:g} s of sim time at {args.size} px ...", file=sys.stderr)
+    res = run_bench(args.seconds, args.size)
+    if args.json:
+        print(json.dumps(res.to_json()))
+        return 0
+    print(f"physics_steps_per_s  {res.physics_steps_per_s:9.1f}   (nv {res.nv})")
+    print(f"real_time_factor     {res.real_time_factor:9.2f}   (physics + IK + 60 FPS render at "
+          f"{res.size_px} px, one thread)")
+    for size, c in res.render_ms.items():
+        print(f"render_ms @{size:>4}     median {c.median:6.2f}  p95 {c.p95:6.2f}")
+    print(f"model_compile_s      {res.model_compile_s:9.3f}   "
+          f"(scene build {res.scene_build_s:.3f})")
+    print("time share           " + ", ".join(f"{k} {v:.0%}" for k, v in res.time_share.items()))
+    print(f"checks               max force {res.max_force_right_n:.2f} N, RCM error p99 "
+          f"{res.rcm_error_p99_m * 1e3:.3f} mm, closure residual max "
+          f"{res.closure_residual_max_m * 1e6:.1f} um")
+    return 0
