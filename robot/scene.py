@@ -49,7 +49,7 @@ class HomePose(NamedTuple):
     """The RCM IK request the scene starts from (world frame [m])."""
 
     tip_left_w: tuple[float, float, float] = (-0.014, 0.004, -0.085)
-    tip_right_w: tuple[float, float, float] = (0.0, 0.0, -0.0945)
+    tip_right_w: tuple[float, float, float] = (0.003, -0.003, -0.0945)
     view_dir_w: tuple[float, float, float] = (0.0, 0.0, -1.0)
     camera_depth_m: float = 0.030
 
@@ -75,6 +75,7 @@ class SceneConfig:
     equality_solref: tuple[float, float] = (0.005, 1.0)
     gravity_compensation: bool = True
     msaa_samples: int = 0
+    texture_px_scale: float = 0.5
     """Offscreen multisampling: 4 costs ~3x the render time of 0 here (llvmpipe)."""
     home: HomePose = field(default_factory=HomePose)
 
@@ -246,10 +247,11 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
                               r * math.cos(a1), r * math.sin(a1), 0.0],
                       material=ring.name, contype=0, conaffinity=0, group=1)
 
-    # The texture keeps the bench scene's pixels per mm over the skirt's wider extent.
+    # The bench scene's look over the skirt's wider extent, at half its pixels per mm (still
+    # ~4 px/mm, above what the 384 px view resolves): a ~2 MB texture stays in cache.
     extent = max(cfg.tissue.skirt_half_width_m, cfg.tissue.half_width_m)
-    texture = mucosa_texture(cfg.texture_seed,
-                             MucosaTextureConfig().scaled(extent / cfg.tissue.half_width_m))
+    texture = mucosa_texture(cfg.texture_seed, MucosaTextureConfig().scaled(
+        extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale))
     tspec = tissue_spec(cfg.tissue, texture_rgb=texture)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")

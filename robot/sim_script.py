@@ -27,7 +27,7 @@ class PressAndWobble:
     press_depth_m: float = 0.007
     press_start_m: float = 0.002
     press_period_s: float = 6.0
-    press_xy_m: tuple[float, float] = (0.0, 0.0)
+    press_xy_m: tuple[float, float] = (0.003, -0.003)
     left_centre_w_m: tuple[float, float, float] = (-0.014, 0.004, -0.085)
     left_radius_m: float = 0.006
     left_period_s: float = 3.0

@@ -55,13 +55,23 @@ class MucosaTextureConfig:
         if not self.segment_px > 0:
             raise InvalidSimOption("segment_px", self.segment_px, "> 0")
 
-    def scaled(self, factor: float) -> MucosaTextureConfig:
-        """The same look (features of the same size per pixel) over `factor` x the side."""
+    def scaled(self, factor: float, px_scale: float = 1.0) -> MucosaTextureConfig:
+        """The same look over `factor` x the side, at `px_scale` x the pixels per mm.
+
+        Features keep their physical size: noise cells scale with the side, vessel widths and
+        segment lengths with the pixel density.
+        """
         if not 1.0 <= factor <= 8.0:
             raise InvalidSimOption("factor", factor, "in [1, 8]")
-        return replace(self, size_px=round(self.size_px * factor),
+        if not 0.25 <= px_scale <= 1.0:
+            raise InvalidSimOption("px_scale", px_scale, "in [0.25, 1]")
+        lo, hi = self.vessel_width_px
+        return replace(self, size_px=round(self.size_px * factor * px_scale),
                        base_cells=max(1, round(self.base_cells * factor)),
-                       n_vessels=round(self.n_vessels * factor * factor))
+                       n_vessels=round(self.n_vessels * factor * factor),
+                       vessel_width_px=(max(1, round(lo * px_scale)),
+                                        max(1, round(hi * px_scale))),
+                       segment_px=self.segment_px * px_scale)
 
 
 def _noise(rng: np.random.Generator, cfg: MucosaTextureConfig) -> np.ndarray:

@@ -19,3 +19,33 @@ def test_bench_indent_example(tmp_path: Path) -> None:
     force = float(re.search(r"force=([0-9.]+) N", out.stdout).group(1))
     assert 1.0 < force < 4.0
     assert png.stat().st_size > 1000
+
+
+def test_endoscope_view_example(tmp_path: Path) -> None:
+    png = tmp_path / "view.png"
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "endoscope_view.py"),
+                          "--t", "0.1", "--size", "64", "--out", str(png)], capture_output=True,
+                         text=True, timeout=120, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "right tip force" in out.stdout and png.stat().st_size > 500
+
+
+def test_bench_sim_cli_json() -> None:
+    import json
+
+    out = subprocess.run([sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0.5",
+                          "--size", "64", "--json"], capture_output=True, text=True, timeout=180,
+                         cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    for key in ("physics_steps_per_s", "real_time_factor", "render_ms", "model_compile_s"):
+        assert key in res
+    assert set(res["render_ms"]) == {"384", "224", "128"}
+    assert res["physics_steps_per_s"] > 0 and res["real_time_factor"] > 0
+    assert res["render_ms"]["384"]["median"] > 0 and res["frames"] == 30
+
+
+def test_bench_sim_bad_input() -> None:
+    out = subprocess.run([sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0"],
+                         capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert out.returncode == 2 and "seconds" in out.stderr and "Traceback" not in out.stderr
