@@ -74,6 +74,7 @@ class ForceEstimator:
                     raise
                 self.fallback_reason = f"{type(exc).__name__}: {exc}"
         self.backend = "onnx" if self._onnx is not None else "torch"
+        self.head_engine = "numpy" if self._onnx is not None else "torch"  # one pool each
 
     @classmethod
     def from_checkpoint(
@@ -120,7 +121,7 @@ class ForceEstimator:
         batch = np.stack([
             preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)
         ])
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng)
+        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
         return [
             apply_guardrails(f, s, t, self.guardrails)
             for f, s, t in zip(res.force_n, res.sigma_n, t_exposure_s, strict=True)
@@ -128,5 +129,5 @@ class ForceEstimator:
 
     def raw(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]) (evaluation)."""
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng)
+        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
         return res.force_n, res.sigma_n

@@ -48,6 +48,7 @@ class EvaluateConfig:
     baselines: bool = True
     baseline_size_px: int = 128
     progress: bool = True
+    threads: int = 0  # 0: every core
 
     def __post_init__(self) -> None:
         if self.part not in PARTS:
@@ -170,7 +171,7 @@ def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
     ck = load_checkpoint(checkpoint_path)
     ds = load_dataset(data_root)
     idx, train_idx, split_info = _part_indices(ds, ck, cfg.part)
-    est = ForceEstimator(ck, cfg.backend, seed=cfg.seed)
+    est = ForceEstimator(ck, cfg.backend, seed=cfg.seed, threads=cfg.threads)
     os.makedirs(out_dir, exist_ok=True)
     images = [ds.image(i) for i in _progress(idx, len(idx), "read", cfg.progress)]
     rec = [ds.records[i] for i in idx]

@@ -20,6 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="frames per stress condition (0: the whole part)")
     parser.add_argument("--backend", default="auto", choices=("auto", "onnx", "torch"))
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
     parser.add_argument("--no-baselines", action="store_true", help="skip the classical baselines")
     parser.add_argument("--json", action="store_true", help="print the summary table as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -30,7 +31,8 @@ def main(args: argparse.Namespace) -> int:
 
     cfg = EvaluateConfig(part=args.split, perturb=args.perturb, seed=args.seed,
                          backend=args.backend, perturb_max_frames=args.perturb_frames,
-                         baselines=not args.no_baselines, progress=not args.quiet)
+                         baselines=not args.no_baselines, progress=not args.quiet,
+                         threads=args.threads)
     rep = evaluate(args.data, args.model, args.out, cfg)
     summary = {"metrics": rep.metrics_path, "plots": rep.plots, "table": rep.metrics["table"],
                "perturbations": [

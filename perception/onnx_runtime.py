@@ -60,6 +60,8 @@ class OnnxEmbedder:
         opts.intra_op_num_threads = threads or (os.cpu_count() or 1)
         opts.inter_op_num_threads = 1
         opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        # No busy-waiting between runs: the loop shares 2 cores with physics and rendering.
+        opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
         self.session = ort.InferenceSession(self.path, opts, providers=["CPUExecutionProvider"])
         shape = self.session.get_inputs()[0].shape
         self.input_size_px = int(shape[2]) if isinstance(shape[2], int) else None

@@ -1,4 +1,4 @@
-"""MC-dropout on the regression head, in numpy, on a backbone embedding.
+"""MC-dropout on the regression head, on a backbone embedding (numpy in, numpy out).
 
 The backbone runs once per frame (torch or onnxruntime); the head (Dropout -> Dense(1024,
 ReLU) -> Dropout -> Dense(1)) is a few matrix products, so sampling it K times costs ~1 ms
@@ -46,20 +46,53 @@ def head_weights(model) -> HeadWeights:
 
 
 def mc_head(
-    embedding: np.ndarray, weights: HeadWeights, samples: int, rng: np.random.Generator
+    embedding: np.ndarray,
+    weights: HeadWeights,
+    samples: int,
+    rng: np.random.Generator,
+    engine: str = "numpy",
 ) -> McResult:
-    """Head on embeddings (N, 1280): dropout-free output and the std over `samples` draws."""
-    emb = np.asarray(embedding, np.float32)
-    w1, b1, w2, b2, p = weights
-    hidden = np.maximum(emb @ w1.T + b1, 0.0)
-    force = hidden @ w2 + b2
-    if samples < 2 or p == 0.0:
-        return McResult(force.astype(np.float64), np.zeros(len(emb)))
+    """Head on embeddings (N, 1280): dropout-free output and the std over `samples` draws.
+
+    Dropout masks always come from `rng` (numpy), so seeded runs repeat and both engines see
+    the same masks. `engine` "torch" runs the products in torch's thread pool (use it beside
+    the torch backbone), "numpy" in numpy's BLAS (beside onnxruntime): mixing pools on two
+    cores makes their spinning threads fight (measured 8 ms instead of 0.2 ms for one head).
+    The engines agree to float32 rounding (~1e-6 N).
+    """
+    emb = np.ascontiguousarray(embedding, np.float32)
+    n, d = emb.shape
+    p = weights.dropout_p
     keep = np.float32(1.0 - p)
-    n = emb.shape[0]
-    # Inverted dropout, as torch: kept units scaled by 1/keep.
-    m1 = (rng.random((samples, n, emb.shape[1]), dtype=np.float32) < keep) / keep
-    h = np.maximum(np.einsum("snd,hd->snh", emb[None] * m1, w1, optimize=True) + b1, 0.0)
-    m2 = (rng.random(h.shape, dtype=np.float32) < keep) / keep
-    draws = (h * m2) @ w2 + b2  # (samples, N)
-    return McResult(force.astype(np.float64), draws.std(axis=0, ddof=1).astype(np.float64))
+    sampling = samples >= 2 and p > 0.0
+    m1 = (rng.random((samples, n, d), dtype=np.float32) < keep) / keep if sampling else None
+    m2 = (rng.random((samples, n, 1024), dtype=np.float32) < keep) / keep if sampling else None
+    if engine == "torch":
+        force, draws = _head_torch(emb, weights, m1, m2)
+    else:
+        force, draws = _head_numpy(emb, weights, m1, m2)
+    if draws is None:
+        return McResult(force.astype(np.float64), np.zeros(n))
+    return McResult(force.astype(np.float64), draws.astype(np.float64).std(axis=0, ddof=1))
+
+
+def _head_numpy(emb, w, m1, m2):
+    force = np.maximum(emb @ w.w1.T + w.b1, 0.0) @ w.w2 + w.b2
+    if m1 is None:
+        return force, None
+    h = np.maximum((emb[None] * m1) @ w.w1.T + w.b1, 0.0)  # inverted dropout, as torch
+    return force, (h * m2) @ w.w2 + w.b2
+
+
+def _head_torch(emb, w, m1, m2):
+    import torch
+
+    t = torch.from_numpy
+    w1, b1, w2 = t(w.w1), t(w.b1), t(w.w2)
+    with torch.inference_mode():
+        e = t(emb)
+        force = (torch.relu(e @ w1.T + b1) @ w2 + w.b2).numpy()
+        if m1 is None:
+            return force, None
+        h = torch.relu((e[None] * t(m1)) @ w1.T + b1)
+        return force, ((h * t(m2)) @ w2 + w.b2).numpy()

@@ -42,8 +42,8 @@ def _frames(n, size=48):
 
 def test_onnx_and_torch_agree(trained):
     ck = trained.checkpoint_path
-    onnx = ForceEstimator.from_checkpoint(ck, backend="onnx", seed=1)
-    torch_ = ForceEstimator.from_checkpoint(ck, backend="torch", seed=1)
+    onnx = ForceEstimator.from_checkpoint(ck, backend="onnx", seed=1, threads=1)
+    torch_ = ForceEstimator.from_checkpoint(ck, backend="torch", seed=1, threads=1)
     assert onnx.backend == "onnx" and torch_.backend == "torch"
     frames = _frames(6)
     a = onnx.estimate_batch(frames, list(range(6)))
@@ -52,14 +52,14 @@ def test_onnx_and_torch_agree(trained):
         assert abs(x.raw_force_n - y.raw_force_n) < 1e-4
         assert abs(x.sigma_n - y.sigma_n) < 1e-4
         assert x.band == y.band and x.withheld == y.withheld
-    auto = ForceEstimator.from_checkpoint(ck)
+    auto = ForceEstimator.from_checkpoint(ck, threads=1)
     assert auto.backend == "onnx" and auto.fallback_reason == ""
 
 
 def test_estimate_matches_model_and_has_sigma(trained):
     import torch
 
-    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch")
+    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch", threads=1)
     frame = _frames(1)[0]
     e = est.estimate(frame, t_exposure_s=0.25)
     x = torch.from_numpy(frame.transpose(2, 0, 1)[None].astype(np.float32) / 255.0)
@@ -72,7 +72,7 @@ def test_estimate_matches_model_and_has_sigma(trained):
 
 
 def test_bad_frames_never_estimated(trained):
-    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch")
+    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="torch", threads=1)
     nan = np.full((48, 48, 3), 0.5, np.float32)
     nan[0, 0, 0] = np.nan
     with pytest.raises(NonFiniteFrame, match="frame 0"):
@@ -83,3 +83,20 @@ def test_bad_frames_never_estimated(trained):
         est.estimate(np.zeros((48, 48, 3), np.int32))
     with pytest.raises(UnknownChoice, match="auto, onnx, torch"):
         ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="tensorrt")
+
+
+def test_head_engines_agree_and_seeded():
+    import torch
+
+    from perception.network import ForceRegressor
+    from perception.uncertainty import head_weights, mc_head
+
+    torch.manual_seed(0)
+    w = head_weights(ForceRegressor())
+    emb = np.random.default_rng(0).random((3, 1280), dtype=np.float32)
+    a = mc_head(emb, w, 8, np.random.default_rng(4), "numpy")
+    b = mc_head(emb, w, 8, np.random.default_rng(4), "torch")
+    assert np.allclose(a.force_n, b.force_n, atol=1e-5)
+    assert np.allclose(a.sigma_n, b.sigma_n, atol=1e-5)
+    assert (a.sigma_n > 0).all()
+    assert np.array_equal(mc_head(emb, w, 0, np.random.default_rng(0)).sigma_n, np.zeros(3))

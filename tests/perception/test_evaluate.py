@@ -14,7 +14,8 @@ from teleop.cli import main as silsim
 def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
     out = tmp_path / "eval"
     rep = evaluate(tiny_dataset, trained.checkpoint_path, out,
-                   EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False))
+                   EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False,
+                                  threads=1))
     m = json.loads((out / "metrics.json").read_text())
     assert m == rep.metrics
     assert m["split"]["matches_training_split"] is True
@@ -44,7 +45,8 @@ def test_summarise_perfect_estimate():
 
 def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
     rc = silsim(["evaluate", "--data", str(tiny_dataset), "--model", trained.checkpoint_path,
-                 "--out", str(tmp_path / "e"), "--json", "--quiet", "--no-baselines"])
+                 "--out", str(tmp_path / "e"), "--json", "--quiet", "--no-baselines",
+                 "--threads", "1"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["table"][0]["model"] == "cnn"

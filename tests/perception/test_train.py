@@ -83,7 +83,7 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     optuna = pytest.importorskip("optuna")
     from perception.tune import SearchSpace, tune
 
-    base = TrainConfig(input_size_px=32, augment=False)
+    base = TrainConfig(input_size_px=32, augment=False, threads=1)
     space = SearchSpace(batch_size=(8, 16), lr=(1e-4, 5e-4), early_stop_patience_epochs=(1, 2),
                         epochs=(1, 1))
     out = tmp_path / "best.pt"

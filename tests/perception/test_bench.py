@@ -1,0 +1,18 @@
+"""`silsim bench perception` prints one JSON object with per-stage latencies."""
+
+import json
+
+from teleop.cli import main as silsim
+
+
+def test_bench_json(capsys):
+    rc = silsim(["bench", "perception", "--json", "--sizes", "64", "--repeats", "3",
+                 "--frame-px", "96", "--threads", "1"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = out["results"]
+    assert [(r["size_px"], r["backend"]) for r in rows] == [(64, "torch"), (64, "onnx")]
+    for r in rows:
+        assert 0 < r["preprocess_ms"] < r["median_ms"] <= r["p95_ms"]
+        assert r["network_ms"] > 0 and r["head_mc_ms"] > 0 and r["mc_samples"] == 8
+    assert silsim(["bench", "perception", "--sizes", "12x"]) == 2
