@@ -174,3 +174,22 @@ def test_augment_seeded_and_bounded():
     for s in range(10):
         ratio = augment(img, np.random.default_rng(s), bright).mean() / img.mean()
         assert 0.79 < ratio < 1.21
+
+
+def test_torch_dataset_resizes_scales_and_augments(tiny_dataset):
+    import torch
+
+    from perception.torch_data import FrameTensorDataset
+
+    ds = load_dataset(tiny_dataset)
+    plain = FrameTensorDataset(ds, [0, 9, 17], 32)
+    x, y = plain[1]
+    assert x.shape == (3, 32, 32) and x.dtype == torch.float32
+    assert 0.0 <= float(x.min()) and float(x.max()) <= 1.0
+    assert float(y) == pytest.approx(ds.records[9].force_n)
+    a = FrameTensorDataset(ds, [0, 9, 17], 32, AugmentConfig(), seed=1)
+    b = FrameTensorDataset(ds, [0, 9, 17], 32, AugmentConfig(), seed=1)
+    xa, xb = a[1][0], b[1][0]
+    assert torch.equal(xa, xb)  # seeded
+    assert not torch.equal(xa, x)  # augmented
+    assert not torch.equal(a[1][0], xa)  # a new draw on the next access
