@@ -26,6 +26,7 @@ class BenchRow(NamedTuple):
 
     size_px: int
     backend: str
+    threads: int
     median_ms: float
     p95_ms: float
     preprocess_ms: float
@@ -43,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backends", default="torch,onnx", help="torch and/or onnx")
     parser.add_argument("--repeats", type=int, default=50, help="timed calls per case")
     parser.add_argument("--frame-px", type=int, default=384, help="camera frame size [px]")
-    parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
+    parser.add_argument("--threads", default="1", help="thread counts to time, comma separated "
+                        "(0: every core; default 1, the estimator's)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -64,7 +66,7 @@ def _checkpoint_for(size: int, model_path: str | None, tmp: str) -> str:
 
 
 def bench(sizes: list[int], backends: list[str], repeats: int, frame_px: int,
-          model_path: str | None = None, threads: int = 0) -> list[BenchRow]:
+          model_path: str | None = None, threads: tuple[int, ...] = (1,)) -> list[BenchRow]:
     from perception.estimator import ForceEstimator
     from perception.guardrails import apply_guardrails
     from perception.preprocess import preprocess_frame
@@ -76,8 +78,8 @@ def bench(sizes: list[int], backends: list[str], repeats: int, frame_px: int,
     with tempfile.TemporaryDirectory() as tmp:
         for size in sizes:
             ck = _checkpoint_for(size, model_path, tmp)
-            for backend in backends:
-                est = ForceEstimator.from_checkpoint(ck, backend=backend, threads=threads)
+            for backend, n_threads in ((b, n) for b in backends for n in threads):
+                est = ForceEstimator.from_checkpoint(ck, backend=backend, threads=n_threads)
                 for _ in range(5):
                     est.estimate(frame, 0.0)
                 total, pre, net, head, single, guard = [], [], [], [], [], []
@@ -100,30 +102,29 @@ def bench(sizes: list[int], backends: list[str], repeats: int, frame_px: int,
                     guard.append(t4 - t3)
                     single.append(t5 - t4)
                 med, p95 = _ms(total)
-                rows.append(BenchRow(size, est.backend, med, p95, _ms(pre)[0], _ms(net)[0],
-                                     _ms(head)[0], _ms(single)[0], _ms(guard)[0],
-                                     est.mc_samples))
+                rows.append(BenchRow(size, est.backend, est.threads, med, p95, _ms(pre)[0],
+                                     _ms(net)[0], _ms(head)[0], _ms(single)[0],
+                                     _ms(guard)[0], est.mc_samples))
     return rows
 
 
 def main(args: argparse.Namespace) -> int:
-    import torch
-
     from perception.errors import InvalidConfig
 
     try:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
+        threads = tuple(int(s) for s in str(args.threads).split(",") if s.strip())
     except ValueError:
-        raise InvalidConfig("sizes", args.sizes, "comma-separated integers, e.g. 128,384") from None
+        raise InvalidConfig("sizes/threads", (args.sizes, args.threads),
+                            "comma-separated integers, e.g. 128,384") from None
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     for b in backends:
         if b not in ("torch", "onnx"):
             raise InvalidConfig("backends", b, "torch and/or onnx")
     if args.repeats < 1:
         raise InvalidConfig("repeats", args.repeats, ">= 1")
-    rows = bench(sizes, backends, args.repeats, args.frame_px, args.model, args.threads)
+    rows = bench(sizes, backends, args.repeats, args.frame_px, args.model, threads)
     out = {
-        "threads": torch.get_num_threads(),
         "cpu_count": os.cpu_count(),
         "frame_px": args.frame_px,
         "batch": 1,
@@ -135,11 +136,11 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out))
         return 0
-    print(f"per-prediction latency, batch 1, {out['threads']} threads, frame {args.frame_px} px")
-    print(f"{'size':>5} {'backend':>8} {'median':>8} {'p95':>8} {'pre':>6} {'net':>7} "
+    print(f"per-prediction latency, batch 1, frame {args.frame_px} px")
+    print(f"{'size':>5} {'backend':>8} {'thr':>3} {'median':>8} {'p95':>8} {'pre':>6} {'net':>7} "
           f"{'head K':>7} {'head 1':>7}  [ms]")
     for r in rows:
-        print(f"{r.size_px:>5} {r.backend:>8} {r.median_ms:8.2f} {r.p95_ms:8.2f} "
+        print(f"{r.size_px:>5} {r.backend:>8} {r.threads:>3} {r.median_ms:8.2f} {r.p95_ms:8.2f} "
               f"{r.preprocess_ms:6.2f} {r.network_ms:7.2f} {r.head_mc_ms:7.2f} "
               f"{r.head_single_ms:7.2f}")
     return 0

@@ -37,7 +37,13 @@ def onnx_path_for(checkpoint_path: str) -> str:
 
 
 class ForceEstimator:
-    """Guarded force estimates with MC-dropout sigma from one checkpoint."""
+    """Guarded force estimates with MC-dropout sigma from one checkpoint.
+
+    `threads` (torch and onnxruntime intra-op; 0 = every core) defaults to 1: the estimator
+    shares two cores with physics and rendering, and a 2-thread torch pool on an
+    oversubscribed 2-core machine took ~1 s per 128 px prediction instead of ~25 ms (barrier
+    waits). Note torch's thread count is process-wide (`torch.set_num_threads`).
+    """
 
     def __init__(
         self,
@@ -45,7 +51,7 @@ class ForceEstimator:
         backend: str = "auto",
         mc_samples: int | None = None,
         seed: int = 0,
-        threads: int = 0,
+        threads: int = 1,
         guardrails: GuardrailConfig | None = None,
     ) -> None:
         import torch
@@ -74,7 +80,9 @@ class ForceEstimator:
                     raise
                 self.fallback_reason = f"{type(exc).__name__}: {exc}"
         self.backend = "onnx" if self._onnx is not None else "torch"
-        self.head_engine = "numpy" if self._onnx is not None else "torch"  # one pool each
+        # torch for the head beside either backbone: numpy's OpenBLAS pool took 1.5 ms for
+        # one 1280x1024 product on the loaded 2-core machine, torch on one thread 0.3 ms.
+        self.head_engine = "torch"
 
     @classmethod
     def from_checkpoint(

@@ -55,10 +55,9 @@ def mc_head(
     """Head on embeddings (N, 1280): dropout-free output and the std over `samples` draws.
 
     Dropout masks always come from `rng` (numpy), so seeded runs repeat and both engines see
-    the same masks. `engine` "torch" runs the products in torch's thread pool (use it beside
-    the torch backbone), "numpy" in numpy's BLAS (beside onnxruntime): mixing pools on two
-    cores makes their spinning threads fight (measured 8 ms instead of 0.2 ms for one head).
-    The engines agree to float32 rounding (~1e-6 N).
+    the same masks. `engine` "torch" (the estimator's) runs the products in torch's pool,
+    "numpy" in numpy's OpenBLAS, whose threads fight torch's for two loaded cores (measured
+    1.5-8 ms instead of 0.3 ms for one head). The engines agree to float32 rounding.
     """
     emb = np.ascontiguousarray(embedding, np.float32)
     n, d = emb.shape
@@ -80,7 +79,10 @@ def _head_numpy(emb, w, m1, m2):
     force = np.maximum(emb @ w.w1.T + w.b1, 0.0) @ w.w2 + w.b2
     if m1 is None:
         return force, None
-    h = np.maximum((emb[None] * m1) @ w.w1.T + w.b1, 0.0)  # inverted dropout, as torch
+    k, n, d = m1.shape
+    # One (K*N, d) GEMM: a broadcast (K, N, d) @ (d, H) matmul skips BLAS (measured 7 ms).
+    x = (emb[None] * m1).reshape(k * n, d)  # inverted dropout, as torch
+    h = np.maximum(x @ w.w1.T + w.b1, 0.0).reshape(k, n, -1)
     return force, (h * m2) @ w.w2 + w.b2
 
 
@@ -94,5 +96,6 @@ def _head_torch(emb, w, m1, m2):
         force = (torch.relu(e @ w1.T + b1) @ w2 + w.b2).numpy()
         if m1 is None:
             return force, None
-        h = torch.relu((e[None] * t(m1)) @ w1.T + b1)
+        k, n, d = m1.shape
+        h = torch.relu((e[None] * t(m1)).reshape(k * n, d) @ w1.T + b1).reshape(k, n, -1)
         return force, ((h * t(m2)) @ w2 + w.b2).numpy()
