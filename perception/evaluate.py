@@ -193,10 +193,11 @@ def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
         "cnn": cnn,
     }
     if cfg.baselines and train_idx:
-        feats = lambda ii: np.array([image_features(ds.image(i), cfg.baseline_size_px)  # noqa: E731
-                                     for i in ii])
-        f_train, f_eval = feats(train_idx), np.array(
-            [image_features(im, cfg.baseline_size_px) for im in images])
+        size = cfg.baseline_size_px
+        f_train = np.array([image_features(ds.image(i), size) for i in
+                            _progress(train_idx, len(train_idx), "baseline features",
+                                      cfg.progress)])
+        f_eval = np.array([image_features(im, size) for im in images])
         y_train = np.array([ds.records[i].force_n for i in train_idx])
         out["baselines"] = {}
         for name, degree in BASELINES.items():
