@@ -80,6 +80,8 @@ class BenchConfig:
     punch_limit_m: float = 0.002
     size_px: int = 384
     fovy_deg: float = 70.0
+    msaa_samples: int = 0
+    """Offscreen multisampling; 0 like the robot scene (robot.scene), so images match."""
     light_diffuse: tuple[float, float, float] = (1.0, 0.95, 0.9)
     frame_rate_hz: float = 60.0
 
@@ -104,6 +106,8 @@ class BenchConfig:
         need(isinstance(self.size_px, int) and 16 <= self.size_px <= 2048, "size_px",
              "an int in [16, 2048]")
         need(10.0 <= self.fovy_deg <= 120.0, "fovy_deg", "in [10, 120] deg")
+        if self.msaa_samples not in (0, 2, 4, 8):
+            raise InvalidSimOption("msaa_samples", self.msaa_samples, [0, 2, 4, 8])
         need(0 < self.frame_rate_hz <= 1 / self.tissue.timestep_s, "frame_rate_hz",
              f"in (0, {1 / self.tissue.timestep_s:g}] Hz")
 
@@ -162,6 +166,7 @@ class BenchScene:
         spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
         spec.visual.headlight.specular = [0.0, 0.0, 0.0]
         spec.visual.map.znear = 0.01
+        spec.visual.quality.offsamples = cfg.msaa_samples
         spec.visual.global_.offwidth = spec.visual.global_.offheight = max(640, cfg.size_px)
         world = spec.worldbody
         centre = np.array(cfg.tissue_pos_m, dtype=float)

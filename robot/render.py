@@ -105,7 +105,7 @@ class EndoscopeRenderer:
         # Camera/light poses follow in-place edits of cam_pos/cam_quat/light_* (randomisation).
         mujoco.mj_camlight(self.model, data)
         renderer.update_scene(data, camera=cid)
-        image = renderer.render().copy()
+        image = renderer.render()  # a new array per call
         k = self._count if index is None else index
         self._count = k + 1
         return Frame(image, float(data.time if t_exposure_s is None else t_exposure_s), k)

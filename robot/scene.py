@@ -4,10 +4,10 @@
 closures of `loop_closures.toml` become site-to-site `connect` equalities; position actuators
 drive the rails, the camera insertion, every module joint and the jaws; a blunt contact
 sphere at each `tip_*` frame (the closed jaws' rounded end); the single port at the incision;
-the graded tissue shell ~100 mm below it (fine zone centred on the workspace target site) in
-a rigid mucosa-textured skirt (the opened wall); the endoscope camera and its light at the
-`camera` frame. The home configuration (`SceneModel.qpos_home`) is the RCM IK's assembled
-one, so the closures start satisfied.
+the graded tissue shell ~100 mm below it (fine zone centred on the workspace target site)
+inside a visual wall mesh that continues its texture (the opened esophageal wall); the
+endoscope camera and its light at the `camera` frame. The home configuration
+(`SceneModel.qpos_home`) is the RCM IK's assembled one, so the closures start satisfied.
 
 Robot geoms collide only with the tissue (contype 0, conaffinity 1 vs the flex's 1/1), so the
 camera and instrument shafts that pass within 0.5 mm at the port never touch each other.
@@ -29,7 +29,13 @@ from robot.geometry import SIDES
 from robot.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.rcm_ik import RcmIkSolver, RcmSolution
 from robot.texture import MucosaTextureConfig, mucosa_texture
-from robot.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
+from robot.tissue import (
+    TissueConfig,
+    TissueHandle,
+    apply_physics_options,
+    texcoord_of,
+    tissue_spec,
+)
 
 __all__ = ["SITE_FRAMES", "HomePose", "SceneConfig", "SceneModel", "build_scene",
            "qpos_from_pinocchio"]
@@ -61,8 +67,9 @@ class SceneConfig:
     urdf_path: Path = DEFAULT_URDF
     closures_path: Path = DEFAULT_CLOSURES
     tissue: TissueConfig = field(
-        default_factory=lambda: TissueConfig(skirt_half_width_m=0.10))
-    """The graded shell with a rigid skirt: the wall fills the endoscope's whole view."""
+        default_factory=lambda: TissueConfig(texture_half_width_m=0.10))
+    """The graded shell; its texture spans the wall around it too (`wall_half_width_m`)."""
+    wall_half_width_m: float = 0.10
     tissue_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
     texture_seed: int = 0
     tip_radius_m: float = 0.0025
@@ -97,6 +104,13 @@ class SceneConfig:
                 raise InvalidSimOption(name, getattr(self, name), "> 0")
         if self.msaa_samples not in (0, 2, 4, 8):
             raise InvalidSimOption("msaa_samples", self.msaa_samples, [0, 2, 4, 8])
+        if not self.tissue.half_width_m < self.wall_half_width_m <= 0.5:
+            raise InvalidSimOption("wall_half_width_m", self.wall_half_width_m,
+                                   f"in ({self.tissue.half_width_m}, 0.5] m")
+        if self.tissue.texture_half_width_m not in (0.0, self.wall_half_width_m):
+            raise InvalidSimOption("tissue.texture_half_width_m",
+                                   self.tissue.texture_half_width_m,
+                                   f"0 or wall_half_width_m={self.wall_half_width_m} (seamless)")
         if not self.equality_solref[0] > 0:
             raise InvalidSimOption("equality_solref", self.equality_solref,
                                    "(timeconst > 0 [s], dampratio)")
@@ -155,6 +169,41 @@ def _read_closures(path: Path) -> list[tuple[str, str]]:
     with open(path, "rb") as fh:
         doc = tomllib.load(fh)
     return [(c["frame_a"], c["frame_b"]) for c in doc.get("closure", [])]
+
+
+def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
+    """The opened esophageal wall around the shell: a visual square annulus mesh from the
+    shell's pinned border out to `wall_half_width_m`, textured with the shell's own mapping, so
+    the surface is seamless. Visual only: no collision, no dofs, no elasticity cost."""
+    a, b = cfg.tissue.half_width_m, cfg.wall_half_width_m
+    # MuJoCo lights per vertex (as it grids planes): a ~6 mm grid keeps the endoscope's spot
+    # shading smooth; cells inside the shell are left out (the flex draws them).
+    side = np.linspace(a, b, max(2, round((b - a) / 0.006) + 1))
+    inner = np.linspace(-a, a, max(2, round(2 * a / 0.006) + 1))
+    axis = np.concatenate([-side[::-1][:-1], inner, side[1:]])
+    n = len(axis)
+    gx, gy = np.meshgrid(axis, axis, indexing="ij")
+    xy = np.column_stack([gx.ravel(), gy.ravel()])
+    faces = []
+    for i in range(n - 1):
+        for j in range(n - 1):
+            if (max(abs(axis[i]), abs(axis[i + 1])) <= a + 1e-12
+                    and max(abs(axis[j]), abs(axis[j + 1])) <= a + 1e-12):
+                continue  # a cell the shell covers
+            v00, v10, v11, v01 = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
+            faces += [v00, v10, v11, v00, v11, v01]  # counter-clockwise: normal +z
+    uv = texcoord_of(cfg.tissue, xy)
+    # Level with the shell's rendered top face (its vertices carry the flex radius).
+    z = cfg.tissue.radius_m
+    verts = np.column_stack([xy, np.full(len(xy), z)])
+    spec.add_mesh(name="wall", uservert=verts.ravel().tolist(), userface=faces,
+                  usertexcoord=uv.ravel().tolist(),
+                  inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL)
+    wall = spec.add_material(name="wall", specular=0.6, shininess=0.85)
+    wall.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "tissue_tissue"
+    spec.worldbody.add_geom(name="wall", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="wall",
+                            pos=list(cfg.tissue_centre_w_m), material=wall.name, contype=0,
+                            conaffinity=0, group=1, mass=0.0)
 
 
 def build_scene(config: SceneConfig | None = None) -> SceneModel:
@@ -247,15 +296,16 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
                               r * math.cos(a1), r * math.sin(a1), 0.0],
                       material=ring.name, contype=0, conaffinity=0, group=1)
 
-    # The bench scene's look over the skirt's wider extent, at half its pixels per mm (still
+    # The bench scene's look over the texture's wider extent, at half its pixels per mm (still
     # ~4 px/mm, above what the 384 px view resolves): a ~2 MB texture stays in cache.
-    extent = max(cfg.tissue.skirt_half_width_m, cfg.tissue.half_width_m)
+    extent = max(cfg.tissue.texture_half_width_m, cfg.tissue.half_width_m)
     texture = mucosa_texture(cfg.texture_seed, MucosaTextureConfig().scaled(
         extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale))
     tspec = tissue_spec(cfg.tissue, texture_rgb=texture)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
     t_compile = time.perf_counter()
+    _add_wall(spec, cfg)
     model = spec.compile()
     compile_s = time.perf_counter() - t_compile
     tissue = TissueHandle(model, cfg.tissue, name="tissue_tissue")

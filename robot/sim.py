@@ -197,11 +197,11 @@ class Simulation:
         for side, f in zip(SIDES, self._forces, strict=True):
             check_force(f.force_n, cfg.force_limit_n, self._t_state_s, f"tip_{side}")
             centre = d.site_xpos[self._site[f"tip_{side}"]]
-            rel = centre - self._tissue_centre_w
-            if f.n_contacts or abs(rel @ self._normal_w) < 0.02:
+            low = centre - self.scene.config.tip_radius_m * self._normal_w
+            # Only a tip touching, or lower than 5 mm above the rest surface, can be through it.
+            if f.n_contacts or (low - self._tissue_centre_w) @ self._normal_w < 0.005:
                 if verts is None:
                     verts = self.scene.tissue.vertices_w(d)
-                low = centre - self.scene.config.tip_radius_m * self._normal_w
                 check_punch_through(f"tip_{side}", low, verts, self._normal_w,
                                     self.scene.config.tissue.radius_m, cfg.punch_limit_m,
                                     self._t_state_s,
@@ -265,7 +265,11 @@ class Simulation:
 
     def frame_due(self) -> bool:
         """True when the latest step's state is one of the 60 FPS frames (frame k: k/60 s)."""
-        return self._steps > 0 and self.pacer.frame_at_step(self._state_index()) is not None
+        return self.frame_index() is not None
+
+    def frame_index(self) -> int | None:
+        """The frame number the current state is (for an AsyncEndoscopeRenderer), or None."""
+        return self.pacer.frame_at_step(self._state_index()) if self._steps > 0 else None
 
     def render(self) -> Frame:
         """The endoscope view of the current state, stamped with its sim time."""

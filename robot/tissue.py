@@ -30,6 +30,7 @@ __all__ = [
     "TissueHandle",
     "apply_physics_options",
     "graded_axis_m",
+    "texcoord_of",
     "tissue_spec",
 ]
 
@@ -45,9 +46,9 @@ class TissueConfig:
 
     half_width_m: float = 0.030
     fine_half_width_m: float = 0.010
-    skirt_half_width_m: float = 0.0
-    """> half_width_m: a rigid (all-pinned) ring out to here, textured like the shell, so the
-    tissue surface fills a wide view; no dofs, so the physics is that of the shell alone."""
+    texture_half_width_m: float = 0.0
+    """Half width the texture spans [m] (0: the shell's); wider lets a visual surround (the
+    robot scene's wall) continue the same texture seamlessly around the shell."""
     fine_cell_m: float = 0.0025
     coarse_cells: int = 3
     growth: float = 1.7
@@ -75,8 +76,8 @@ class TissueConfig:
         need(self.half_width_m > 0, "half_width_m", "> 0")
         need(0 < self.fine_half_width_m < self.half_width_m, "fine_half_width_m",
              f"in (0, half_width_m={self.half_width_m})")
-        need(self.skirt_half_width_m == 0.0 or self.skirt_half_width_m > self.half_width_m,
-             "skirt_half_width_m", f"0 (none) or > half_width_m={self.half_width_m}")
+        need(self.texture_half_width_m == 0.0 or self.texture_half_width_m >= self.half_width_m,
+             "texture_half_width_m", f"0 (the shell's) or >= half_width_m={self.half_width_m}")
         ratio = 2 * self.fine_half_width_m / self.fine_cell_m if self.fine_cell_m > 0 else 0.5
         need(self.fine_cell_m > 0 and abs(ratio - round(ratio)) < 1e-6, "fine_cell_m",
              "> 0 and dividing 2 * fine_half_width_m into whole cells")
@@ -112,9 +113,13 @@ def graded_axis_m(cfg: TissueConfig) -> np.ndarray:
     widths *= (cfg.half_width_m - cfg.fine_half_width_m) / widths.sum()
     outer = cfg.fine_half_width_m + np.cumsum(widths)
     outer[-1] = cfg.half_width_m
-    if cfg.skirt_half_width_m > 0:
-        outer = np.append(outer, cfg.skirt_half_width_m)
     return np.concatenate([-outer[::-1], fine, outer])
+
+
+def texcoord_of(cfg: TissueConfig, xy_m: np.ndarray) -> np.ndarray:
+    """Texture coordinates of points in the shell's plane (local x, y [m]), (N, 2)."""
+    extent = max(cfg.texture_half_width_m, cfg.half_width_m)
+    return (np.asarray(xy_m, dtype=float) + extent) / (2 * extent)
 
 
 def _tributary_lengths_m(x: np.ndarray) -> np.ndarray:
@@ -140,15 +145,9 @@ def _shell_mjcf(cfg: TissueConfig, name: str, material: str) -> str:
         for j in range(n - 1):
             a, b, c, d = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
             elements += [a, b, c, a, c, d]
-    # Pinned: the border at +-half_width and, with a skirt, everything beyond it.
-    edge = np.abs(x) >= cfg.half_width_m - 1e-12
-    border = [i * n + j for i in range(n) for j in range(n) if edge[i] or edge[j]]
-    extent = max(cfg.skirt_half_width_m, cfg.half_width_m)
-    texcoord = (points[:, :2] + extent) / (2 * extent)
-    # flexcomp shares `mass` equally among all points: keep the per-vertex mass of the shell.
-    n_shell = n - (2 if cfg.skirt_half_width_m > 0 else 0)
-    mass_kg = (cfg.areal_density_kg_per_m2 * (2 * cfg.half_width_m) ** 2 * n * n
-               / (n_shell * n_shell))
+    border = [i * n + j for i in range(n) for j in range(n) if i in (0, n - 1) or j in (0, n - 1)]
+    texcoord = texcoord_of(cfg, points[:, :2])
+    mass_kg = cfg.areal_density_kg_per_m2 * (2 * cfg.half_width_m) ** 2
     return f"""<mujoco>
   <worldbody>
     <body name="{name}">

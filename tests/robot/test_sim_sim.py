@@ -134,3 +134,20 @@ def test_divergence_is_detected(scene) -> None:
     with pytest.raises(SimulationDiverged, match="qvel") as err:
         sim.step()
     assert err.value.time_s == pytest.approx(0.02)
+
+
+def test_async_renderer_draws_the_same_frame(scene) -> None:
+    from robot.sim_async_render import AsyncEndoscopeRenderer
+
+    sim = Simulation(SimConfig(render_size_px=64), scene=scene)
+    sim.step(5)  # state 4 (t = 20 ms) is frame 1
+    assert sim.frame_due()
+    sync = sim.render()
+    with AsyncEndoscopeRenderer(sim.model, "endoscope", 64) as r:
+        assert r.submit(sim.data, sim.time_s, sim.frame_index()) is None
+        sim.step(3)  # physics moves on while the frame is drawn
+        frame = r.result()
+    assert frame.index == sync.index == 1 and frame.t_exposure_s == sync.t_exposure_s
+    assert np.array_equal(frame.image, sync.image)
+    with pytest.raises(InvalidSimOption, match="endoscope"):
+        AsyncEndoscopeRenderer(sim.model, "nope")
