@@ -172,6 +172,9 @@ def train(
     t_start = time.perf_counter()
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads or os.cpu_count() or 1)
+    # Denormal floats (SiLU of large negative pre-activations) made a CPU training step ~100x
+    # slower (measured: an epoch stalled in silu_backward); flush them to zero.
+    torch.set_flush_denormal(True)
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AugmentConfig() if cfg.augment else None
