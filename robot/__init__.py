@@ -29,11 +29,31 @@ _KINEMATICS = {
     "Workspace": "robot.workspace",
 }
 
+# Simulation exports (MuJoCo scene, tissue, rendering), imported lazily too.
+_SIMULATION = {
+    "BenchConfig": "robot.bench_scene",
+    "BenchScene": "robot.bench_scene",
+    "VIEWS": "robot.bench_scene",
+    "TissueConfig": "robot.tissue",
+    "mucosa_texture": "robot.texture",
+    "EndoscopeRenderer": "robot.render",
+    "Frame": "robot.render",
+    "FramePacer": "robot.render",
+    "DomainRandomizer": "robot.randomize",
+    "RandomizationConfig": "robot.randomize",
+    "SceneConfig": "robot.scene",
+    "build_scene": "robot.scene",
+    "SimConfig": "robot.sim",
+    "Simulation": "robot.sim",
+    "AsyncEndoscopeRenderer": "robot.sim_async_render",
+}
+
 
 def __getattr__(name: str) -> object:
-    if name in _KINEMATICS:
-        return getattr(_importlib.import_module(_KINEMATICS[name]), name)
+    module = _KINEMATICS.get(name) or _SIMULATION.get(name)
+    if module is not None:
+        return getattr(_importlib.import_module(module), name)
     raise AttributeError(f"module 'robot' has no attribute {name!r}")
 
 
-__all__ = ["RobotError", *_KINEMATICS]
+__all__ = ["RobotError", *_KINEMATICS, *_SIMULATION]

@@ -149,7 +149,9 @@ class BenchScene:
         self._tip_geoms = np.array([m.geom("tip").id])
         self._tool_body = m.body("tool").id
         self._tip_c = np.array([0.0, 0.0, cfg.tissue.radius_m + cfg.tool_radius_m])
-        self._normal_w = np.array([0.0, 0.0, 1.0])
+        d0 = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d0)
+        self._normal_w = self.tissue.normal_w(d0)  # +z: the bench shell lies flat
         self._renderer = EndoscopeRenderer(m, cfg.size_px)
         self.pacer = FramePacer(m.opt.timestep, cfg.frame_rate_hz)
         self._light_ids = {v: m.light(f"light_{v}").id for v in VIEWS}
@@ -159,9 +161,9 @@ class BenchScene:
 
     @staticmethod
     def _compile(cfg: BenchConfig) -> mujoco.MjModel:
-        spec = tissue_spec(cfg.tissue, texture_rgb=mucosa_texture(cfg.texture_seed))
+        spec = tissue_spec(cfg.tissue, texture_rgb=mucosa_texture(cfg.texture_seed),
+                           pos_m=cfg.tissue_pos_m)
         apply_physics_options(spec, cfg.tissue)
-        spec.body("tissue").pos = list(cfg.tissue_pos_m)
         spec.visual.headlight.ambient = [0.12, 0.12, 0.12]
         spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
         spec.visual.headlight.specular = [0.0, 0.0, 0.0]

@@ -78,7 +78,8 @@ class DomainRandomizer:
     """Draws and applies randomisations on a compiled model; seeded draws are reproducible."""
 
     def __init__(self, model: mujoco.MjModel, *, cameras: Sequence[str], lights: Sequence[str],
-                 tissue_material: str = "tissue", tissue: TissueHandle | None = None,
+                 tissue_material: str | Sequence[str] = "tissue",
+                 tissue: TissueHandle | None = None,
                  config: RandomizationConfig | None = None) -> None:
         self.model, self.config, self.tissue = model, config or RandomizationConfig(), tissue
 
@@ -94,16 +95,17 @@ class DomainRandomizer:
 
         self.cam_ids = ids(mujoco.mjtObj.mjOBJ_CAMERA, cameras, "camera", model.ncam)
         self.light_ids = ids(mujoco.mjtObj.mjOBJ_LIGHT, lights, "light", model.nlight)
-        self.mat_id = int(ids(mujoco.mjtObj.mjOBJ_MATERIAL, [tissue_material], "material",
-                              model.nmat)[0])
+        # Several materials (shell + the wall around it) get the same draw: no seam.
+        names = [tissue_material] if isinstance(tissue_material, str) else list(tissue_material)
+        self.mat_id = ids(mujoco.mjtObj.mjOBJ_MATERIAL, names, "material", model.nmat)
         self._nominal = {
             "cam_pos": model.cam_pos[self.cam_ids].copy(),
             "cam_quat": model.cam_quat[self.cam_ids].copy(),
             "light_diffuse": model.light_diffuse[self.light_ids].copy(),
             "light_specular": model.light_specular[self.light_ids].copy(),
             "mat_rgba": model.mat_rgba[self.mat_id].copy(),
-            "mat_specular": float(model.mat_specular[self.mat_id]),
-            "mat_shininess": float(model.mat_shininess[self.mat_id]),
+            "mat_specular": model.mat_specular[self.mat_id].copy(),
+            "mat_shininess": model.mat_shininess[self.mat_id].copy(),
         }
         self._nominal_stiffness = (tissue.young_pa, tissue.foundation_scale) if tissue else None
 
@@ -129,7 +131,7 @@ class DomainRandomizer:
         m.light_diffuse[self.light_ids] = np.clip(nom["light_diffuse"] * intensity * tint, 0, None)
         m.light_specular[self.light_ids] = nom["light_specular"] * intensity
         rgb = rng.uniform(*cfg.tissue_rgb_scale_range, 3)
-        m.mat_rgba[self.mat_id, :3] = np.clip(nom["mat_rgba"][:3] * rgb, 0.0, 1.0)
+        m.mat_rgba[self.mat_id, :3] = np.clip(nom["mat_rgba"][:, :3] * rgb, 0.0, 1.0)
         spec = float(rng.uniform(*cfg.tissue_specular_range))
         shin = float(rng.uniform(*cfg.tissue_shininess_range))
         m.mat_specular[self.mat_id], m.mat_shininess[self.mat_id] = spec, shin

@@ -71,6 +71,8 @@ class SceneConfig:
     """The graded shell; its texture spans the wall around it too (`wall_half_width_m`)."""
     wall_half_width_m: float = 0.10
     tissue_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
+    tissue_quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    """Orientation of the shell (its outward normal is the rotated +z); the wall follows."""
     texture_seed: int = 0
     tip_radius_m: float = 0.0025
     port_radius_m: float = 0.014
@@ -202,7 +204,8 @@ def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     wall = spec.add_material(name="wall", specular=0.6, shininess=0.85)
     wall.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "tissue_tissue"
     spec.worldbody.add_geom(name="wall", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="wall",
-                            pos=list(cfg.tissue_centre_w_m), material=wall.name, contype=0,
+                            pos=list(cfg.tissue_centre_w_m),
+                            quat=list(cfg.tissue_quat_wxyz), material=wall.name, contype=0,
                             conaffinity=0, group=1, mass=0.0)
 
 
@@ -301,7 +304,7 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     extent = max(cfg.tissue.texture_half_width_m, cfg.tissue.half_width_m)
     texture = mucosa_texture(cfg.texture_seed, MucosaTextureConfig().scaled(
         extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale))
-    tspec = tissue_spec(cfg.tissue, texture_rgb=texture)
+    tspec = tissue_spec(cfg.tissue, texture_rgb=texture, quat_wxyz=cfg.tissue_quat_wxyz)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
     t_compile = time.perf_counter()

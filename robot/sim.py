@@ -30,6 +30,7 @@ import numpy as np
 
 from robot.errors import InvalidSimOption
 from robot.geometry import SIDES
+from robot.randomize import DomainRandomizer, RandomizationConfig
 from robot.rcm_ik import RcmSolution
 from robot.render import EndoscopeRenderer, Frame, FramePacer
 from robot.scene import SceneConfig, SceneModel, build_scene
@@ -119,8 +120,10 @@ class Simulation:
                                                  "shaft_right", "camera_shaft", "camera", "port")}
         self._closure_sites = np.array([[m.site(a).id, m.site(b).id]
                                         for a, b in self.scene.closures])
-        self._normal_w = np.array([0.0, 0.0, 1.0])  # the shell is placed unrotated
-        self._tissue_centre_w = np.array(cfg.scene.tissue_centre_w_m, dtype=float)
+        d0 = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d0)
+        self._normal_w = self.scene.tissue.normal_w(d0)  # the shell's body is static
+        self._tissue_centre_w = np.array(d0.xpos[self.scene.tissue.body_id])
         self._rcm_ref = self._rcm_points(self.scene.home)
         self._geom_tool = geom_tool_table(m.ngeom, [self.scene.tip_geoms[s] for s in SIDES])
         self._forces: list[ContactForce] = []
@@ -256,6 +259,13 @@ class Simulation:
         return SimReading(self._t_state_s, tools,
                           self._shaft("camera_shaft", port, cfg.camera_shaft_radius_m),
                           self._pose("camera"), self.closure_residual_m())
+
+    def randomizer(self, config: RandomizationConfig | None = None) -> DomainRandomizer:
+        """Randomisation hooks over the endoscope camera and light, the tissue and wall
+        materials and the tissue stiffness (no recompiling; draw before contact)."""
+        return DomainRandomizer(self.model, cameras=["endoscope"], lights=["endoscope_light"],
+                                tissue_material=[self.scene.tissue.name, "wall"],
+                                tissue=self.scene.tissue, config=config)
 
     # -- rendering --------------------------------------------------------------------------
 

@@ -167,15 +167,23 @@ def _shell_mjcf(cfg: TissueConfig, name: str, material: str) -> str:
 
 
 def tissue_spec(cfg: TissueConfig, *, texture_rgb: np.ndarray | None = None,
-                name: str = "tissue", specular: float = 0.6,
-                shininess: float = 0.85) -> mujoco.MjSpec:
-    """A spec holding body `name` with the shell (fine-zone centre at the body origin, normal +z).
+                name: str = "tissue", specular: float = 0.6, shininess: float = 0.85,
+                pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+                ) -> mujoco.MjSpec:
+    """A spec holding body `name` with the shell: the fine-zone centre at the body origin, the
+    shell's outward normal its +z; the body sits at `pos_m` / `quat_wxyz` (in its parent).
 
     Attach it where the tissue goes (`parent.attach(spec, frame=...)`) or use it as the scene's
     root. `texture_rgb` (uint8 HxWx3) becomes material `name` (else a plain pink material).
     Physics options are not part of an attached spec: call `apply_physics_options` on the root.
     """
     spec = mujoco.MjSpec.from_string(_shell_mjcf(cfg, name, name))
+    q = np.asarray(quat_wxyz, dtype=float)
+    if q.shape != (4,) or not np.isfinite(q).all() or abs(np.linalg.norm(q) - 1.0) > 1e-6:
+        raise InvalidSimOption("quat_wxyz", quat_wxyz, "a unit quaternion (w, x, y, z)")
+    body = spec.body(name)
+    body.pos, body.quat = list(map(float, pos_m)), list(q)
     mat = spec.add_material(name=name, specular=specular, shininess=shininess, reflectance=0.0)
     if texture_rgb is None:
         mat.rgba = [0.85, 0.5, 0.5, 1.0]

@@ -151,3 +151,18 @@ def test_async_renderer_draws_the_same_frame(scene) -> None:
     assert np.array_equal(frame.image, sync.image)
     with pytest.raises(InvalidSimOption, match="endoscope"):
         AsyncEndoscopeRenderer(sim.model, "nope")
+
+
+def test_randomisation_in_the_robot_scene(scene) -> None:
+    sim = Simulation(SimConfig(render_size_px=64), scene=scene)
+    sim.step(1)
+    nominal = sim.render().image
+    rnd = sim.randomizer()
+    sample = rnd.apply(5)
+    m = sim.model
+    shell, wall = m.material(sim.scene.tissue.name).id, m.material("wall").id
+    assert np.array_equal(m.mat_rgba[shell], m.mat_rgba[wall])  # no seam at the shell's border
+    assert sim.scene.tissue.young_pa == sample.young_pa
+    assert np.abs(sim.render().image.astype(float) - nominal).mean() > 1.0
+    rnd.restore()
+    assert np.array_equal(sim.render().image, nominal)

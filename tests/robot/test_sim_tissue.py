@@ -107,3 +107,19 @@ def test_unknown_tissue_name() -> None:
     cfg = TissueConfig()
     with pytest.raises(InvalidSimOption, match="tissue"):
         TissueHandle(_compile(cfg), cfg, name="nope")
+
+
+def test_placed_at_a_pose() -> None:
+    cfg = TissueConfig()
+    c, s = np.cos(np.pi / 8), np.sin(np.pi / 8)  # 45 deg about x
+    spec = tissue_spec(cfg, pos_m=(0.01, 0.02, -0.1), quat_wxyz=(c, s, 0.0, 0.0))
+    apply_physics_options(spec, cfg)
+    m = spec.compile()
+    h = TissueHandle(m, cfg)
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    np.testing.assert_allclose(h.normal_w(d), [0.0, -np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
+    np.testing.assert_allclose(h.rest_vertices_w(d)[h.centre_vertex], [0.01, 0.02, -0.1],
+                               atol=1e-12)
+    with pytest.raises(InvalidSimOption, match="quat_wxyz"):
+        tissue_spec(cfg, quat_wxyz=(1.0, 1.0, 0.0, 0.0))
