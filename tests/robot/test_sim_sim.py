@@ -166,3 +166,17 @@ def test_randomisation_in_the_robot_scene(scene) -> None:
     assert np.abs(sim.render().image.astype(float) - nominal).mean() > 1.0
     rnd.restore()
     assert np.array_equal(sim.render().image, nominal)
+
+
+def test_jaws_and_camera_follow_their_targets(scene) -> None:
+    sim = Simulation(scene=scene)
+    m, d = sim.model, sim.data
+    goal = {"jaw_left_1": 0.4, "jaw_left_2": 0.4, "camera_insertion": 0.085}
+    sim.set_targets(goal)
+    sim.step(200)  # 1 s: slew-limited ramps plus settling
+    for name, value in goal.items():
+        q = d.qpos[m.jnt_qposadr[m.joint(name).id]]
+        assert q == pytest.approx(value, abs=2e-3), name
+    r = sim.reading()
+    assert r.closure_residual_m <= 1e-4
+    assert r.T_world_camera[2, 3] == pytest.approx(-0.035, abs=2e-3)  # 5 mm deeper than home
