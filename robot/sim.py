@@ -124,6 +124,10 @@ class Simulation:
         mujoco.mj_kinematics(m, d0)
         self._normal_w = self.scene.tissue.normal_w(d0)  # the shell's body is static
         self._tissue_centre_w = np.array(d0.xpos[self.scene.tissue.body_id])
+        # RCM points in the platform frame: the platform-fixed rcm_* sites.
+        pb = m.body("platform").id
+        R, p = d0.xmat[pb].reshape(3, 3), d0.xpos[pb]
+        self._rcm_p = {s: R.T @ (d0.site(f"rcm_{s}").xpos - p) for s in SIDES}
         self._rcm_ref = self._rcm_points(self.scene.home)
         self._geom_tool = geom_tool_table(m.ngeom, [self.scene.tip_geoms[s] for s in SIDES])
         self._forces: list[ContactForce] = []
@@ -134,18 +138,6 @@ class Simulation:
     def _rcm_points(self, sol: RcmSolution) -> dict[str, np.ndarray]:
         T = sol.T_world_platform
         return {side: T[:3, :3] @ self._rcm_p[side] + T[:3, 3] for side in SIDES}
-
-    @property
-    def _rcm_p(self) -> dict[str, np.ndarray]:
-        # RCM points in the platform frame: the platform-fixed rcm_* sites at home.
-        if not hasattr(self, "_rcm_p_cache"):
-            d = mujoco.MjData(self.model)
-            d.qpos[:] = self.scene.qpos_home
-            mujoco.mj_kinematics(self.model, d)
-            pb = self.model.body("platform").id
-            R, p = d.xmat[pb].reshape(3, 3), d.xpos[pb]
-            self._rcm_p_cache = {s: R.T @ (d.site(f"rcm_{s}").xpos - p) for s in SIDES}
-        return self._rcm_p_cache
 
     def reset(self) -> None:
         """Back to t = 0 at the home configuration, targets = home, no frames taken."""
@@ -161,7 +153,9 @@ class Simulation:
         self._update_forces()
 
     def set_targets(self, joint_targets: Mapping[str, float]) -> None:
-        """Joint targets by actuated joint name [m or rad]; unnamed joints keep their target."""
+        """Joint targets by actuated joint name [m or rad], clamped to the actuator's range;
+        unnamed joints keep their target. Each step moves the commands toward them at <=
+        `max_speed_m_per_s` / `max_speed_rad_per_s`."""
         for name, value in joint_targets.items():
             i = self._act_index.get(name)
             if i is None:
