@@ -14,13 +14,16 @@ Usage::
     scene.run_until_settled()                         # steps until |F - 3 N| < tol
     scene.set_target(traction_m=0.003)                # drag while pressed
     f = scene.contact_force()                         # ContactForce(force_w_n, force_n, ...)
-    frame = scene.render("oblique")                   # Frame(image, t_exposure_s, index)
+    if scene.frame_due():                             # 60 FPS of sim time
+        frame = scene.render("oblique")               # Frame(image, t_exposure_s, index)
+    scene.randomizer().apply(seed)                    # before contact (stiffness too)
     scene.close()
 
 Views: `VIEWS` = frontal, lateral, oblique (named cameras, each with its own light, which is
 the only one on while that view renders). Depth is measured along the tool axis from the
 touching point (0 = tip touching the undeformed surface, > 0 into the tissue); traction is a
-tangential displacement [m] along `traction_dir_w`. Every step checks for NaN, an exploding
+tangential displacement [m] at `traction_heading_rad` in the tissue plane (+y by default,
+across the tool's tilt plane). Every step checks for NaN, an exploding
 force, punch-through and MuJoCo warnings, and raises a typed SimError naming the sim time.
 """
 
