@@ -67,7 +67,6 @@ class ForceEstimator:
         self.guardrails = guardrails or GuardrailConfig(sigma_gate_n=gate)
         self.threads = threads or (os.cpu_count() or 1)
         torch.set_num_threads(self.threads)
-        torch.set_flush_denormal(True)  # denormals slow CPU kernels by orders of magnitude
         self.model = checkpoint.model.eval().to(memory_format=torch.channels_last)
         self.head = head_weights(self.model)
         self.rng = np.random.default_rng(seed)

@@ -166,15 +166,24 @@ def train(
 
     `on_epoch` is called after each epoch (Optuna pruning hooks in there).
     """
-    from perception.plots import plot_training_curve
-
     cfg = config or TrainConfig()
     t_start = time.perf_counter()
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads or os.cpu_count() or 1)
     # Denormal floats (SiLU of large negative pre-activations) made a CPU training step ~100x
-    # slower (measured: an epoch stalled in silu_backward); flush them to zero.
+    # slower (measured: an epoch stalled in silu_backward); flush them to zero while training
+    # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
     torch.set_flush_denormal(True)
+    try:
+        return _train(data_root, out_path, cfg, progress, on_epoch, t_start)
+    finally:
+        torch.set_flush_denormal(False)
+
+
+def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
+           ) -> TrainResult:
+    from perception.plots import plot_training_curve
+
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AugmentConfig() if cfg.augment else None

@@ -96,3 +96,8 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     with pytest.raises(InvalidConfig, match="optuna_storage"):
         tune(tiny_dataset, out, 1, storage="nosuchdb://x", base=base, space=space,
              progress=False)
+
+
+def test_training_leaves_denormals_enabled(trained):
+    # train() flushes denormals while it runs; the process-wide state must be restored
+    assert float(torch.tensor([1e-39]) * 1.0) != 0.0
