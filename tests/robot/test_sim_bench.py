@@ -78,3 +78,19 @@ def test_hold_force_and_traction() -> None:
     assert f.tangential_n > 0.02
     assert f.normal_n > 0  # the tissue pushes the tool back up
     assert f.n_contacts >= 1
+
+
+def test_rendering_does_not_change_the_trace() -> None:
+    traces = []
+    for render in (False, True):
+        scene = BenchScene(BenchConfig(size_px=64))
+        scene.set_target(depth_m=0.003)
+        rows = []
+        for _ in range(300):
+            s = scene.step()[0]
+            rows.append([s.t_s, s.depth_m, s.force_n])
+            if render and scene.frame_due():
+                scene.render("frontal")
+        scene.close()
+        traces.append(np.array(rows))
+    assert traces[0][-1, 2] > 0.2 and np.array_equal(traces[0], traces[1])
