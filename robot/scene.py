@@ -140,9 +140,8 @@ class SceneModel:
 
 
 def _kind(joint: str) -> str:
-    return "rail" if joint.startswith("rail") else (
-        "jaw" if joint.startswith("jaw") else joint.split("_")[0] if joint != "camera_insertion"
-        else joint)
+    """Drive kind of an active joint: rail_3 -> rail, yaw_left -> yaw, jaw_left_1 -> jaw."""
+    return joint if joint == "camera_insertion" else joint.split("_")[0]
 
 
 def qpos_from_pinocchio(model: mujoco.MjModel, pin_model: object, q: np.ndarray) -> np.ndarray:
