@@ -133,12 +133,14 @@ class SimulationDiverged(SimError):
 
 
 class ToolPunchedThrough(SimError):
-    """A tool tip went through the tissue shell at `time_s` [s]."""
+    """A tool tip went through the tissue (`surface`: the shell or the rigid wall around it)."""
 
-    def __init__(self, tool: str, time_s: float, below_m: float, limit_m: float) -> None:
+    def __init__(self, tool: str, time_s: float, below_m: float, limit_m: float,
+                 surface: str = "the deformed shell") -> None:
         self.tool, self.time_s, self.below_m, self.limit_m = tool, float(time_s), below_m, limit_m
+        self.surface = surface
         super().__init__(f"tool {tool!r} punched through the tissue at t={self.time_s:.4f} s: "
-                         f"tip {below_m * 1e3:.2f} mm beyond the deformed shell "
+                         f"tip {below_m * 1e3:.2f} mm beyond {surface} "
                          f"(limit {limit_m * 1e3:.2f} mm); ramp the tool, never step it")
 
 

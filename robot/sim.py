@@ -28,7 +28,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from robot.errors import InvalidSimOption
+from robot.errors import InvalidSimOption, ToolPunchedThrough
 from robot.geometry import SIDES
 from robot.randomize import DomainRandomizer, RandomizationConfig
 from robot.rcm_ik import RcmSolution
@@ -36,6 +36,7 @@ from robot.render import EndoscopeRenderer, Frame, FramePacer
 from robot.scene import SceneConfig, SceneModel, build_scene
 from robot.sim_contact import ContactForce, geom_tool_table, tool_contact_forces
 from robot.sim_guard import check_force, check_punch_through, check_step
+from robot.tissue import graded_axis_m
 
 __all__ = ["ShaftReading", "SimConfig", "SimReading", "Simulation", "ToolReading"]
 
@@ -124,6 +125,11 @@ class Simulation:
         mujoco.mj_kinematics(m, d0)
         self._normal_w = self.scene.tissue.normal_w(d0)  # the shell's body is static
         self._tissue_centre_w = np.array(d0.xpos[self.scene.tissue.body_id])
+        self._R_tissue = d0.xmat[self.scene.tissue.body_id].reshape(3, 3).copy()
+        tcfg = self.scene.config.tissue
+        self._shell_half_m = tcfg.half_width_m
+        # Vertices within 3/4 of the widest cell: at least one lies under a tip on the shell.
+        self._reach_m = 0.75 * float(np.diff(graded_axis_m(tcfg)).max())
         # RCM points in the platform frame: the platform-fixed rcm_* sites.
         pb = m.body("platform").id
         R, p = d0.xmat[pb].reshape(3, 3), d0.xpos[pb]
@@ -196,13 +202,20 @@ class Simulation:
             centre = d.site_xpos[self._site[f"tip_{side}"]]
             low = centre - self.scene.config.tip_radius_m * self._normal_w
             # Only a tip touching, or lower than 5 mm above the rest surface, can be through it.
-            if f.n_contacts or (low - self._tissue_centre_w) @ self._normal_w < 0.005:
-                if verts is None:
-                    verts = self.scene.tissue.vertices_w(d)
-                check_punch_through(f"tip_{side}", low, verts, self._normal_w,
-                                    self.scene.config.tissue.radius_m, cfg.punch_limit_m,
-                                    self._t_state_s,
-                                    reach_m=1.5 * self.scene.config.tissue.fine_cell_m)
+            local = self._R_tissue.T @ (low - self._tissue_centre_w)
+            if not (f.n_contacts or local[2] < 0.005):
+                continue
+            if max(abs(local[0]), abs(local[1])) > self._shell_half_m:
+                # Over the wall (visual only, rigid in reality): below its plane is through it.
+                if -local[2] > cfg.punch_limit_m:
+                    raise ToolPunchedThrough(f"tip_{side}", self._t_state_s, float(-local[2]),
+                                             cfg.punch_limit_m, "the wall around the shell")
+                continue
+            if verts is None:
+                verts = self.scene.tissue.vertices_w(d)
+            check_punch_through(f"tip_{side}", low, verts, self._normal_w,
+                                self.scene.config.tissue.radius_m, cfg.punch_limit_m,
+                                self._t_state_s, reach_m=self._reach_m)
 
     @property
     def time_s(self) -> float:

@@ -180,3 +180,15 @@ def test_jaws_and_camera_follow_their_targets(scene) -> None:
     r = sim.reading()
     assert r.closure_residual_m <= 1e-4
     assert r.T_world_camera[2, 3] == pytest.approx(-0.035, abs=2e-3)  # 5 mm deeper than home
+
+
+def test_tool_through_the_wall_is_detected(scene, ik) -> None:
+    sim = Simulation(scene=scene)
+    # The left tip 10 mm outside the shell, ramped down below the (rigid, visual) wall.
+    with pytest.raises(ToolPunchedThrough, match="wall around the shell") as err:
+        for k in range(400):
+            z = -0.085 - 0.04 * min(k / 200, 1.0)
+            sim.set_solution(ik.solve([-0.04, 0.0, z], [0.003, -0.003, -0.0945], [0, 0, -1.0],
+                                      camera_depth_m=0.03))
+            sim.step()
+    assert err.value.below_m > sim.config.punch_limit_m and err.value.time_s > 0.3
