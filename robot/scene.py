@@ -306,8 +306,8 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     tspec = tissue_spec(cfg.tissue, texture_rgb=texture, quat_wxyz=cfg.tissue_quat_wxyz)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
-    t_compile = time.perf_counter()
     _add_wall(spec, cfg)
+    t_compile = time.perf_counter()
     model = spec.compile()
     compile_s = time.perf_counter() - t_compile
     tissue = TissueHandle(model, cfg.tissue, name="tissue_tissue")
