@@ -49,3 +49,11 @@ def test_bench_sim_bad_input() -> None:
     out = subprocess.run([sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0"],
                          capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert out.returncode == 2 and "seconds" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_bench_indent_sweep_example() -> None:
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "bench_indent.py"), "--sweep",
+                          "--depth-mm", "4"], capture_output=True, text=True, timeout=120,
+                         cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "load_n  unload_n" in out.stdout and "MuJoCo warnings none" in out.stdout
