@@ -197,8 +197,11 @@ class RcmIkSolver:
         (default from the config); roll_rad / jaw_rad: instrument roll and jaw opening
         (left, right). Raises JointLimitExceeded, TargetOutOfWorkspace, SingularConfiguration,
         NonFiniteInput, InvalidShape."""
-        tips = np.array((tip_left_w, tip_right_w), dtype=float)
-        if tips.shape != (2, 3):
+        try:
+            tips = np.array((tip_left_w, tip_right_w), dtype=float)
+        except ValueError:  # ragged shapes (e.g. a 2-vector and a 3-vector)
+            tips = None
+        if tips is None or tips.shape != (2, 3):
             _vec3(tip_left_w, "tip_left_w")
             _vec3(tip_right_w, "tip_right_w")
         if not np.isfinite(tips).all():

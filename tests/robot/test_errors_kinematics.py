@@ -101,6 +101,12 @@ def test_nan_and_shape_input(robot, solver):
     assert info.value.argument == "tip_left_w"
     with pytest.raises(NonFiniteInput):
         solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=math.inf)
+    for left, right, bad in (([0.0, 0.0], CENTRE, "tip_left_w"),  # ragged pair
+                             (CENTRE, [0.0, 0.0, -0.1, 1.0], "tip_right_w"),
+                             ([0.0, 0.0], [0.0, 0.0], "tip_left_w")):
+        with pytest.raises(InvalidShape) as info:
+            solver.solve(left, right, [0, 0, -1])
+        assert info.value.argument == bad and info.value.expected == (3,)
     with pytest.raises(NonFiniteInput):
         solver.legs.ik(np.full((4, 4), math.nan))
     with pytest.raises(NonFiniteInput):
