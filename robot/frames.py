@@ -8,7 +8,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from robot.errors import RobotError
+from robot.errors import InvalidArgument
 from robot.model import RobotModel, check_configuration
 
 __all__ = [
@@ -64,7 +64,7 @@ def frame_jacobian(robot: RobotModel, q: np.ndarray, name: str,
     world origin). Columns follow Pinocchio's tangent space (free-flyer: local twist).
     """
     if reference not in _REFERENCES:
-        raise RobotError(f"reference {reference!r} unknown; valid: {sorted(_REFERENCES)}")
+        raise InvalidArgument("reference", reference, f"valid: {sorted(_REFERENCES)}")
     fid = robot.frame_id(name)
     q = check_configuration(robot, q)
     return pin.computeFrameJacobian(robot.model, robot.data, q, fid, _REFERENCES[reference])

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from robot.errors import (
+    ConvergenceFailure,
     FrameNotFound,
+    InvalidArgument,
     InvalidGeometry,
     InvalidShape,
     JointLimitExceeded,
@@ -41,8 +43,9 @@ def solver(robot):
 
 
 def test_every_error_is_a_robot_error():
-    for cls in (FrameNotFound, InvalidGeometry, InvalidShape, JointLimitExceeded, MalformedUrdf,
-                NonFiniteInput, SingularConfiguration, TargetOutOfWorkspace):
+    for cls in (ConvergenceFailure, FrameNotFound, InvalidArgument, InvalidGeometry, InvalidShape,
+                JointLimitExceeded, MalformedUrdf, NonFiniteInput, SingularConfiguration,
+                TargetOutOfWorkspace):
         assert issubclass(cls, RobotError)
 
 
@@ -87,6 +90,20 @@ def test_unknown_frame(robot):
     assert "tip_left" in info.value.available
     with pytest.raises(FrameNotFound):
         frame_jacobian(robot, robot.neutral(), "nope")
+
+
+def test_unknown_jacobian_reference_lists_the_valid_ones(robot):
+    with pytest.raises(InvalidArgument, match="local_world_aligned") as info:
+        frame_jacobian(robot, robot.neutral(), "tip_left", reference="global")
+    assert info.value.argument == "reference" and info.value.value == "global"
+
+
+def test_projection_that_cannot_converge_says_by_how_much(robot):
+    # The neutral configuration is far from assembled: two Gauss-Newton steps are not enough.
+    with pytest.raises(ConvergenceFailure) as info:
+        project_to_constraints(robot, robot.neutral(), max_iterations=2)
+    err = info.value
+    assert err.iterations == 2 and err.tolerance == 1e-12 and err.residual > err.tolerance
 
 
 def test_nan_and_shape_input(robot, solver):
