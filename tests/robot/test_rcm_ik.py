@@ -47,8 +47,8 @@ def check_invariants(robot, sol, tips, view, depth):
         assert abs(np.linalg.norm(lines.rcm_w[side]) - 0.008) <= 1e-12
     assert point_line_distance(lines.rcm_w["camera"], lines.shaft_point_w["camera"],
                                lines.shaft_dir_w["camera"]) <= 1e-7
-    np.testing.assert_allclose(lines.tip_w["left"], tips[0], atol=1e-6)
-    np.testing.assert_allclose(lines.tip_w["right"], tips[1], atol=1e-6)
+    for side, tip in zip(("left", "right"), tips, strict=True):  # the bound is a distance
+        assert np.linalg.norm(lines.tip_w[side] - tip) <= 1e-6, side
     np.testing.assert_allclose(lines.shaft_dir_w["camera"], view / np.linalg.norm(view),
                                atol=1e-12)
     # camera tip `depth` below the incision along the view axis
