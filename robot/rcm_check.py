@@ -18,7 +18,7 @@ import numpy as np
 
 from robot.clearance import shaft_clearance
 from robot.errors import InvalidArgument, RobotError
-from robot.frames import shaft_lines
+from robot.frames import point_line_distance, shaft_lines
 from robot.loop_closure import closure_residual
 from robot.model import ACTIVE_JOINTS, load_model
 from robot.platform_ik import platform_fk
@@ -46,11 +46,6 @@ BOUNDS: dict[str, Bound] = {
     "port_margin_min_m": Bound(0.0, at_least=True),
     "ik_solve_us_median": Bound(200.0),
 }
-
-
-def _line_dist(point: np.ndarray, line_point: np.ndarray, line_dir: np.ndarray) -> float:
-    v = point - line_point
-    return float(np.linalg.norm(v - (v @ line_dir) * line_dir))
 
 
 def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> dict:
@@ -87,8 +82,8 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
             raise RobotError("joint targets do not name every active joint")
         lines = shaft_lines(robot, sol.q, incision)
         for s in sides:
-            rcm_err[s].append(_line_dist(lines.rcm_w[s], lines.shaft_point_w[s],
-                                         lines.shaft_dir_w[s]))
+            rcm_err[s].append(point_line_distance(lines.rcm_w[s], lines.shaft_point_w[s],
+                                                  lines.shaft_dir_w[s]))
         tip_err.append(max(float(np.linalg.norm(lines.tip_w["left"] - req.tip_left_w[k])),
                            float(np.linalg.norm(lines.tip_w["right"] - req.tip_right_w[k]))))
         view = req.view_dir_w[k] / np.linalg.norm(req.view_dir_w[k])

@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption, ToolPunchedThrough
+from robot.frames import point_line_distance
 from robot.geometry import SIDES
 from robot.randomize import DomainRandomizer, RandomizationConfig
 from robot.rcm_ik import RcmSolution
@@ -93,11 +94,6 @@ class SimReading(NamedTuple):
     camera_shaft: ShaftReading
     T_world_camera: np.ndarray
     closure_residual_m: float
-
-
-def _line_distance(point: np.ndarray, line_p: np.ndarray, line_u: np.ndarray) -> float:
-    r = point - line_p
-    return float(np.linalg.norm(r - (r @ line_u) * line_u))
 
 
 class Simulation:
@@ -245,8 +241,8 @@ class Simulation:
         T = self._pose(site)
         p, u = T[:3, 3], -T[:3, 2]
         port = self.data.site_xpos[self._site["port"]]
-        dist = _line_distance(port, p, u)
-        return ShaftReading(_line_distance(ref_w, p, u), dist,
+        dist = point_line_distance(port, p, u)
+        return ShaftReading(point_line_distance(ref_w, p, u), dist,
                             self.scene.config.port_radius_m - dist - radius_m)
 
     def closure_residual_m(self) -> float:
