@@ -16,7 +16,6 @@ camera and instrument shafts that pass within 0.5 mm at the port never touch eac
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -84,8 +83,9 @@ class SceneConfig:
     equality_solref: tuple[float, float] = (0.005, 1.0)
     gravity_compensation: bool = True
     msaa_samples: int = 0
-    texture_px_scale: float = 0.5
     """Offscreen multisampling: 4 costs ~3x the render time of 0 here (llvmpipe)."""
+    texture_px_scale: float = 0.5
+    """Texture pixels per mm relative to the bench scene's (mucosa_texture `px_scale`)."""
     home: HomePose = field(default_factory=HomePose)
 
     def __post_init__(self) -> None:
@@ -166,12 +166,6 @@ def qpos_from_pinocchio(model: mujoco.MjModel, pin_model: object, q: np.ndarray)
     return qpos
 
 
-def _read_closures(path: Path) -> list[tuple[str, str]]:
-    with open(path, "rb") as fh:
-        doc = tomllib.load(fh)
-    return [(c["frame_a"], c["frame_b"]) for c in doc.get("closure", [])]
-
-
 def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     """The opened esophageal wall around the shell: a visual square annulus mesh from the
     shell's pinned border out to `wall_half_width_m`, textured with the shell's own mapping, so
@@ -244,7 +238,8 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
             raise InvalidSimOption("frame", name, [b.name for b in robot_bodies])
         body.add_site(name=name, size=[0.001, 0, 0], group=5)
 
-    closures = _read_closures(Path(cfg.closures_path))
+    # The loop-closure list as load_model read (and checked) it: one parser for both.
+    closures = [(c.frame_a, c.frame_b) for c in robot.closures]
     for a, b in closures:
         for frame in (a, b):
             if spec.body(frame) is None:
