@@ -99,11 +99,6 @@ class TissueConfig:
         need(self.iterations >= 50, "iterations", ">= 50")
         need(0 < self.tolerance <= 1e-4, "tolerance", "in (0, 1e-4]")
 
-    @property
-    def n_per_side(self) -> int:
-        """Vertices along one side of the square shell."""
-        return len(graded_axis_m(self))
-
 
 def graded_axis_m(cfg: TissueConfig) -> np.ndarray:
     """Vertex coordinates along one axis [m]: uniform fine zone, geometric coarse cells."""
