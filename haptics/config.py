@@ -154,6 +154,11 @@ class HapticConfig:
     device: Omega7Config = field(default_factory=Omega7Config)
 
     def __post_init__(self) -> None:
+        # the nested configs first: device.force_max_n bounds device_force_max_n below
+        for name, cls in (("warning", PulseTrain), ("smoother", SmootherConfig),
+                          ("device", Omega7Config)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
         _number("force_max_pred_n", self.force_max_pred_n, 0.0, 1e3, lo_open=True)
         _number("device_force_max_n", self.device_force_max_n, 0.0, self.device.force_max_n,
                 lo_open=True)
@@ -169,10 +174,6 @@ class HapticConfig:
         _number("red_min_n", self.red_min_n, self.green_max_n, 1e3, lo_open=True)
         _number("force_min_valid_n", self.force_min_valid_n, -1e3, self.green_max_n, hi_open=True)
         _number("update_rate_hz", self.update_rate_hz, 0.0, 1e4, lo_open=True)
-        for name, cls in (("warning", PulseTrain), ("smoother", SmootherConfig),
-                          ("device", Omega7Config)):
-            if not isinstance(getattr(self, name), cls):
-                raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
         if self.warning.min_render_rate_hz() > self.device.servo_rate_hz:
             # the servo must show at least one on and one off sample in every pulse period
             f_max_hz = self.device.servo_rate_hz * self.warning.frequency_hz / (

@@ -57,6 +57,8 @@ def test_presets_are_packaged():
         ({"force_min_valid_n": 3.0}, "force_min_valid_n"),
         ({"update_rate_hz": 0.0}, "update_rate_hz"),
         ({"warning": "buzz"}, "warning"),
+        ({"smoother": "mean"}, "smoother"),
+        ({"device": "omega7"}, "device"),
     ],
 )
 def test_config_error_names_field_value_and_range(kwargs, field):
