@@ -26,6 +26,8 @@ _CONTROL_EVERY = 2
 
 
 class RenderCost(NamedTuple):
+    """Median and 95th percentile of a duration [ms]."""
+
     median: float
     p95: float
 
@@ -83,7 +85,7 @@ def _render_cost(sim: object, size: int, n: int) -> RenderCost:
             ts.append(time.perf_counter() - t0)
     finally:
         r.close()
-    return RenderCost(float(np.median(ts) * 1e3), float(np.percentile(ts, 95) * 1e3))
+    return _stats_ms(ts)
 
 
 def _overlapped_rtf(cfg: object, scene: object, ik: object, script: object, n: int) -> float:

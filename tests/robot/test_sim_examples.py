@@ -42,7 +42,10 @@ def test_bench_sim_cli_json() -> None:
         assert key in res
     assert set(res["render_ms"]) == {"384", "224", "128"}
     assert res["physics_steps_per_s"] > 0 and res["real_time_factor"] > 0
-    assert res["render_ms"]["384"]["median"] > 0 and res["frames"] == 30
+    for size in ("384", "224"):  # the figures: median and p95 at both sizes
+        cost = res["render_ms"][size]
+        assert 0 < cost["median"] <= cost["p95"], size
+    assert res["model_compile_s"] > 0 and res["frames"] == 30
 
 
 def test_bench_sim_bad_input() -> None:
