@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from haptics.bands import Gate, classify
 from haptics.command import ForceEstimateLike, HapticCommand
 from haptics.config import HapticConfig
 from haptics.laws import steps_to_90_percent
@@ -18,6 +19,8 @@ class HapticMapper:
 
     The force is clipped to [clip_min_n, force_max_pred_n] before the smoother, so one
     outlier cannot dominate the mean for `window` updates; gating still judges the raw value.
+    An estimate the INVALID gate rejects (force NaN/inf or below force_min_valid_n, sigma
+    NaN/inf/negative) reaches the smoother as a missing sample.
     Stale (duplicate or out-of-order) estimates skip the smoother and the filter (see
     haptics.mapping). The constructor opens nothing; reset() forgets all history.
     """
@@ -41,9 +44,13 @@ class HapticMapper:
         fresh = math.isfinite(t_s) and (self.state is None or t_s > self.state.t_s)
         if fresh:
             force_n = _as_float(estimate.force_n)
-            if math.isfinite(force_n):
+            sigma_n = _as_float(estimate.sigma_n)
+            if classify(force_n, sigma_n, cfg, t_s).gate is Gate.INVALID:
+                # out of range or no valid sigma: a missing sample, not a number to average
+                force_n = math.nan
+            else:
                 force_n = min(max(force_n, cfg.clip_min_n), cfg.force_max_pred_n)
-            self._smoothed_n = self.smoother.update(force_n, _as_float(estimate.sigma_n), t_s)
+            self._smoothed_n = self.smoother.update(force_n, sigma_n, t_s)
         step = map_force(estimate, cfg, self.state, smoothed_force_n=self._smoothed_n,
                          t_issued_s=t_issued_s)
         self.state = step.state

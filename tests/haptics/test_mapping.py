@@ -231,3 +231,17 @@ def test_upstream_withheld_flag_warns():
     assert m.update(Est(1.0, 0.1, 0.0, False)).mode is Mode.NUMERIC
     w = m.update(Est(1.0, 0.1, 0.2, True))
     assert w.mode is Mode.WARNING and w.gate is Gate.UPSTREAM and w.band is Band.GREEN
+
+
+@pytest.mark.parametrize("kind", ["mean", "kalman", "none"])
+@pytest.mark.parametrize(("force_n", "sigma_n"),
+                         [(-10.0, 0.1), (0.0, math.nan), (0.0, -0.1), (math.inf, 0.1)])
+def test_invalid_estimate_is_a_missing_sample_for_the_smoother(kind, force_n, sigma_n):
+    """An estimate gated INVALID warns, and does not drag the numbers shown after it."""
+    m = HapticMapper(load_preset("paper").replace(smoother=SmootherConfig(kind=kind)))
+    for k in range(6):
+        m.update(ForceSample(2.0, 0.1, k / 6))
+    bad = m.update(ForceSample(force_n, sigma_n, 6 / 6))
+    assert bad.mode is Mode.WARNING and bad.gate is Gate.INVALID
+    after = m.update(ForceSample(2.0, 0.1, 7 / 6))
+    assert after.mode is Mode.NUMERIC and after.force_display_n == pytest.approx(2.0, abs=1e-9)
