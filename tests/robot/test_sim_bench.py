@@ -32,7 +32,7 @@ def test_force_rises_monotonically_to_5n(indentation) -> None:
     force = load[ramping, 1]
     assert force[0] == 0.0
     assert force.max() >= 5.0
-    assert np.diff(force).min() >= -1e-3, "force must not drop while the tool goes deeper"
+    assert np.diff(force).min() >= 0.0, "force must not drop while the tool goes deeper"
     # Smooth: no jump bigger than 1 % of the range from one 5 ms step to the next.
     assert np.abs(np.diff(force)).max() <= 0.01 * force.max()
 
@@ -40,7 +40,7 @@ def test_force_rises_monotonically_to_5n(indentation) -> None:
 def test_load_unload_agree_within_2_percent(indentation) -> None:
     load, unload, _ = indentation
     u = unload[::-1]
-    assert np.all(np.diff(u[:, 0]) >= -1e-7)
+    assert np.all(np.diff(u[:, 0]) >= 0.0)  # np.interp needs increasing depths
     f_unload = np.interp(load[:, 0], u[:, 0], u[:, 1])
     sel = load[:, 1] >= 0.5
     rel = np.abs(f_unload[sel] - load[sel, 1]) / load[sel, 1]
