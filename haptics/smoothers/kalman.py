@@ -8,7 +8,8 @@ Measurement: z = F with R = max(sigma, sigma_floor_n)^2, so an uncertain estimat
 state less. A missing sample (NaN/inf force, NaN/inf/negative sigma) runs the prediction only,
 so the output coasts on the model and its variance grows. The filter starts at the first
 valid sample (F = z, dF/dt = 0) with no start-up transient, and starts again there after a
-gap longer than MAX_GAP_S. A sigma above MAX_SIGMA_N carries no information: missing.
+gap longer than MAX_GAP_S. A sigma above MAX_SIGMA_N carries no information, and a force
+beyond +-MAX_FORCE_N is no measurement (its residual would overflow): both are missing.
 """
 
 from __future__ import annotations
@@ -21,10 +22,11 @@ from filterpy.kalman import KalmanFilter
 
 from haptics.config import SmootherConfig
 
-__all__ = ["MAX_GAP_S", "MAX_SIGMA_N", "KalmanSmoother"]
+__all__ = ["MAX_FORCE_N", "MAX_GAP_S", "MAX_SIGMA_N", "KalmanSmoother"]
 
 MAX_GAP_S = 60.0
 MAX_SIGMA_N = 1e6
+MAX_FORCE_N = 1e6
 
 
 class KalmanSmoother:
@@ -62,7 +64,7 @@ class KalmanSmoother:
         """Smoothed force [N] after the estimate force_n [N] +- sigma_n [N] at t_s [s]."""
         if not (math.isfinite(t_s) and t_s > self._last_t_s):
             return self._last
-        valid = math.isfinite(force_n) and 0.0 <= sigma_n <= MAX_SIGMA_N
+        valid = abs(force_n) <= MAX_FORCE_N and 0.0 <= sigma_n <= MAX_SIGMA_N
         r_n2 = max(sigma_n if valid else 0.0, self.config.sigma_floor_n) ** 2
         if self._started and t_s - self._last_t_s > MAX_GAP_S:
             self._started = False

@@ -30,7 +30,11 @@ class MeanSmoother:
         if math.isfinite(force_n):
             self._values.append(float(force_n))
         if self._values:
-            self._last = math.fsum(self._values) / len(self._values)
+            n = len(self._values)
+            try:
+                self._last = math.fsum(self._values) / n
+            except OverflowError:  # forces near the float limit: scale first
+                self._last = math.fsum(v / n for v in self._values)
         return self._last
 
     def reset(self) -> None:

@@ -91,12 +91,25 @@ def test_kalman_starts_at_first_valid_sample_and_ignores_stale():
     assert k.update(0.0, 0.1, 0.5 * DT) == 3.0
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(st.lists(st.tuples(st.floats(allow_nan=True), st.floats(allow_nan=True),
                           st.floats(allow_nan=True)), max_size=20),
        st.sampled_from(["mean", "kalman", "none"]))
 def test_smoothers_never_raise(seq, kind):
+    """Any floats (huge ones too): NaN only until the first valid sample, then finite."""
     s = make_smoother(SmootherConfig(kind=kind))
+    started = False
     for f, sig, t in seq:
-        out = s.update(min(max(f, 0.0), 5.0) if math.isfinite(f) else f, sig, t)
-        assert math.isnan(out) or math.isfinite(out)
+        out = s.update(f, sig, t)
+        assert math.isfinite(out) if started else (math.isnan(out) or math.isfinite(out))
+        started = started or math.isfinite(out)
+
+
+def test_huge_forces_do_not_overflow():
+    m = MeanSmoother(5)
+    m.update(1e308, 0.1, 0.0)
+    assert m.update(1e308, 0.1, DT) == pytest.approx(1e308)
+    k = _kalman()
+    assert k.update(2.0, 0.1, 0.0) == 2.0
+    assert k.update(-1e308, 0.1, DT) == pytest.approx(2.0)  # no measurement: coasts
+    assert math.isfinite(k.update(1e308, 0.1, 2 * DT))
