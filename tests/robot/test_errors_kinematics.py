@@ -32,16 +32,6 @@ from robot.workspace import Workspace
 CENTRE = np.array([0.0, 0.0, -0.1])
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def solver(robot):
-    return RcmIkSolver(robot)
-
-
 def test_every_error_is_a_robot_error():
     for cls in (ConvergenceFailure, FrameNotFound, InvalidArgument, InvalidGeometry, InvalidShape,
                 JointLimitExceeded, MalformedUrdf, NonFiniteInput, SingularConfiguration,

@@ -5,15 +5,9 @@ import pinocchio as pin
 import pytest
 
 from robot.frames import KEY_FRAMES, frame_jacobian, frame_pose, frame_poses
-from robot.model import load_model
 
 TREE_FRAMES = (*KEY_FRAMES, "platform", "shaft_left", "jaw_right_2", "camera_shaft",
                "leg_end_1", "leg_end_4", "anchor_3", "ucross_5")
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
 
 
 def random_q(robot, rng, identity_base=False):

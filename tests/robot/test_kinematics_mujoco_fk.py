@@ -3,16 +3,9 @@ closed configuration: the names and conventions the simulation relies on."""
 
 import mujoco
 import numpy as np
-import pytest
 
 from robot.frames import frame_poses
-from robot.model import load_model
 from robot.rcm_ik import RcmIkSolver
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
 
 
 def to_mujoco_qpos(robot, mj_model, q):

@@ -8,13 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from robot.loop_closure import closure_residual, project_to_constraints
-from robot.model import load_model
 from robot.platform_ik import PlatformLegs, platform_fk, pose_to_xyzquat
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from robot.clearance import segment_distance, shaft_clearance
-from robot.model import load_model
 from robot.rcm_ik import RcmIkSolver
 from robot.workspace import Workspace
 
@@ -27,11 +26,6 @@ def test_segment_distance_matches_brute_force():
     assert segment_distance(p, p, np.array([0, 2.0, 0]), np.array([0, 2.0, 0])) == 2.0
     up = np.array([0.0, 0.0, 3.0])
     assert segment_distance(p, q, p + up, q + up) == 3.0  # parallel
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
 
 
 def test_collision_free_workspace_keeps_every_shaft_apart(robot):

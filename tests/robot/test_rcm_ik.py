@@ -12,21 +12,10 @@ from hypothesis import strategies as st
 
 from robot.frames import frame_pose, point_line_distance, shaft_lines
 from robot.loop_closure import closure_residual
-from robot.model import ACTIVE_JOINTS, load_model
-from robot.rcm_ik import RcmIkSolver
+from robot.model import ACTIVE_JOINTS
 from robot.workspace import Workspace
 
 WS = Workspace()
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
-
-
-@pytest.fixture(scope="module")
-def solver(robot):
-    return RcmIkSolver(robot)
 
 
 def box_point(u):

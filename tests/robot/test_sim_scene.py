@@ -8,18 +8,13 @@ import pinocchio as pin
 import pytest
 
 from robot.errors import InvalidSimOption
-from robot.model import ACTIVE_JOINTS, load_model
+from robot.model import ACTIVE_JOINTS
 from robot.scene import SITE_FRAMES, SceneConfig, build_scene, qpos_from_pinocchio
 
 
 @pytest.fixture(scope="module")
 def scene():
     return build_scene()
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_model()
 
 
 def _rot_angle(R: np.ndarray) -> float:
