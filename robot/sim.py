@@ -130,7 +130,6 @@ class Simulation:
         pb = m.body("platform").id
         R, p = d0.xmat[pb].reshape(3, 3), d0.xpos[pb]
         self._rcm_p = {s: R.T @ (d0.site(f"rcm_{s}").xpos - p) for s in SIDES}
-        self._rcm_ref = self._rcm_points(self.scene.home)
         self._geom_tool = geom_tool_table(m.ngeom, [self.scene.tip_geoms[s] for s in SIDES])
         self._forces: list[ContactForce] = []
         self.reset()
