@@ -9,6 +9,7 @@ from robot.bench_scene import BenchConfig, BenchScene
 from robot.errors import (
     InvalidSimOption,
     MujocoWarning,
+    RenderUnavailable,
     RobotError,
     SimError,
     SimulationDiverged,
@@ -22,7 +23,8 @@ def scene() -> BenchScene:
 
 
 def test_hierarchy() -> None:
-    for cls in (InvalidSimOption, MujocoWarning, SimulationDiverged, ToolPunchedThrough):
+    for cls in (InvalidSimOption, MujocoWarning, RenderUnavailable, SimulationDiverged,
+                ToolPunchedThrough):
         assert issubclass(cls, SimError) and issubclass(cls, RobotError)
 
 
