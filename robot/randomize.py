@@ -66,7 +66,9 @@ class RandomizationSample(NamedTuple):
     cam_rot_rad: np.ndarray
     """Per camera rotation vector in its own frame [rad], (n_cameras, 3)."""
     light_intensity: float
+    """Brightness scale of every light's diffuse and specular (x nominal)."""
     light_rgb: np.ndarray
+    """Colour tint drawn per channel, before each light is renormalised to its nominal sum."""
     tissue_rgb_scale: np.ndarray
     tissue_specular: float
     tissue_shininess: float
@@ -128,7 +130,12 @@ class DomainRandomizer:
             m.cam_quat[cid] = q
         intensity = float(rng.uniform(*cfg.light_intensity_range))
         tint = 1.0 + rng.uniform(-1, 1, 3) * cfg.light_tint
-        m.light_diffuse[self.light_ids] = np.clip(nom["light_diffuse"] * intensity * tint, 0, None)
+        # The tint changes the colour only: each light's diffuse keeps its nominal channel sum,
+        # so `intensity` alone sets the brightness (within 40-150 % of nominal).
+        tinted = nom["light_diffuse"] * tint
+        total, tinted_total = nom["light_diffuse"].sum(axis=1), tinted.sum(axis=1)
+        keep = np.divide(total, tinted_total, out=np.ones_like(total), where=tinted_total > 0)
+        m.light_diffuse[self.light_ids] = tinted * (intensity * keep)[:, None]
         m.light_specular[self.light_ids] = nom["light_specular"] * intensity
         rgb = rng.uniform(*cfg.tissue_rgb_scale_range, 3)
         m.mat_rgba[self.mat_id, :3] = np.clip(nom["mat_rgba"][:, :3] * rgb, 0.0, 1.0)

@@ -53,6 +53,12 @@ def test_randomisation_changes_the_image_without_recompiling(scene: BenchScene) 
     rnd = scene.randomizer()
     sample = rnd.apply(3)
     assert 0.4 <= sample.light_intensity <= 1.5
+    # The tint recolours; the brightness (channel sum) is intensity x nominal, in 40-150 %.
+    for k, lid in enumerate(rnd.light_ids):
+        nominal_sum = rnd._nominal["light_diffuse"][k].sum()
+        assert scene.model.light_diffuse[lid].sum() == pytest.approx(
+            sample.light_intensity * nominal_sum, rel=1e-12)
+    assert np.ptp(sample.light_rgb) > 0  # a tint was drawn
     assert 2.0e5 <= sample.young_pa <= 4.0e5 and 0.75 <= sample.foundation_scale <= 1.25
     assert scene.tissue.young_pa == sample.young_pa
     randomised = scene.render("oblique").image
