@@ -17,6 +17,7 @@ __all__ = [
     "DEFAULT_CLOSURES",
     "DEFAULT_URDF",
     "RobotModel",
+    "check_array",
     "check_configuration",
     "load_model",
 ]
@@ -77,14 +78,19 @@ class RobotModel:
         return pin.neutral(self.model)
 
 
-def check_configuration(robot: RobotModel, q: np.ndarray, argument: str = "q") -> np.ndarray:
-    """q as a float array of shape (nq,), finite; raises InvalidShape / NonFiniteInput."""
-    arr = np.asarray(q, dtype=float)
-    if arr.shape != (robot.model.nq,):
-        raise InvalidShape(argument, arr.shape, (robot.model.nq,))
+def check_array(value: object, argument: str, shape: tuple[int, ...]) -> np.ndarray:
+    """`value` as a finite float array of `shape`; raises InvalidShape / NonFiniteInput."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise InvalidShape(argument, arr.shape, shape)
     if not np.isfinite(arr).all():
         raise NonFiniteInput(argument, arr)
     return arr
+
+
+def check_configuration(robot: RobotModel, q: np.ndarray, argument: str = "q") -> np.ndarray:
+    """q as a float array of shape (nq,), finite; raises InvalidShape / NonFiniteInput."""
+    return check_array(q, argument, (robot.model.nq,))
 
 
 def load_model(urdf_path: Path | str = DEFAULT_URDF,

@@ -15,16 +15,14 @@ import numpy as np
 import pinocchio as pin
 
 from robot.errors import (
-    InvalidShape,
     JointLimitExceeded,
     MalformedUrdf,
-    NonFiniteInput,
     SingularConfiguration,
     TargetOutOfWorkspace,
 )
 from robot.geometry import LEG_COUNT
 from robot.loop_closure import project_to_constraints
-from robot.model import RobotModel
+from robot.model import RobotModel, check_array
 
 __all__ = [
     "PlatformFkResult",
@@ -60,12 +58,7 @@ class PlatformFkResult(NamedTuple):
 
 def check_pose(T: np.ndarray, argument: str = "T_world_platform") -> np.ndarray:
     """A finite 4x4 homogeneous transform; raises InvalidShape / NonFiniteInput."""
-    arr = np.asarray(T, dtype=float)
-    if arr.shape != (4, 4):
-        raise InvalidShape(argument, arr.shape, (4, 4))
-    if not np.isfinite(arr).all():
-        raise NonFiniteInput(argument, arr)
-    return arr
+    return check_array(T, argument, (4, 4))
 
 
 def _require(cond: bool, robot: RobotModel, reason: str) -> None:
@@ -252,11 +245,7 @@ def platform_fk(legs: PlatformLegs, rails_m: np.ndarray, q_guess: np.ndarray | N
     (default: the nominal pose, 200 mm above the incision).
     """
     robot = legs.robot
-    rails = np.asarray(rails_m, dtype=float)
-    if rails.shape != (LEG_COUNT,):
-        raise InvalidShape("rails_m", rails.shape, (LEG_COUNT,))
-    if not np.isfinite(rails).all():
-        raise NonFiniteInput("rails_m", rails)
+    rails = check_array(rails_m, "rails_m", (LEG_COUNT,))
     excess = np.maximum(legs.rail_limits_m[:, 0] - rails, rails - legs.rail_limits_m[:, 1])
     if (excess > 0).any():
         i = int(np.argmax(excess))

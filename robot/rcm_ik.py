@@ -22,14 +22,13 @@ import numpy as np
 
 from robot.errors import (
     InvalidGeometry,
-    InvalidShape,
     JointLimitExceeded,
     MalformedUrdf,
     NonFiniteInput,
     TargetOutOfWorkspace,
 )
 from robot.geometry import SIDES
-from robot.model import ACTIVE_JOINTS, RobotModel
+from robot.model import ACTIVE_JOINTS, RobotModel, check_array
 from robot.platform_ik import CONDITION_LIMIT, PlatformLegs
 
 __all__ = ["RcmDiagnostics", "RcmIkConfig", "RcmIkSolver", "RcmSolution"]
@@ -72,12 +71,7 @@ class RcmSolution(NamedTuple):
 
 
 def _vec3(value: object, name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,):
-        raise InvalidShape(name, arr.shape, (3,))
-    if not np.isfinite(arr).all():
-        raise NonFiniteInput(name, arr)
-    return arr
+    return check_array(value, name, (3,))
 
 
 def _scalar(value: float, name: str) -> float:
