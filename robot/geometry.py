@@ -27,8 +27,9 @@ class ParaSilsrobGeometry:
     rail_pair_half_spread_deg: float = 12.0
     rail_z_min_m: float = 0.450
     rail_z_max_m: float = 0.850
-    # Leg i joins rail i (in rail_azimuths_deg order) to anchor i: each rail goes to the nearest
-    # anchor of the neighbouring anchor pair, which gives crossed, well-conditioned legs.
+    # Leg i joins rail i (in rail_azimuths_deg order) to anchor i: each rail goes to its nearest
+    # anchor (-12 -> -45 deg, 12 -> 45 deg, ...), so the legs do not cross (condition number 4.2
+    # at the nominal pose; pairing with the far anchors gives 2.3-2.5 but crosses the legs).
     anchor_radius_m: float = 0.150
     anchor_azimuths_deg: tuple[float, ...] = (-45.0, 45.0, 75.0, 165.0, 195.0, 285.0)
     leg_length_m: float = 0.600
