@@ -50,6 +50,9 @@ class RcmIkConfig:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidGeometry(name, value, "must be finite and > 0")
+        if not math.isfinite(self.camera_depth_default_m):
+            raise InvalidGeometry("camera_depth_default_m", self.camera_depth_default_m,
+                                  "must be finite")
 
 
 class RcmDiagnostics(NamedTuple):

@@ -55,6 +55,11 @@ class Workspace:
         if not 0.0 <= self.view_cone_half_angle_rad < math.pi / 2:
             raise InvalidGeometry("view_cone_half_angle_rad", self.view_cone_half_angle_rad,
                                   "must be in [0, pi/2)")
+        if not all(math.isfinite(c) for c in self.site_centre_w_m):
+            raise InvalidGeometry("site_centre_w_m", self.site_centre_w_m, "must be finite")
+        if not 0.0 <= self.view_roll_max_rad <= math.pi:
+            raise InvalidGeometry("view_roll_max_rad", self.view_roll_max_rad,
+                                  "must be in [0, pi]")
         if not 0.0 <= self.camera_depth_min_m <= self.camera_depth_max_m:
             raise InvalidGeometry("camera_depth_min_m", self.camera_depth_min_m,
                                   "need 0 <= camera_depth_min_m <= camera_depth_max_m")

@@ -187,6 +187,12 @@ def test_invalid_configs():
         Workspace(box_size_m=(0.06, 0.0, 0.04))
     with pytest.raises(InvalidGeometry):
         RcmIkConfig(port_radius_m=math.nan)
+    with pytest.raises(InvalidGeometry, match="camera_depth_default_m"):
+        RcmIkConfig(camera_depth_default_m=math.inf)
+    with pytest.raises(InvalidGeometry, match="view_roll_max_rad"):
+        Workspace(view_roll_max_rad=-0.1)
+    with pytest.raises(InvalidGeometry, match="site_centre_w_m"):
+        Workspace(site_centre_w_m=(0.0, math.nan, -0.1))
 
 
 def test_cli_user_error_exits_2_with_one_line():
