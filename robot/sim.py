@@ -62,7 +62,8 @@ class SimConfig:
         dt = self.scene.tissue.timestep_s
         if not 0 < self.frame_rate_hz <= 1 / dt:
             raise InvalidSimOption("frame_rate_hz", self.frame_rate_hz, f"in (0, {1 / dt:g}] Hz")
-        for name in ("max_speed_m_per_s", "max_speed_rad_per_s", "punch_limit_m"):
+        for name in ("max_speed_m_per_s", "max_speed_rad_per_s", "punch_limit_m",
+                     "camera_shaft_radius_m", "instrument_shaft_radius_m"):
             if not getattr(self, name) > 0:
                 raise InvalidSimOption(name, getattr(self, name), "> 0")
         if not self.force_limit_n > 5.0:

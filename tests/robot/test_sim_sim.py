@@ -111,6 +111,8 @@ def test_bad_targets(scene) -> None:
         sim.contact_force("middle")
     with pytest.raises(InvalidSimOption, match="render_size_px"):
         SimConfig(render_size_px=5)
+    with pytest.raises(InvalidSimOption, match="instrument_shaft_radius_m"):
+        SimConfig(instrument_shaft_radius_m=0.0)
 
 
 def test_tool_punched_through_is_detected(scene) -> None:
