@@ -11,6 +11,7 @@ import pinocchio as pin
 from robot.errors import FrameNotFound, InvalidShape, MalformedUrdf, NonFiniteInput
 from robot.geometry import SIDES
 from robot.loop_closure import LoopClosure, constraint_model, read_loop_closures
+from robot.urdf_build import CLOSURES_NAME, URDF_DIR, URDF_NAME
 
 __all__ = [
     "ACTIVE_JOINTS",
@@ -22,9 +23,8 @@ __all__ = [
     "load_model",
 ]
 
-_DIR = Path(__file__).resolve().parent.parent / "urdf" / "para_silsrob"
-DEFAULT_URDF = _DIR / "para_silsrob.urdf"
-DEFAULT_CLOSURES = _DIR / "loop_closures.toml"
+DEFAULT_URDF = URDF_DIR / URDF_NAME
+DEFAULT_CLOSURES = URDF_DIR / CLOSURES_NAME
 
 ACTIVE_JOINTS: tuple[str, ...] = (
     *(f"rail_{n}" for n in range(1, 7)),

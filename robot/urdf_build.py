@@ -11,9 +11,12 @@ from pathlib import Path
 
 from robot.geometry import LEG_COUNT, SIDES, ParaSilsrobGeometry
 
-__all__ = ["URDF_DIR", "build_loop_closures", "build_urdf", "write_files"]
+__all__ = ["CLOSURES_NAME", "URDF_DIR", "URDF_NAME", "build_loop_closures", "build_urdf",
+           "write_files"]
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf" / "para_silsrob"
+URDF_NAME = "para_silsrob.urdf"
+CLOSURES_NAME = "loop_closures.toml"
 FRAME_MASS_KG = 1e-4  # frame links: tiny, positive inertia so every library keeps them
 FRAME_INERTIA = 1e-9
 
@@ -226,8 +229,8 @@ def build_loop_closures() -> str:
 def write_files(directory: Path = URDF_DIR) -> None:
     """Rewrite para_silsrob.urdf and loop_closures.toml in `directory`."""
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / "para_silsrob.urdf").write_text(build_urdf())
-    (directory / "loop_closures.toml").write_text(build_loop_closures())
+    (directory / URDF_NAME).write_text(build_urdf())
+    (directory / CLOSURES_NAME).write_text(build_loop_closures())
 
 
 if __name__ == "__main__":
