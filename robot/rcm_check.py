@@ -197,6 +197,8 @@ def _table(report: dict) -> str:
 def main(args: argparse.Namespace) -> int:
     if args.samples < 1:
         raise InvalidArgument("--samples", args.samples, "must be >= 1")
+    if args.seed < 0:  # numpy seeds are non-negative
+        raise InvalidArgument("--seed", args.seed, "must be >= 0")
     workspace = Workspace.collision_free() if args.collision_free else Workspace()
     report = run_check(args.samples, args.seed, workspace)
     if args.json:

@@ -195,8 +195,10 @@ def test_invalid_configs():
         Workspace(site_centre_w_m=(0.0, math.nan, -0.1))
 
 
-def test_cli_user_error_exits_2_with_one_line():
-    out = subprocess.run([sys.executable, "-m", "teleop.cli", "rcm-check", "--samples", "0"],
+@pytest.mark.parametrize(("flag", "value"), [("--samples", "0"), ("--seed", "-1")])
+def test_cli_user_error_exits_2_with_one_line(flag, value):
+    args = ["--samples", "2", flag, value] if flag != "--samples" else [flag, value]
+    out = subprocess.run([sys.executable, "-m", "teleop.cli", "rcm-check", *args],
                          capture_output=True, text=True, timeout=60, check=False)
     assert out.returncode == 2
-    assert len(out.stderr.strip().splitlines()) == 1 and "samples" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1 and flag in out.stderr
