@@ -35,6 +35,9 @@ class MeanSmoother:
                 self._last = math.fsum(self._values) / n
             except OverflowError:  # forces near the float limit: scale first
                 self._last = math.fsum(v / n for v in self._values)
+            # rounding of sum / n can leave the values' range (12 copies of x -> x + 1 ulp),
+            # which would put a constant estimate just below a band edge over it
+            self._last = min(max(self._last, min(self._values)), max(self._values))
         return self._last
 
     def reset(self) -> None:

@@ -36,6 +36,14 @@ def test_mean_skips_missing_and_stale():
     assert math.isnan(s.update(math.inf, 0.1, 0.0))
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1e6, 1e6), st.integers(1, 100))
+def test_mean_of_a_constant_is_that_constant(value, window):
+    s = MeanSmoother(window)
+    for k in range(window + 1):
+        assert s.update(value, 0.1, k * DT) == value
+
+
 def test_passthrough_holds_last_valid():
     s = PassThrough()
     assert s.update(2.0, 0.1, 0.0) == 2.0
