@@ -5,7 +5,7 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from haptics import (
@@ -23,17 +23,31 @@ from haptics import (
 from haptics.mapping import FilterState
 
 any_float = st.floats(allow_nan=True, allow_infinity=True)
-samples = st.builds(ForceSample, any_float, any_float, any_float)
-configs = st.builds(
-    HapticConfig,
-    gain=st.floats(0.1, 20.0),
-    deadband=st.floats(0.0, 0.5),
-    tau_s=st.floats(0.0, 2.0),
-    u_max=st.floats(0.05, 1.0),
-    sigma_half_n=st.floats(0.01, 10.0),
-    sigma_gate_n=st.one_of(st.just(math.inf), st.floats(0.01, 5.0)),
-    smoother=st.sampled_from([SmootherConfig(kind=k) for k in ("mean", "kalman", "none")]),
-)
+# time stamps: anything, or a few seconds' worth (many in order, some out of order)
+stamps = st.one_of(any_float, st.floats(0.0, 5.0))
+samples = st.builds(ForceSample, any_float, any_float, stamps)
+
+
+@st.composite
+def configs(draw, kinds=("mean", "kalman", "none")):
+    """Configs over the mapping's parameters, band edges and smoothers."""
+    green_max_n = draw(st.floats(0.0, 6.0))
+    return HapticConfig(
+        gain=draw(st.floats(0.1, 20.0)),
+        deadband=draw(st.floats(0.0, 0.5)),
+        tau_s=draw(st.floats(0.0, 2.0)),
+        u_max=draw(st.floats(0.05, 1.0)),
+        sigma_half_n=draw(st.floats(0.01, 10.0)),
+        sigma_gate_n=draw(st.one_of(st.just(math.inf), st.floats(0.01, 5.0))),
+        clip_min_n=draw(st.floats(-2.0, 0.0)),
+        green_max_n=green_max_n,
+        red_min_n=green_max_n + draw(st.floats(0.1, 4.0)),
+        update_rate_hz=draw(st.sampled_from([6.0, 4.0, 30.0])),
+        smoother=draw(st.sampled_from([SmootherConfig(kind=k, window=w)
+                                       for k in kinds for w in (1, 5, 12)])),
+    )
+
+
 FINITE_NUMERIC = dict(sigma_gate_n=math.inf)
 
 
@@ -50,12 +64,13 @@ def _check_bounded(cmd, cfg):
 
 
 @settings(max_examples=60, deadline=None)
-@given(configs, st.lists(samples, min_size=1, max_size=15))
+@given(configs(), st.lists(samples, min_size=1, max_size=15))
 def test_every_input_sequence_gives_a_bounded_command(cfg, seq):
     mapper = HapticMapper(cfg)
     for s in seq:
         cmd = mapper.update(s)
         _check_bounded(cmd, cfg)
+        assert math.isfinite(cmd.t_issued_s)
         if not all(math.isfinite(v) for v in s):
             assert cmd.mode is Mode.WARNING  # NaN/inf never yields a numeric cue
 
@@ -70,12 +85,15 @@ def test_pure_map_is_bounded_from_any_state(s, state):
         assert step.command.mode is Mode.WARNING
 
 
-@settings(max_examples=100, deadline=None)
-@given(st.floats(-0.5, 4.5, exclude_max=True), st.floats(-0.5, 4.5, exclude_max=True),
-       st.floats(0.0, 3.0), configs)
-def test_monotone_in_force_within_green_and_yellow(f1, f2, sigma, cfg):
+@settings(max_examples=150, deadline=None)
+@given(st.floats(0.0, 1.0, exclude_max=True), st.floats(0.0, 1.0, exclude_max=True),
+       st.floats(0.0, 3.0), configs())
+def test_monotone_in_force_within_green_and_yellow(p1, p2, sigma, cfg):
     cfg = cfg.replace(**FINITE_NUMERIC)
-    lo, hi = sorted((f1, f2))
+    # two forces anywhere in [force_min_valid_n, red_min_n): Green and Yellow
+    span_n = cfg.red_min_n - cfg.force_min_valid_n
+    lo, hi = sorted(min(cfg.force_min_valid_n + p * span_n, math.nextafter(cfg.red_min_n, 0.0))
+                    for p in (p1, p2))
     u_lo = map_force(ForceSample(lo, sigma, 0.0), cfg).command
     u_hi = map_force(ForceSample(hi, sigma, 0.0), cfg).command
     assert u_lo.band in (Band.GREEN, Band.YELLOW) and u_hi.band in (Band.GREEN, Band.YELLOW)
@@ -83,14 +101,13 @@ def test_monotone_in_force_within_green_and_yellow(f1, f2, sigma, cfg):
     assert u_lo.amplitude <= u_hi.amplitude
 
 
-@settings(max_examples=100, deadline=None)
-@given(st.floats(0.0, 4.49), st.floats(0.0, 1e3), st.floats(0.0, 1e3))
-def test_amplitude_never_rises_when_sigma_rises(force_n, s1, s2):
-    cfg = HapticConfig()
+@settings(max_examples=150, deadline=None)
+@given(st.floats(-0.5, 10.0), st.floats(0.0, 1e3), st.floats(0.0, 1e3), configs())
+def test_amplitude_never_rises_when_sigma_rises(force_n, s1, s2, cfg):
     lo, hi = sorted((s1, s2))
     a_lo = map_force(ForceSample(force_n, lo, 0.0), cfg).command.amplitude
     a_hi = map_force(ForceSample(force_n, hi, 0.0), cfg).command.amplitude
-    assert a_hi <= a_lo
+    assert abs(a_hi) <= abs(a_lo)  # |command|: clip_min_n < 0 gives negative commands
 
 
 def test_monotone_over_a_fine_sweep_with_smoothing_state():
@@ -113,6 +130,30 @@ def test_warning_fires_exactly_at_red_threshold(red_min_n):
     at = map_force(ForceSample(red_min_n, 0.1, 0.0), cfg).command
     assert below.mode is Mode.NUMERIC and below.force_display_n is not None
     assert at.mode is Mode.WARNING and at.band is Band.RED and at.force_display_n is None
+
+
+@settings(max_examples=150, deadline=None)
+@given(configs(), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_warning_fires_exactly_at_the_configured_thresholds(cfg, p, q):
+    """For any band edges and sigma gate: the last float below red_min_n (sigma at the gate)
+    shows a number, red_min_n warns; a sigma one ulp above the gate warns. Through the
+    mapper too, after a history at the value just below."""
+    below_n = math.nextafter(cfg.red_min_n, -math.inf)
+    sigma_gate_n = cfg.sigma_gate_n if math.isfinite(cfg.sigma_gate_n) else 1.0 + q
+    cfg = cfg.replace(sigma_gate_n=sigma_gate_n)
+    ok_n = min(cfg.force_min_valid_n + p * (below_n - cfg.force_min_valid_n), below_n)
+    shown = map_force(ForceSample(below_n, sigma_gate_n, 0.0), cfg).command
+    assert shown.mode is not Mode.WARNING and shown.gate is Gate.NONE
+    at = map_force(ForceSample(cfg.red_min_n, 0.0, 0.0), cfg).command
+    assert at.mode is Mode.WARNING and at.gate is Gate.RED and at.band is Band.RED
+    above = map_force(ForceSample(ok_n, math.nextafter(sigma_gate_n, math.inf), 0.0), cfg)
+    assert above.command.mode is Mode.WARNING and above.command.gate is Gate.SIGMA
+    if cfg.smoother.kind != "kalman":  # the Kalman filter may overshoot: it warns earlier
+        mapper = HapticMapper(cfg)
+        for k in range(cfg.smoother.window + 2):
+            assert mapper.update(ForceSample(below_n, sigma_gate_n, k)).mode is not Mode.WARNING
+        at_m = mapper.update(ForceSample(cfg.red_min_n, 0.0, 100.0))
+        assert at_m.mode is Mode.WARNING and at_m.gate is Gate.RED
 
 
 def test_warning_fires_exactly_above_sigma_gate():
@@ -158,6 +199,30 @@ def test_one_newton_step_reaches_90_percent_within_documented_lag(preset, kind):
         assert u1 > u0
         reached = next(t[k] - t[10] for k in range(10, 30) if u[k] - u0 >= 0.9 * (u1 - u0))
         assert reached <= bound_s + 1e-9
+
+
+@settings(max_examples=120, deadline=None)
+@given(configs(kinds=("mean", "none")), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_one_newton_step_within_documented_lag_for_any_config(cfg, p, q):
+    """A 1 N step anywhere inside Green/Yellow, at the nominal cadence, reaches 90 % of its
+    command step within step_lag_bound_s for every gain, dead band, tau, u_max, window."""
+    cfg = cfg.replace(**FINITE_NUMERIC)
+    hi_n = cfg.red_min_n - 1.0 - 1e-6  # f0 + 1 stays below red_min_n
+    assume(hi_n >= cfg.force_min_valid_n)
+    f0 = cfg.force_min_valid_n + p * (hi_n - cfg.force_min_valid_n)
+    sigma_n = 3.0 * q
+    u0 = map_force(ForceSample(f0, sigma_n, 0.0), cfg).command.amplitude
+    u1 = map_force(ForceSample(f0 + 1.0, sigma_n, 0.0), cfg).command.amplitude
+    assume(u1 > u0)  # a step the dead band or the saturation leaves unchanged has no lag
+    bound_s = step_lag_bound_s(cfg)
+    dt_s = 1.0 / cfg.update_rate_hz
+    mapper = HapticMapper(cfg)
+    for k in range(10):
+        assert mapper.update(ForceSample(f0, sigma_n, k * dt_s)).amplitude == pytest.approx(u0)
+    n_after = round(bound_s / dt_s) + 1  # the updates at t_step + 0 ... + bound
+    u = [mapper.update(ForceSample(f0 + 1.0, sigma_n, (10 + k) * dt_s)).amplitude
+         for k in range(n_after)]
+    assert u[-1] - u0 >= 0.9 * (u1 - u0)
 
 
 def test_documented_lag_of_the_paper_preset():
