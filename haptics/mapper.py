@@ -73,4 +73,5 @@ def step_lag_bound_s(config: HapticConfig) -> float | None:
     fir_updates = config.smoother.window - 1 if kind == "mean" else 0
     iir_updates = steps_to_90_percent(dt_s, config.tau_s)
     # the first update after the step is at t = 0, so n updates end at (n - 1) * dt
-    return (fir_updates + iir_updates - 1) * dt_s if fir_updates + iir_updates > 0 else 0.0
+    # (iir_updates >= 1, so the bound is >= 0)
+    return (fir_updates + iir_updates - 1) * dt_s

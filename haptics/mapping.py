@@ -92,7 +92,8 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
     amplitude = saturate(y, config.u_max)
 
     if t_issued_s is None or not math.isfinite(_as_float(t_issued_s)):
-        t_issued_s = t_s if math.isfinite(t_s) else (state.t_s if state is not None else 0.0)
+        t_issued_s = t_s if math.isfinite(t_s) else (
+            state.t_s if state is not None and math.isfinite(state.t_s) else 0.0)
     if gating.gate is not Gate.NONE:
         command = HapticCommand(0.0, Mode.WARNING, config.warning, float(t_issued_s),
                                 gating.band, gating.gate, None)

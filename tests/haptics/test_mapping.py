@@ -81,6 +81,7 @@ def test_pure_map_is_bounded_from_any_state(s, state):
     cfg = HapticConfig()
     step = map_force(s, cfg, state)
     _check_bounded(step.command, cfg)
+    assert math.isfinite(step.command.t_issued_s)
     if not all(math.isfinite(v) for v in s):
         assert step.command.mode is Mode.WARNING
 
