@@ -58,7 +58,9 @@ class Omega7Config:
     Defaults are the published envelope (CHAI3D specs): 12 N translation, 8 N gripper,
     0.075 m workspace radius, 30 deg gripper opening. servo_rate_hz: the servo loop [Hz]
     (1 kHz by default; the paper's driver consumed commands at 4 Hz). slew_rate_n_per_s:
-    the fastest change of the rendered translational force norm per axis [N/s].
+    the fastest change of the rendered translational force vector [N/s] (the norm of its
+    change per tick is at most slew_rate_n_per_s / servo_rate_hz; inf = no limit).
+    gripper_slew_rate_n_per_s: the same for the gripper force [N/s].
     """
 
     servo_rate_hz: float = 1000.0
@@ -91,8 +93,9 @@ class SmootherConfig:
     or "none". kalman_model: "constant_velocity" (state force, rate; white-acceleration
     noise of spectral density kalman_q [N^2/s^3]) or "random_walk" (state force; white rate
     noise of spectral density kalman_q [N^2/s]). The default q = 0.05 halves the mean-5 step
-    lag at 6 Hz for ~1.3x its noise (python -m haptics.bench). kalman_init_sigma_n: prior
-    std of the force rate [N/s] before the first sample (the force starts at the sample).
+    lag at 6 Hz for ~1.3x its noise (python -m haptics.bench).
+    kalman_init_rate_sigma_n_per_s: prior std of the force rate [N/s] before the first sample
+    (constant_velocity only; the force starts at the sample).
     """
 
     kind: str = "mean"
@@ -100,7 +103,7 @@ class SmootherConfig:
     kalman_model: str = "constant_velocity"
     kalman_q: float = 0.05
     sigma_floor_n: float = 0.02
-    kalman_init_sigma_n: float = 5.0
+    kalman_init_rate_sigma_n_per_s: float = 5.0
 
     def __post_init__(self) -> None:
         if self.kind not in SMOOTHER_KINDS:
@@ -114,7 +117,8 @@ class SmootherConfig:
                               f"one of {list(KALMAN_MODELS)}")
         _number("smoother.kalman_q", self.kalman_q, 0.0, 1e6, lo_open=True)
         _number("smoother.sigma_floor_n", self.sigma_floor_n, 0.0, 10.0, lo_open=True)
-        _number("smoother.kalman_init_sigma_n", self.kalman_init_sigma_n, 0.0, 1e3, lo_open=True)
+        _number("smoother.kalman_init_rate_sigma_n_per_s", self.kalman_init_rate_sigma_n_per_s,
+                0.0, 1e3, lo_open=True)
 
 
 @dataclass(frozen=True)

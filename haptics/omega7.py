@@ -7,9 +7,10 @@ reports them, no torque is rendered) and 1 active gripper.
 Servo: ticks at t_k = k / servo_rate_hz (k = 1, 2, ...). At each tick the device renders the
 latest command (zero-order hold between vision updates): the commanded force plus the
 vibration (pattern amplitude * force_max_n along +z), saturated to the force ball of radius
-force_max_n (direction kept), then moved towards from the previous rendered force by at most
-slew_rate_n_per_s / servo_rate_hz in norm (so it stays inside the ball). The gripper force is
-clipped to +-gripper_force_max_n and slew-limited the same way. Every tick is recorded.
+force_max_n (direction kept), then approached from the previous rendered force by a change
+of norm at most slew_rate_n_per_s / servo_rate_hz (so it stays inside the ball). The gripper
+force is clipped to +-gripper_force_max_n and slew-limited the same way (by
+gripper_slew_rate_n_per_s). Every tick is recorded.
 """
 
 from __future__ import annotations

@@ -74,7 +74,7 @@ class KalmanSmoother:
                 return self._last
             self._kf.x = np.zeros((self._kf.dim_x, 1))
             self._kf.x[0, 0] = force_n
-            self._kf.P = np.eye(self._kf.dim_x) * self.config.kalman_init_sigma_n**2
+            self._kf.P = np.eye(self._kf.dim_x) * self.config.kalman_init_rate_sigma_n_per_s**2
             self._kf.P[0, 0] = r_n2
             self._started = True
         else:
