@@ -140,6 +140,17 @@ def test_slew_rate_limits_the_change_per_tick():
         assert f[-1] == pytest.approx(10.0)
 
 
+def test_gripper_slew_rate_and_saturation():
+    cfg = Omega7Config(gripper_slew_rate_n_per_s=100.0)  # 0.1 N per 1 ms tick
+    with VirtualOmega7(cfg) as dev:
+        dev.send_force([0, 0, 0], gripper_force_n=20.0)  # above the 8 N gripper range
+        dev.advance_to(0.2)
+        g = dev.log().gripper_force_n
+        assert np.max(np.abs(np.diff(np.r_[0.0, g]))) <= 0.1 + 1e-12
+        assert g[39] == pytest.approx(4.0)  # 40 ticks * 0.1 N
+        assert g[-1] == pytest.approx(8.0) and g.max() <= 8.0
+
+
 def test_vibration_pattern_is_rendered_on_top_and_keeps_phase():
     p = PulseTrain(frequency_hz=4.0, duty=0.5, amplitude=0.25)
     with VirtualOmega7(FAST) as dev:

@@ -267,6 +267,10 @@ def test_command_contract_and_t_issued():
     assert amplitude == pytest.approx(1.0 / 5.0 / (1 + (0.1 / 0.5) ** 2) - 0.02)
     assert not c.warning
     assert map_force(ForceSample(1.0, 0.1, math.nan), HapticConfig()).command.t_issued_s == 0.0
+    for t_state_s in (math.nan, math.inf):  # no valid time anywhere: 0, never NaN/inf
+        step = map_force(ForceSample(1.0, 0.1, math.nan), HapticConfig(),
+                         FilterState(0.0, t_state_s))
+        assert step.command.t_issued_s == 0.0
 
 
 def test_accepts_any_estimate_like_object():
