@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from haptics.errors import ConfigError, PresetFormatError, PresetNotFound
+from haptics.validation import number as _number
 from haptics.warning import PulseTrain
 
 __all__ = [
@@ -33,22 +34,6 @@ __all__ = [
 
 SMOOTHER_KINDS = ("mean", "kalman", "none")
 KALMAN_MODELS = ("constant_velocity", "random_walk")
-
-
-def _number(name: str, value: object, lo: float, hi: float, *, lo_open: bool = False,
-            hi_open: bool = False, allow_inf: bool = False) -> None:
-    """Raise ConfigError unless value is a real number in the interval (lo|[lo, hi]|hi)."""
-    lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-    valid = f"a number in {lb}{lo}, {hi}{rb}" + (" (inf allowed)" if allow_inf else "")
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(name, value, valid)
-    v = float(value)
-    if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise ConfigError(name, value, valid)
-    if math.isinf(v) and v > 0:
-        return  # +inf reaches here only where allowed, and means "no limit"
-    if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
-        raise ConfigError(name, value, valid)
 
 
 @dataclass(frozen=True)

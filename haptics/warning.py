@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from haptics.errors import ConfigError
+from haptics.validation import number
 
 __all__ = ["PulseTrain"]
 
@@ -36,12 +36,9 @@ class PulseTrain:
     amplitude: float = 0.25
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.frequency_hz) and 0.0 < self.frequency_hz <= 500.0):
-            raise ConfigError("warning.frequency_hz", self.frequency_hz, "a number in (0, 500] Hz")
-        if not (math.isfinite(self.duty) and 0.0 < self.duty <= 1.0):
-            raise ConfigError("warning.duty", self.duty, "a fraction in (0, 1]")
-        if not (math.isfinite(self.amplitude) and 0.0 < self.amplitude <= 1.0):
-            raise ConfigError("warning.amplitude", self.amplitude, "a fraction in (0, 1]")
+        number("warning.frequency_hz", self.frequency_hz, 0.0, 500.0, lo_open=True)
+        number("warning.duty", self.duty, 0.0, 1.0, lo_open=True)
+        number("warning.amplitude", self.amplitude, 0.0, 1.0, lo_open=True)
 
     def amplitude_at(self, t_s: float, t_start_s: float = 0.0) -> float:
         """Vibration amplitude [-] at time t_s [s] of a train that started at t_start_s [s]."""

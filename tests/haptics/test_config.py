@@ -76,6 +76,9 @@ def test_config_error_names_field_value_and_range(kwargs, field):
         (PulseTrain, {"frequency_hz": 0.0}, "warning.frequency_hz"),
         (PulseTrain, {"duty": 1.5}, "warning.duty"),
         (PulseTrain, {"amplitude": 0.0}, "warning.amplitude"),
+        (PulseTrain, {"frequency_hz": "4"}, "warning.frequency_hz"),  # a TOML string
+        (PulseTrain, {"duty": math.nan}, "warning.duty"),
+        (Omega7Config, {"force_max_n": 10**400}, "device.force_max_n"),  # beyond float
         (SmootherConfig, {"kind": "median"}, "smoother.kind"),
         (SmootherConfig, {"window": 0}, "smoother.window"),
         (SmootherConfig, {"window": 2.5}, "smoother.window"),
