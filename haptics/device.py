@@ -27,7 +27,7 @@ def as_vector(name: str, value: object, n: int, unit: str) -> NDArray[np.float64
     """value as a finite float vector of shape (n,), else DeviceCommandError."""
     try:
         v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         v = np.full(0, np.nan)
     if v.shape != (n,) or not np.all(np.isfinite(v)):
         raise DeviceCommandError(name, value, f"{n} finite numbers [{unit}]")
@@ -38,7 +38,7 @@ def as_scalar(name: str, value: object, unit: str) -> float:
     """value as a finite float, else DeviceCommandError."""
     try:
         v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         v = math.nan
     if not math.isfinite(v):
         raise DeviceCommandError(name, value, f"a finite number [{unit}]")

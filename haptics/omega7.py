@@ -112,7 +112,7 @@ class VirtualOmega7(HapticDevice):
         """Run the servo for dt_s [s] of simulated time."""
         try:
             t_s = self._t_s + float(dt_s)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             t_s = math.nan
         self.advance_to(t_s)
 
@@ -121,7 +121,7 @@ class VirtualOmega7(HapticDevice):
         self._require("advance_to")
         try:
             t_s = float(t_s)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             t_s = math.nan
         if not math.isfinite(t_s) or t_s < self._t_s:
             raise SimTimeError(t_s, self._t_s)

@@ -75,6 +75,10 @@ def test_bad_commands_raise():
         assert info.value.name == "gripper_force_n"
         with pytest.raises(DeviceCommandError):
             dev.vibrate("buzz")
+        with pytest.raises(DeviceCommandError):  # ints beyond the float range
+            dev.send_force([10**400, 0, 0])
+        with pytest.raises(DeviceCommandError):
+            dev.send_force([0, 0, 0], 10**400)
         with pytest.raises(DeviceCommandError):
             dev.set_handle([0, 0, math.nan])
         with pytest.raises(DeviceCommandError):
@@ -91,6 +95,8 @@ def test_sim_time_cannot_go_back():
         assert (info.value.t_s, info.value.now_s) == (0.5, 1.0)
         with pytest.raises(SimTimeError):
             dev.step(math.nan)
+        with pytest.raises(SimTimeError):
+            dev.step(10**400)
 
 
 def test_force_saturates_to_the_envelope_keeping_direction():
