@@ -26,9 +26,11 @@ import numpy as np
 
 from haptics.command import ForceSample
 from haptics.config import HapticConfig, SmootherConfig, load_preset
+from haptics.errors import ConfigError
 from haptics.mapper import HapticMapper, step_lag_bound_s
 from haptics.omega7 import VirtualOmega7
 from haptics.smoothers import Smoother, make_smoother
+from haptics.validation import number
 
 __all__ = ["MappingFigures", "SmootherFigures", "add_arguments", "main", "run_bench"]
 
@@ -128,7 +130,10 @@ def mapping_figures(config: HapticConfig, preset: str,
 
 
 def run_bench(preset: str = "paper", noise_sigma_n: float = 0.1, seed: int = 0) -> dict:
-    """All figures as one JSON-ready dict."""
+    """All figures as one JSON-ready dict (ConfigError for a bad noise_sigma_n or seed)."""
+    number("noise_sigma_n", noise_sigma_n, 0.0, 1e3)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("seed", seed, "an integer >= 0")
     config = load_preset(preset)
     rate_hz = config.update_rate_hz
     smoothers = {  # the Kalman filters at the SmootherConfig default q
