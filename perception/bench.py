@@ -38,8 +38,11 @@ class BenchRow(NamedTuple):
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--model", default=None, help="checkpoint to time (default: random "
-                        "weights at each size)")
+    from perception.shipped import SHIPPED_CHECKPOINT
+
+    shipped = str(SHIPPED_CHECKPOINT) if SHIPPED_CHECKPOINT.is_file() else None
+    parser.add_argument("--model", default=shipped, help="checkpoint to time at its size "
+                        "(default: the shipped model); other sizes use random weights")
     parser.add_argument("--sizes", default="128,384", help="input sizes [px], comma separated")
     parser.add_argument("--backends", default="torch,onnx", help="torch and/or onnx")
     parser.add_argument("--repeats", type=int, default=50, help="timed calls per case")

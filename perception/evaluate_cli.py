@@ -10,7 +10,10 @@ __all__ = ["add_arguments", "main"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="dataset folder (holds labels.csv)")
-    parser.add_argument("--model", required=True, help="checkpoint file (.pt)")
+    from perception.shipped import SHIPPED_CHECKPOINT
+
+    parser.add_argument("--model", default=str(SHIPPED_CHECKPOINT),
+                        help="checkpoint file (.pt) (default: the shipped model)")
     parser.add_argument("--out", required=True, help="folder for metrics.json and the PNGs")
     parser.add_argument("--split", default="test", choices=("test", "val", "train", "all"),
                         help="part of the checkpoint's split to evaluate (all: every frame)")
