@@ -16,7 +16,7 @@ from typing import Any
 
 import torch
 
-from perception.errors import CheckpointError, CheckpointMismatch
+from perception.errors import CheckpointError, CheckpointMismatch, PerceptionError
 from perception.network import (
     ARCHITECTURE_ID,
     IMAGENET_MEAN,
@@ -118,8 +118,19 @@ def load_checkpoint(
     size = payload.get("input_size_px")
     if expected_input_size_px is not None and size != expected_input_size_px:
         raise CheckpointMismatch(path, "input_size_px", size, expected_input_size_px)
+    try:  # a hand-edited or foreign payload: one clear error, not a KeyError/TypeError
+        size_px = int(size)
+        sigma_p95_n = float(payload["sigma_p95_n"])
+        mc_samples = int(payload["mc_samples"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(path, "missing or malformed input_size_px / sigma_p95_n / "
+                              f"mc_samples ({type(exc).__name__}: {exc})") from exc
     net = payload.get("network", {})
-    model = ForceRegressor(NetworkConfig(**net))
+    try:
+        model = ForceRegressor(NetworkConfig(**net))
+    except (TypeError, PerceptionError) as exc:
+        raise CheckpointMismatch(path, "network", net,
+                                 "NetworkConfig fields drop_connect_rate, head_dropout_p") from exc
     own = model.state_dict()
     state = payload.get("state_dict", {})
     if set(state) != set(own) or any(state[k].shape != own[k].shape for k in own):
@@ -133,9 +144,9 @@ def load_checkpoint(
     return Checkpoint(
         path=path,
         model=model,
-        input_size_px=int(size),
-        sigma_p95_n=float(payload["sigma_p95_n"]),
-        mc_samples=int(payload["mc_samples"]),
+        input_size_px=size_px,
+        sigma_p95_n=sigma_p95_n,
+        mc_samples=mc_samples,
         training=dict(payload.get("training", {})),
         metrics=dict(payload.get("metrics", {})),
     )

@@ -54,6 +54,20 @@ def test_checkpoint_of_another_architecture_or_size(trained, tmp_path):
     torch.save(ForceRegressor().state_dict(), other)  # a bare state dict, not a checkpoint
     with pytest.raises(CheckpointMismatch, match="format"):
         load_checkpoint(other)
+    payload = torch.load(trained.checkpoint_path, weights_only=True)
+    payload["network"] = {"head_dropout_p": 0.2, "width_multiplier": 1.5}  # another variant
+    torch.save(payload, other)
+    with pytest.raises(CheckpointMismatch, match="network"):
+        load_checkpoint(other)
+    payload["network"] = {"head_dropout_p": 1.5}  # out of range
+    torch.save(payload, other)
+    with pytest.raises(CheckpointMismatch, match="network"):
+        load_checkpoint(other)
+    payload = torch.load(trained.checkpoint_path, weights_only=True)
+    del payload["sigma_p95_n"]
+    torch.save(payload, other)
+    with pytest.raises(CheckpointError, match="sigma_p95_n"):
+        load_checkpoint(other)
     (tmp_path / "junk.pt").write_text("not torch")
     with pytest.raises(CheckpointError, match="not a readable"):
         load_checkpoint(tmp_path / "junk.pt")
