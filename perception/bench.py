@@ -1,9 +1,10 @@
 """`silsim bench perception`: per-prediction latency (batch 1) at the shipped size and at 384 px.
 
 One prediction = preprocess (check, resize a camera frame, scale) + network (backbone) +
-MC-dropout head (K samples, numpy) + guardrails, for eager torch (channels_last) and
-onnxruntime. Median and 95th percentile over `--repeats` calls after a warm-up; the split
-per stage and the cost of the K head samples (vs the single dropout-free head) are given too.
+MC-dropout head (K samples, the estimator's engine) + guardrails, for eager torch
+(channels_last) and onnxruntime. Median and 95th percentile over `--repeats` calls after a
+warm-up; the split per stage and the cost of the K head samples (vs the single dropout-free
+head) are given too.
 Without --model the weights are random (latency does not depend on their values).
 """
 

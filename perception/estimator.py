@@ -2,8 +2,9 @@
 
 Backends: "onnx" (onnxruntime on the exported backbone; ~2x faster than eager torch here),
 "torch" (eager, channels_last), "auto" (onnx, falling back to torch when onnxruntime or the
-export is unavailable; `fallback_reason` says why). The head runs in numpy for both, so MC
-sampling is identical; backends agree within 1e-4 N (tested).
+export is unavailable; `fallback_reason` says why). The head runs in one code path for both
+(perception.uncertainty.mc_head, torch engine, masks drawn by numpy), so MC sampling is
+identical; backends agree within 1e-4 N (tested).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The part (default `test`) is rebuilt from the split recorded in the checkpoint (kind, seed), so
 the held-out sequences are exactly those never trained on; `all` evaluates every frame (a
-separate held-out dataset). Estimates are the runtime's: preprocess, backbone, numpy head,
+separate held-out dataset). Estimates are the runtime's: preprocess, backbone, MC head,
 clipped to [0, 5] N; metrics use that number even when the gate withholds it (the withheld
 fraction is reported beside). Baselines are fitted on the training part of the same split.
 """

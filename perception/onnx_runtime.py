@@ -1,6 +1,6 @@
 """ONNX export of the backbone (image -> embedding) and its onnxruntime session.
 
-Only the backbone + GAP is exported: the head runs in numpy (perception.uncertainty) for both
+Only the backbone + GAP is exported: the head runs in perception.uncertainty for both
 backends, so MC-dropout sampling is identical and torch and ONNX differ only by the backbone's
 float rounding. The batch axis is dynamic; the input size is fixed at export.
 """

@@ -13,7 +13,11 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["HeadWeights", "McResult", "head_weights", "mc_head"]
+from perception.errors import UnknownChoice
+
+__all__ = ["HEAD_ENGINES", "HeadWeights", "McResult", "head_weights", "mc_head"]
+
+HEAD_ENGINES = ("numpy", "torch")
 
 
 class HeadWeights(NamedTuple):
@@ -59,6 +63,8 @@ def mc_head(
     "numpy" in numpy's OpenBLAS, whose threads fight torch's for two loaded cores (measured
     1.5-8 ms instead of 0.3 ms for one head). The engines agree to float32 rounding.
     """
+    if engine not in HEAD_ENGINES:  # a typo must not silently pick the slow engine
+        raise UnknownChoice("head engine", engine, HEAD_ENGINES)
     emb = np.ascontiguousarray(embedding, np.float32)
     n, d = emb.shape
     p = weights.dropout_p

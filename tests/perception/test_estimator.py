@@ -100,3 +100,5 @@ def test_head_engines_agree_and_seeded():
     assert np.allclose(a.sigma_n, b.sigma_n, atol=1e-5)
     assert (a.sigma_n > 0).all()
     assert np.array_equal(mc_head(emb, w, 0, np.random.default_rng(0)).sigma_n, np.zeros(3))
+    with pytest.raises(UnknownChoice, match="numpy, torch"):
+        mc_head(emb, w, 8, np.random.default_rng(4), "cuda")
