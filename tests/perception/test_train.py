@@ -107,6 +107,13 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     study = optuna.load_study(study_name=res.study_name, storage=res.storage)
     assert len(study.trials) == 2  # persisted in the SQLite file
     assert set(res.best_params) == {"batch_size", "lr", "early_stop_patience_epochs", "epochs"}
+    # another machine joins the same study through its RDB URL (not the default beside --out)
+    other = tmp_path / "elsewhere" / "best.pt"
+    res2 = tune(tiny_dataset, other, 1, storage=res.storage, base=base, space=space,
+                progress=False)
+    assert res2.storage == res.storage and res2.n_trials == 3
+    assert len(optuna.load_study(study_name=res.study_name, storage=res.storage).trials) == 3
+    assert not os.path.exists(tmp_path / "elsewhere" / "best_optuna.db")
     with pytest.raises(InvalidConfig, match="optuna_storage"):
         tune(tiny_dataset, out, 1, storage="nosuchdb://x", base=base, space=space,
              progress=False)
@@ -115,3 +122,26 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
 def test_training_leaves_denormals_enabled(trained):
     # train() flushes denormals while it runs; the process-wide state must be restored
     assert float(torch.tensor([1e-39]) * 1.0) != 0.0
+
+
+def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path):
+    from perception.dataset import load_dataset
+    from perception.evaluate import EvaluateConfig, evaluate
+    from perception.splits import split_by_frame
+    from perception.train import train
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, seed=0,
+                      threads=1, split="frame")
+    res = train(tiny_dataset, tmp_path / "frame.pt", cfg, progress=False)
+    ck = load_checkpoint(res.checkpoint_path)
+    assert ck.training["split"]["kind"] == "frame"
+    assert ck.training["frames"] == {"train": 38, "val": 13, "test": 13}
+    # the leakage this option exists to measure: every test frame's sequence is also trained on
+    ds = load_dataset(tiny_dataset)
+    trained_seqs = {ds.records[i].sequence_id for i in split_by_frame(ds.records, 0).train}
+    assert set(ck.training["split"]["test_sequences"]) <= trained_seqs
+    rep = evaluate(tiny_dataset, res.checkpoint_path, tmp_path / "eval",
+                   EvaluateConfig(backend="torch", baselines=False, progress=False, threads=1))
+    assert rep.metrics["split"]["kind"] == "frame" and rep.metrics["n_frames"] == 13
+    # the same frames as training's test part (only the fp16 weight rounding differs)
+    assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(res.test_mae_n, abs=1e-3)
