@@ -301,10 +301,17 @@ def load_pretrained_backbone(model: ForceRegressor, path: str | os.PathLike) -> 
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))
     wrong = sorted(
-        f"{k}: {tuple(state[k].shape)} != {tuple(own[k].shape)}"
+        f"{k}: {_shape_of(state[k])} != {tuple(own[k].shape)}"
         for k in set(own) & set(state)
         if not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape
     )
     if missing or unexpected or wrong:
         raise PretrainedWeightsMismatch(path, missing, unexpected, wrong)
     model.backbone.load_state_dict({k: v.to(own[k].dtype) for k, v in state.items()})
+
+
+def _shape_of(value: object) -> str:
+    """Shape of a tensor, or the type name of anything else (a file may hold lists)."""
+    if isinstance(value, torch.Tensor):
+        return str(tuple(value.shape))
+    return type(value).__name__

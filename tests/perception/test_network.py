@@ -66,7 +66,13 @@ def test_load_pretrained_backbone_from_file(tmp_path):
     # a full regressor state dict (backbone.* keys) works too
     full = tmp_path / "full.pt"
     torch.save(source.state_dict(), full)
-    load_pretrained_backbone(ForceRegressor(), full)
+    target = ForceRegressor()
+    head_before = {k: v.clone() for k, v in target.head.state_dict().items()}
+    load_pretrained_backbone(target, full)
+    for k, v in source.backbone.state_dict().items():
+        assert torch.equal(target.backbone.state_dict()[k], v)
+    for k, v in target.head.state_dict().items():  # the file's head is ignored
+        assert torch.equal(v, head_before[k])
 
 
 def test_load_pretrained_backbone_mismatch(tmp_path):
@@ -74,6 +80,7 @@ def test_load_pretrained_backbone_mismatch(tmp_path):
     state["stem.0.weight"] = torch.zeros(16, 3, 3, 3)
     del state["head.1.bias"]
     state["extra.weight"] = torch.zeros(1)
+    state["stem.1.bias"] = [0.0] * 32  # not a tensor at all
     path = tmp_path / "bad.pt"
     torch.save(state, path)
     with pytest.raises(PretrainedWeightsMismatch) as err:
@@ -81,6 +88,7 @@ def test_load_pretrained_backbone_mismatch(tmp_path):
     assert err.value.missing == ["head.1.bias"]
     assert err.value.unexpected == ["extra.weight"]
     assert "stem.0.weight" in err.value.wrong_shape[0]
+    assert err.value.wrong_shape[1].startswith("stem.1.bias: list")
     with pytest.raises(CheckpointError, match="does not exist"):
         load_pretrained_backbone(ForceRegressor(), tmp_path / "nope.pt")
 
