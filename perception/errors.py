@@ -108,6 +108,17 @@ class DatasetWriteError(PerceptionError):
         super().__init__(f"dataset {root}: {reason}")
 
 
+class TrainingDiverged(PerceptionError):
+    """Training produced no finite validation loss: there are no best weights to keep."""
+
+    def __init__(self, val_losses: Sequence[float]) -> None:
+        self.val_losses = list(val_losses)
+        super().__init__(
+            f"validation loss was never finite ({len(self.val_losses)} epoch(s): "
+            f"{_first(self.val_losses)}); no checkpoint written (lower --lr or check the labels)"
+        )
+
+
 class CheckpointError(PerceptionError):
     """A checkpoint file is missing, unreadable or not a silsim force checkpoint."""
 

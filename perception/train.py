@@ -30,7 +30,7 @@ from torch.utils.data import DataLoader
 from perception.augment import AugmentConfig
 from perception.checkpoint import save_checkpoint
 from perception.dataset import load_dataset
-from perception.errors import InvalidConfig
+from perception.errors import InvalidConfig, TrainingDiverged
 from perception.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
 from perception.splits import SPLIT_KINDS, make_split
 from perception.torch_data import FrameTensorDataset
@@ -234,6 +234,8 @@ def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_st
             break
         if cfg.max_train_s and time.perf_counter() - t_start > cfg.max_train_s:
             break
+    if best_state is None:  # NaN every epoch: `va_loss < inf` never held
+        raise TrainingDiverged([r.val_loss for r in history])
     model.load_state_dict(best_state)  # restore_best_weights=True
 
     # Uncertainty gate: 95th percentile of MC-dropout sigma on the validation part.

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from perception.checkpoint import load_checkpoint, save_checkpoint
-from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig
+from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig, TrainingDiverged
 from perception.network import ARCHITECTURE_ID, ForceRegressor
 from perception.train import TrainConfig
 
@@ -145,3 +145,20 @@ def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path):
     assert rep.metrics["split"]["kind"] == "frame" and rep.metrics["n_frames"] == 13
     # the same frames as training's test part (only the fp16 weight rounding differs)
     assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(res.test_mae_n, abs=1e-3)
+
+
+def test_nan_validation_loss_is_a_clear_error(tiny_dataset, tmp_path, monkeypatch):
+    import perception.train as T
+
+    real = T._run_epoch
+
+    def nan_val(model, loader, opt, progress, desc):
+        loss, mae = real(model, loader, opt, progress, desc)
+        return (loss, mae) if opt is not None else (float("nan"), float("nan"))
+
+    monkeypatch.setattr(T, "_run_epoch", nan_val)
+    cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, augment=False, threads=1)
+    with pytest.raises(TrainingDiverged, match="never finite") as err:
+        T.train(tiny_dataset, tmp_path / "nan.pt", cfg, progress=False)
+    assert len(err.value.val_losses) == 2
+    assert not os.path.exists(tmp_path / "nan.pt")
