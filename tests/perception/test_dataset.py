@@ -15,7 +15,9 @@ from perception.errors import (
     ImageFileMissing,
     ImageFormatError,
     InvalidForceLabel,
+    InvalidLabelField,
     LabelsColumnMissing,
+    PerceptionError,
     SplitError,
 )
 from perception.splits import make_split, split_by_frame, split_by_sequence
@@ -71,6 +73,24 @@ def test_non_numeric_force(tiny_dataset, tmp_path, bad):
     with pytest.raises(InvalidForceLabel, match="row 4") as err:
         load_dataset(root)
     assert err.value.value == bad
+
+
+@pytest.mark.parametrize(
+    "column,bad",
+    [("t_s", "soon"), ("t_s", "inf"), ("sequence_id", ""), ("path", "/etc/passwd"), ("path", "")],
+)
+def test_malformed_other_fields(tiny_dataset, tmp_path, column, bad):
+    root = _copy(tiny_dataset, tmp_path)
+
+    def edit(rows):
+        rows[2][COLUMNS.index(column)] = bad
+        return rows
+
+    _rewrite(root, edit)
+    with pytest.raises(InvalidLabelField, match=f"row 3: {column}=") as err:
+        load_dataset(root)
+    assert (err.value.column, err.value.value, err.value.row) == (column, bad, 3)
+    assert isinstance(err.value, PerceptionError)
 
 
 def test_missing_image_file(tiny_dataset, tmp_path):
