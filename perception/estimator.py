@@ -9,6 +9,7 @@ identical; backends agree within 1e-4 N (tested).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import tempfile
@@ -33,7 +34,9 @@ def onnx_path_for(checkpoint_path: str) -> str:
     folder = os.path.dirname(os.path.abspath(beside))
     if os.access(folder, os.W_OK) or os.path.isfile(beside):
         return beside
-    name = f"silsim_{abs(hash(os.path.abspath(checkpoint_path)))}.onnx"
+    # hashlib, not hash(): str hashes change per process, so the export would never be reused
+    digest = hashlib.sha1(os.path.abspath(checkpoint_path).encode()).hexdigest()[:16]
+    name = f"silsim_{digest}.onnx"
     return os.path.join(tempfile.gettempdir(), name)
 
 

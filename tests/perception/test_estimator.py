@@ -1,6 +1,7 @@
 """Inference: guardrails, MC-dropout sigma, ONNX vs torch agreement, bad frames."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -102,3 +103,18 @@ def test_head_engines_agree_and_seeded():
     assert np.array_equal(mc_head(emb, w, 0, np.random.default_rng(0)).sigma_n, np.zeros(3))
     with pytest.raises(UnknownChoice, match="numpy, torch"):
         mc_head(emb, w, 8, np.random.default_rng(4), "cuda")
+
+
+def test_onnx_cache_name_is_stable_across_processes(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import os, perception.estimator as e; os.access = lambda *a, **k: False; "
+            f"print(e.onnx_path_for({str(tmp_path / 'ro' / 'model.pt')!r}))")
+    names = {
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed}).stdout.strip()
+        for seed in ("1", "2")
+    }
+    assert len(names) == 1  # a read-only checkpoint folder: one temp export, reused
+    assert not names.pop().startswith(str(tmp_path))
