@@ -18,7 +18,6 @@ import csv
 import json
 import math
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -43,7 +42,6 @@ __all__ = [
     "FrameRecord",
     "load_dataset",
     "read_image",
-    "records_by_sequence",
 ]
 
 FORMAT_ID = "silsim-force-dataset/1"
@@ -299,13 +297,3 @@ class DatasetWriter:
 
 def _row(r: FrameRecord) -> list[str]:
     return [r.filename, repr(r.force_n), r.path, r.sequence_id, r.view, repr(r.t_s)]
-
-
-def records_by_sequence(records: Sequence[FrameRecord]) -> dict[str, list[int]]:
-    """Frame indices of each sequence, in time order."""
-    out: dict[str, list[int]] = {}
-    for i, r in enumerate(records):
-        out.setdefault(r.sequence_id, []).append(i)
-    for idx in out.values():
-        idx.sort(key=lambda i: records[i].t_s)
-    return out
