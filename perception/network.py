@@ -221,10 +221,10 @@ class RegressionHead(nn.Module):
         self.fc1 = nn.Linear(EMBEDDING_DIM, 1024)
         self.fc2 = nn.Linear(1024, 1)
 
-    def forward(self, emb: torch.Tensor, mc: bool = False) -> torch.Tensor:
-        active = self.training or mc
-        h = F.relu(self.fc1(F.dropout(emb, self.p, active)))
-        return self.fc2(F.dropout(h, self.p, active)).squeeze(-1)
+    def forward(self, emb: torch.Tensor) -> torch.Tensor:
+        # MC-dropout at inference is perception.uncertainty.mc_head (one implementation)
+        h = F.relu(self.fc1(F.dropout(emb, self.p, self.training)))
+        return self.fc2(F.dropout(h, self.p, self.training)).squeeze(-1)
 
 
 class ForceRegressor(nn.Module):
@@ -248,11 +248,6 @@ class ForceRegressor(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Image batch (N, 3, H, W) in [0, 1] -> force (N,) [N]."""
         return self.head(self.embed(x))
-
-    def mc_forward(self, x: torch.Tensor, samples: int) -> torch.Tensor:
-        """Backbone once, head `samples` times with dropout on -> (samples, N) [N]."""
-        emb = self.embed(x)
-        return torch.stack([self.head(emb, mc=True) for _ in range(samples)])
 
 
 class ParameterCount(NamedTuple):

@@ -36,17 +36,21 @@ def test_forward_shapes_and_channels_last():
     assert torch.allclose(y, y_cl, atol=1e-5)
 
 
-def test_mc_forward_spreads_only_with_dropout():
-    torch.manual_seed(0)
-    model = ForceRegressor(NetworkConfig(head_dropout_p=0.3)).eval()
+def test_mc_dropout_spreads_only_with_dropout():
+    import numpy as np
+
+    from perception.uncertainty import head_weights, mc_head
+
     x = torch.rand(1, 3, 32, 32)
-    with torch.no_grad():
-        samples = model.mc_forward(x, 8)
-        det = model(x)
-        det2 = model(x)
-    assert samples.shape == (8, 1)
-    assert samples.std() > 0
-    assert torch.equal(det, det2)  # eval: deterministic
+    for p, spreads in ((0.3, True), (0.0, False)):
+        torch.manual_seed(0)
+        model = ForceRegressor(NetworkConfig(head_dropout_p=p)).eval()
+        with torch.no_grad():
+            det, det2, emb = model(x), model(x), model.embed(x).numpy()
+        assert torch.equal(det, det2)  # eval: deterministic
+        res = mc_head(emb, head_weights(model), 8, np.random.default_rng(0))
+        assert res.force_n == pytest.approx(det.numpy(), abs=1e-5)  # the dropout-free head
+        assert (res.sigma_n[0] > 0) == spreads
 
 
 def test_bad_config_rejected():
