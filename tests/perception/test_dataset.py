@@ -189,6 +189,26 @@ def test_augment_seeded_and_bounded():
     assert np.array_equal(a, b) and not np.array_equal(a, c)
     none = AugmentConfig(0, 0, 0, 0, False, 0)
     assert np.array_equal(augment(img, np.random.default_rng(0), none), img)
+    flip = AugmentConfig(0, 0, 0, 0, True, 0)  # flip only: the mirror image or the image
+    outs = [augment(img, np.random.default_rng(s), flip) for s in range(12)]
+    mirrored = [np.array_equal(o, img[:, ::-1]) for o in outs]
+    assert all(m or np.array_equal(o, img) for m, o in zip(mirrored, outs, strict=True))
+    assert 0 < sum(mirrored) < 12
+    # rotation only: a marker 20 px right of the centre turns by at most 20 deg
+    marker = np.zeros((65, 65, 3), np.uint8)
+    marker[31:34, 51:54] = 255
+    angles, shifts = [], []
+    for s in range(10):
+        out = augment(marker, np.random.default_rng(s), AugmentConfig(20, 0, 0, 0, False, 0))
+        ys, xs = np.nonzero(out[..., 0])
+        w = out[ys, xs, 0].astype(float)
+        angles.append(np.degrees(np.arctan2(np.average(ys, weights=w) - 32,
+                                            np.average(xs, weights=w) - 32)))
+        out = augment(marker, np.random.default_rng(s), AugmentConfig(0, 0.2, 0, 0, False, 0))
+        ys, xs = np.nonzero(out[..., 0])
+        shifts.append(max(abs(xs.mean() - 52), abs(ys.mean() - 32)))
+    assert max(map(abs, angles)) <= 20.5 and max(map(abs, angles)) > 5
+    assert max(shifts) <= 0.2 * 65 + 0.5 and max(shifts) > 3
     # brightness only: mean scales within +-20 %
     bright = AugmentConfig(0, 0, 0, 0, False, 0.2)
     for s in range(10):
