@@ -162,3 +162,30 @@ def test_nan_validation_loss_is_a_clear_error(tiny_dataset, tmp_path, monkeypatc
         T.train(tiny_dataset, tmp_path / "nan.pt", cfg, progress=False)
     assert len(err.value.val_losses) == 2
     assert not os.path.exists(tmp_path / "nan.pt")
+
+
+def test_early_stopping_restores_best_and_plateau_halves_lr(tiny_dataset, tmp_path, monkeypatch):
+    import copy
+
+    import perception.train as T
+
+    real, scripted, states = T._run_epoch, iter([1.0, 0.5, 0.6, 0.7, 0.8, 0.9]), []
+
+    def fake_val(model, loader, opt, progress, desc):
+        if opt is not None:
+            return real(model, loader, opt, progress, desc)
+        states.append(copy.deepcopy(model.state_dict()))
+        loss = next(scripted)
+        return loss, loss
+
+    monkeypatch.setattr(T, "_run_epoch", fake_val)
+    cfg = TrainConfig(input_size_px=32, epochs=6, batch_size=8, augment=False, threads=1,
+                      early_stop_patience_epochs=3, plateau_patience_epochs=1, fp16_weights=False)
+    res = T.train(tiny_dataset, tmp_path / "es.pt", cfg, progress=False)
+    assert len(res.history) == 5 and res.stopped_early  # 3 epochs without improving on 0.5
+    assert res.best_epoch == 2 and res.best_val_loss == 0.5
+    lrs = [r.lr for r in res.history]  # 2 flat epochs (> patience 1) halve it for epoch 5
+    assert lrs[:4] == [cfg.lr] * 4 and lrs[4] == pytest.approx(cfg.lr * 0.5)
+    restored = load_checkpoint(res.checkpoint_path).model.state_dict()
+    assert all(torch.equal(restored[k], v) for k, v in states[1].items())  # epoch 2's weights
+    assert not all(torch.equal(restored[k], v) for k, v in states[4].items())
