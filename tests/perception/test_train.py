@@ -124,27 +124,34 @@ def test_training_leaves_denormals_enabled(trained):
     assert float(torch.tensor([1e-39]) * 1.0) != 0.0
 
 
-def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path):
+def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys):
+    import json
+
     from perception.dataset import load_dataset
     from perception.evaluate import EvaluateConfig, evaluate
     from perception.splits import split_by_frame
-    from perception.train import train
+    from teleop.cli import main as silsim
 
-    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, seed=0,
-                      threads=1, split="frame")
-    res = train(tiny_dataset, tmp_path / "frame.pt", cfg, progress=False)
-    ck = load_checkpoint(res.checkpoint_path)
+    rc = silsim(["train", "--data", str(tiny_dataset), "--out", str(tmp_path / "frame.pt"),
+                 "--size", "32", "--epochs", "1", "--batch-size", "8", "--no-augment",
+                 "--threads", "1", "--split", "frame", "--json", "--quiet"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out)  # one JSON object, nothing else on stdout
+    assert summary["epochs_run"] == 1 and os.path.isfile(summary["curve_png"])
+    ck = load_checkpoint(summary["checkpoint"])
     assert ck.training["split"]["kind"] == "frame"
     assert ck.training["frames"] == {"train": 38, "val": 13, "test": 13}
     # the leakage this option exists to measure: every test frame's sequence is also trained on
     ds = load_dataset(tiny_dataset)
     trained_seqs = {ds.records[i].sequence_id for i in split_by_frame(ds.records, 0).train}
     assert set(ck.training["split"]["test_sequences"]) <= trained_seqs
-    rep = evaluate(tiny_dataset, res.checkpoint_path, tmp_path / "eval",
+    rep = evaluate(tiny_dataset, summary["checkpoint"], tmp_path / "eval",
                    EvaluateConfig(backend="torch", baselines=False, progress=False, threads=1))
     assert rep.metrics["split"]["kind"] == "frame" and rep.metrics["n_frames"] == 13
     # the same frames as training's test part (only the fp16 weight rounding differs)
-    assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(res.test_mae_n, abs=1e-3)
+    assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(summary["test_mae_n"],
+                                                                    abs=1e-3)
+    assert silsim(["train", "--data", str(tmp_path / "none"), "--out", "x.pt"]) == 2
 
 
 def test_nan_validation_loss_is_a_clear_error(tiny_dataset, tmp_path, monkeypatch):
