@@ -25,7 +25,7 @@ from perception.checkpoint import load_checkpoint
 from perception.dataset import ForceDataset, load_dataset
 from perception.errors import InvalidConfig, SplitError
 from perception.estimator import ForceEstimator
-from perception.guardrails import apply_guardrails
+from perception.guardrails import GREEN_MAX_N, RED_MIN_N, apply_guardrails
 from perception.perturb import PERTURBATIONS, perturb
 from perception.preprocess import preprocess_frame
 from perception.splits import make_split
@@ -105,7 +105,7 @@ def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) ->
         },
         "bands": M.band_metrics(y, p),
         "crossing_lag": {f"{thr:.1f}": M.crossing_lags(t_s, y, p, seq, thr)
-                         for thr in (3.0, 4.5)},
+                         for thr in (GREEN_MAX_N, RED_MIN_N)},
         "calibration": M.calibration_deciles(y, p),
         "bland_altman": M.bland_altman(y, p),
         "cross_correlation": {

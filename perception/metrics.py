@@ -18,6 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from perception.guardrails import GREEN_MAX_N, RED_MIN_N  # one definition of the bands
+
 __all__ = [
     "BAND_NAMES",
     "BandMetrics",
@@ -82,7 +84,7 @@ def regression_metrics(y_true, y_pred) -> RegressionMetrics:
 def band_indices(force_n) -> np.ndarray:
     """0 Green (< 3 N), 1 Yellow (3..4.5 N), 2 Red (> 4.5 N)."""
     f = np.asarray(force_n, np.float64)
-    return np.where(f < 3.0, 0, np.where(f <= 4.5, 1, 2))
+    return np.where(f < GREEN_MAX_N, 0, np.where(f <= RED_MIN_N, 1, 2))
 
 
 class Proportion(NamedTuple):

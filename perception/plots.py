@@ -7,6 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from perception.guardrails import GREEN_MAX_N, RED_MIN_N
+
 __all__ = [
     "plot_bland_altman",
     "plot_calibration",
@@ -54,8 +56,8 @@ def plot_training_curve(history: Sequence, path: str) -> str:
 
 
 
-_BANDS = ((0.0, 3.0, "#d9f2d9", "Green"), (3.0, 4.5, "#fff3c4", "Yellow"),
-          (4.5, 5.5, "#f8d0d0", "Red"))
+_BANDS = ((0.0, GREEN_MAX_N, "#d9f2d9", "Green"), (GREEN_MAX_N, RED_MIN_N, "#fff3c4", "Yellow"),
+          (RED_MIN_N, 5.5, "#f8d0d0", "Red"))
 
 
 def _shade_bands(ax, vertical: bool = True) -> None:
