@@ -133,10 +133,14 @@ def load_checkpoint(
                                  "NetworkConfig fields drop_connect_rate, head_dropout_p") from exc
     own = model.state_dict()
     state = payload.get("state_dict", {})
-    if set(state) != set(own) or any(state[k].shape != own[k].shape for k in own):
-        bad = sorted(set(state) ^ set(own))[:5] or [
-            k for k in own if state[k].shape != own[k].shape
-        ][:5]
+    if not isinstance(state, dict):
+        state = {}
+
+    def differs(k: str) -> bool:  # a non-tensor entry differs too (no AttributeError)
+        return not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape
+
+    if set(state) != set(own) or any(differs(k) for k in own):
+        bad = sorted(set(state) ^ set(own))[:5] or [k for k in own if differs(k)][:5]
         raise CheckpointMismatch(path, "weights", f"keys/shapes differing at {bad}",
                                  "the state dict of " + ARCHITECTURE_ID)
     model.load_state_dict({k: v.to(own[k].dtype) for k, v in state.items()})

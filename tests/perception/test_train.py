@@ -51,6 +51,10 @@ def test_checkpoint_of_another_architecture_or_size(trained, tmp_path):
     torch.save(payload, other)
     with pytest.raises(CheckpointMismatch, match="weights"):
         load_checkpoint(other)
+    payload["state_dict"]["head.fc1.weight"] = [0.0] * 4  # not a tensor
+    torch.save(payload, other)
+    with pytest.raises(CheckpointMismatch, match=r"head\.fc1\.weight"):
+        load_checkpoint(other)
     torch.save(ForceRegressor().state_dict(), other)  # a bare state dict, not a checkpoint
     with pytest.raises(CheckpointMismatch, match="format"):
         load_checkpoint(other)
