@@ -41,12 +41,7 @@ def _user_errors() -> tuple[type[Exception], ...]:
 def _add(subparsers: argparse._SubParsersAction, name: str, module: str, help_: str) -> None:
     parser = subparsers.add_parser(name, help=help_, description=help_)
     parser.set_defaults(_module=module)
-    try:
-        importlib.import_module(module).add_arguments(parser)
-    except ModuleNotFoundError as exc:
-        if exc.name != module:
-            raise
-        parser.set_defaults(_missing=module)
+    importlib.import_module(module).add_arguments(parser)
 
 
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
@@ -74,9 +69,6 @@ def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(argv).parse_args(argv)
-    if getattr(args, "_missing", None):
-        print(f"silsim: {args.command}: not built yet ({args._missing} is missing)", file=sys.stderr)
-        return 2
     try:
         return int(importlib.import_module(args._module).main(args))
     except _user_errors() as exc:
