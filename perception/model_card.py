@@ -1,7 +1,8 @@
 """Write the shipped model's card from measured files only (no figure typed by hand).
 
     python -m perception.model_card --checkpoint CKPT --metrics EVAL/metrics.json \
-        [--transfer EVAL2/metrics.json] [--bench bench.json] [--floor floor.json] --out CARD.md
+        [--transfer EVAL2/metrics.json] [--bench bench.json] [--floor floor.json] \
+        [--notes NOTES.md] --commands reproduce.sh --out CARD.md
 """
 
 from __future__ import annotations
@@ -115,7 +116,7 @@ def _bench_section(bench: dict) -> list[str]:
 
 
 def model_card(checkpoint: str, metrics: dict, transfer: dict | None, bench: dict | None,
-               floor: dict | None, commands: str) -> str:
+               floor: dict | None, commands: str, notes: str = "") -> str:
     import torch
 
     ck = torch.load(checkpoint, map_location="cpu", weights_only=True)
@@ -172,6 +173,8 @@ def model_card(checkpoint: str, metrics: dict, transfer: dict | None, bench: dic
     if bench:
         lines += ["## Per-prediction latency (preprocess + network + MC head + guardrails)",
                   "", *_bench_section(bench), ""]
+    if notes:
+        lines += [notes.strip(), ""]
     lines += ["## Reproduce", "", "```", commands.strip(), "```", ""]
     return "\n".join(lines)
 
@@ -184,6 +187,7 @@ def main() -> None:
     p.add_argument("--bench")
     p.add_argument("--floor")
     p.add_argument("--commands", required=True, help="file holding the reproduce commands")
+    p.add_argument("--notes", help="markdown appended before Reproduce (choices, provenance)")
     p.add_argument("--out", required=True)
     a = p.parse_args()
 
@@ -191,7 +195,8 @@ def main() -> None:
         return json.loads(Path(path).read_text()) if path else None
 
     text = model_card(a.checkpoint, read(a.metrics), read(a.transfer), read(a.bench),
-                      read(a.floor), Path(a.commands).read_text())
+                      read(a.floor), Path(a.commands).read_text(),
+                      Path(a.notes).read_text() if a.notes else "")
     Path(a.out).write_text(text)
 
 
