@@ -38,31 +38,32 @@ def _user_errors() -> tuple[type[Exception], ...]:
     return (RobotError, HapticsError, PerceptionError, TeleopError)
 
 
-def _add(subparsers: argparse._SubParsersAction, name: str, module: str, help_: str) -> None:
-    parser = subparsers.add_parser(name, help=help_, description=help_)
-    parser.set_defaults(_module=module)
-    importlib.import_module(module).add_arguments(parser)
+def _first_word(argv: Sequence[str]) -> str | None:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def _add_table(subparsers: argparse._SubParsersAction, table: dict[str, tuple[str, str]],
+               wanted: str | None) -> None:
+    """One parser per entry; only the wanted one imports its module for its arguments."""
+    for name, (module, help_) in table.items():
+        if name == wanted:
+            parser = subparsers.add_parser(name, help=help_, description=help_)
+            importlib.import_module(module).add_arguments(parser)
+        else:
+            parser = subparsers.add_parser(name, help=help_, add_help=False)
+        parser.set_defaults(_module=module)
 
 
 def build_parser(argv: Sequence[str]) -> argparse.ArgumentParser:
     """The parser; only the module of the subcommand named in argv is imported."""
     parser = argparse.ArgumentParser(prog="silsim", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    wanted = next((a for a in argv if not a.startswith("-")), None)
-    for name, (module, help_) in COMMANDS.items():
-        if wanted == name:
-            _add(sub, name, module, help_)
-        else:
-            sub.add_parser(name, help=help_, add_help=False).set_defaults(_module=module)
+    wanted = _first_word(argv)
+    _add_table(sub, COMMANDS, wanted)
     bench = sub.add_parser("bench", help="benchmarks that print their figures as JSON")
     bench_sub = bench.add_subparsers(dest="bench", required=True, metavar="BENCH")
     rest = list(argv)[list(argv).index("bench") + 1 :] if wanted == "bench" else []
-    bench_wanted = next((a for a in rest if not a.startswith("-")), None)
-    for name, (module, help_) in BENCHES.items():
-        if bench_wanted == name:
-            _add(bench_sub, name, module, help_)
-        else:
-            bench_sub.add_parser(name, help=help_, add_help=False).set_defaults(_module=module)
+    _add_table(bench_sub, BENCHES, _first_word(rest))
     return parser
 
 
