@@ -11,8 +11,8 @@ import argparse
 import numpy as np
 
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
-from robot.bench_scene import BenchConfig, BenchScene
-from robot.sim_guard import warning_counts
+from robot.sim.bench_scene import BenchConfig, BenchScene
+from robot.sim.guards import warning_counts
 
 
 def _sweep(scene: BenchScene, depth_m: float) -> None:

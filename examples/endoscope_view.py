@@ -8,10 +8,10 @@ from __future__ import annotations
 import argparse
 
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
-from robot.model import load_model
-from robot.rcm_ik import RcmIkSolver
-from robot.sim import SimConfig, Simulation
-from robot.sim_script import PressAndWobble
+from robot.kinematics.model import load_model
+from robot.kinematics.rcm_ik import RcmIkSolver
+from robot.sim.simulation import SimConfig, Simulation
+from robot.sim.scripts import PressAndWobble
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
-from robot.bench_scene import BenchConfig, BenchScene
+from robot.sim.bench_scene import BenchConfig, BenchScene
 
 DEPTH_MAX_M = 0.0105
 

@@ -16,15 +16,15 @@ from collections.abc import Sequence
 
 # subcommand -> (module, one-line help). "bench X" entries become `silsim bench X`.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "rcm-check": ("robot.rcm_check", "sample the workspace, solve RCM IK, check every bound"),
-    "dataset": ("perception.dataset_cli", "render a labelled force dataset from the simulator"),
-    "train": ("perception.train_cli", "train the force regressor on a dataset"),
-    "evaluate": ("perception.evaluate_cli", "evaluate a checkpoint: metrics, plots, stress tests"),
+    "rcm-check": ("robot.cli.rcm_check", "sample the workspace, solve RCM IK, check every bound"),
+    "dataset": ("perception.data.cli", "render a labelled force dataset from the simulator"),
+    "train": ("perception.training.cli", "train the force regressor on a dataset"),
+    "evaluate": ("perception.evaluation.cli", "evaluate a checkpoint: metrics, plots, stress tests"),
 }
 BENCHES: dict[str, tuple[str, str]] = {
     "haptics": ("haptics.bench", "lag/noise of the 5-sample mean vs the Kalman smoother"),
-    "sim": ("robot.bench", "physics steps/s, real-time factor and render cost"),
-    "perception": ("perception.bench", "per-prediction latency at the shipped and 384 px sizes"),
+    "sim": ("robot.cli.bench", "physics steps/s, real-time factor and render cost"),
+    "perception": ("perception.evaluation.bench", "per-prediction latency at the shipped and 384 px sizes"),
 }
 
 

@@ -13,7 +13,7 @@ silsim train --data "$DATA" --out "$CKPT" --size 128 --batch-size 16 --seed 0 --
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --threads 1 --quiet
 silsim bench perception --model "$CKPT" --json > "$RUN/bench.json"
 python examples/stiffness_floor.py --json > "$RUN/stiffness_floor.json"
-python -m perception.model_card --checkpoint "$CKPT" --metrics "$RUN/eval/metrics.json" \
+python -m perception.evaluation.model_card --checkpoint "$CKPT" --metrics "$RUN/eval/metrics.json" \
   --bench "$RUN/bench.json" --floor "$RUN/stiffness_floor.json" \
   --notes perception/models/NOTES.md --commands perception/models/reproduce.sh \
   --out "$RUN/MODEL_CARD.md"

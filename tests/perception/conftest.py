@@ -16,7 +16,7 @@ def tiny_dataset(tmp_path_factory):
 @pytest.fixture(scope="session")
 def trained(tiny_dataset, tmp_path_factory):
     """Two epochs at 32 px on the tiny dataset: (TrainResult, checkpoint path)."""
-    from perception.train import TrainConfig, train
+    from perception.training.train import TrainConfig, train
 
     out = tmp_path_factory.mktemp("model") / "model.pt"
     cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0,

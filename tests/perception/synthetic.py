@@ -5,7 +5,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from perception.dataset import DatasetWriter
+from perception.data.dataset import DatasetWriter
 
 VIEWS = ("frontal", "lateral", "oblique")
 

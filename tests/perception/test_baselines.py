@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from perception.baselines import fit_baseline, image_features
+from perception.evaluation.baselines import fit_baseline, image_features
 from perception.errors import InvalidConfig
 
 

@@ -7,8 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from perception.augment import AugmentConfig, augment
-from perception.dataset import COLUMNS, DatasetWriter, load_dataset, read_image
+from perception.data.augment import AugmentConfig, augment
+from perception.data.dataset import COLUMNS, DatasetWriter, load_dataset, read_image
 from perception.errors import (
     DatasetNotFound,
     DatasetWriteError,
@@ -20,7 +20,7 @@ from perception.errors import (
     PerceptionError,
     SplitError,
 )
-from perception.splits import make_split, split_by_frame, split_by_sequence
+from perception.data.splits import make_split, split_by_frame, split_by_sequence
 from tests.perception.synthetic import disc_image
 
 
@@ -219,7 +219,7 @@ def test_augment_seeded_and_bounded():
 def test_torch_dataset_resizes_scales_and_augments(tiny_dataset):
     import torch
 
-    from perception.torch_data import FrameTensorDataset
+    from perception.data.torch_data import FrameTensorDataset
 
     ds = load_dataset(tiny_dataset)
     plain = FrameTensorDataset(ds, [0, 9, 17], 32)

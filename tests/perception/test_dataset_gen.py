@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from perception.dataset import load_dataset
-from perception.dataset_gen import PROTOCOLS, Protocol, generate_dataset, sequence_plan
+from perception.data.dataset import load_dataset
+from perception.data.generation import PROTOCOLS, Protocol, generate_dataset, sequence_plan
 from perception.errors import DatasetWriteError
 
 

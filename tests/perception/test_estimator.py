@@ -6,10 +6,10 @@ import os
 import numpy as np
 import pytest
 
-from perception.checkpoint import load_checkpoint
+from perception.model.checkpoint import load_checkpoint
 from perception.errors import ImageFormatError, InvalidConfig, NonFiniteFrame, UnknownChoice
-from perception.estimator import ForceEstimator
-from perception.guardrails import Band, GuardrailConfig, apply_guardrails, band_of
+from perception.runtime.estimator import ForceEstimator
+from perception.runtime.guardrails import Band, GuardrailConfig, apply_guardrails, band_of
 from tests.perception.synthetic import disc_image
 
 
@@ -89,8 +89,8 @@ def test_bad_frames_never_estimated(trained):
 def test_head_engines_agree_and_seeded():
     import torch
 
-    from perception.network import ForceRegressor
-    from perception.uncertainty import head_weights, mc_head
+    from perception.model.network import ForceRegressor
+    from perception.runtime.uncertainty import head_weights, mc_head
 
     torch.manual_seed(0)
     w = head_weights(ForceRegressor())
@@ -109,7 +109,7 @@ def test_onnx_cache_name_is_stable_across_processes(tmp_path):
     import subprocess
     import sys
 
-    code = ("import os, perception.estimator as e; os.access = lambda *a, **k: False; "
+    code = ("import os, perception.runtime.estimator as e; os.access = lambda *a, **k: False; "
             f"print(e.onnx_path_for({str(tmp_path / 'ro' / 'model.pt')!r}))")
     names = {
         subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from perception.errors import InvalidConfig
-from perception.evaluate import EvaluateConfig, evaluate, summarise
+from perception.evaluation.evaluate import EvaluateConfig, evaluate, summarise
 from teleop.cli import main as silsim
 
 

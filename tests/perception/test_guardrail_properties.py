@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from perception.guardrails import Band, GuardrailConfig, apply_guardrails
-from perception.preprocess import preprocess_frame
+from perception.runtime.guardrails import Band, GuardrailConfig, apply_guardrails
+from perception.runtime.preprocess import preprocess_frame
 
 GATE = GuardrailConfig(sigma_gate_n=0.15)
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from perception.metrics import (
+from perception.evaluation.metrics import (
     band_metrics,
     bland_altman,
     calibration_deciles,

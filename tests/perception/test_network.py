@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from perception.errors import CheckpointError, InvalidConfig, PretrainedWeightsMismatch
-from perception.network import (
+from perception.model.network import (
     EMBEDDING_DIM,
     ForceRegressor,
     NetworkConfig,
@@ -39,7 +39,7 @@ def test_forward_shapes_and_channels_last():
 def test_mc_dropout_spreads_only_with_dropout():
     import numpy as np
 
-    from perception.uncertainty import head_weights, mc_head
+    from perception.runtime.uncertainty import head_weights, mc_head
 
     x = torch.rand(1, 3, 32, 32)
     for p, spreads in ((0.3, True), (0.0, False)):

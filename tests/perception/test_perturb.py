@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from perception.errors import InvalidConfig, UnknownChoice
-from perception.perturb import PERTURBATIONS, motion_blur_kernel, perturb
+from perception.data.perturb import PERTURBATIONS, motion_blur_kernel, perturb
 from tests.perception.synthetic import disc_image
 
 SIZE = 128

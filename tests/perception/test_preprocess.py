@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from perception.errors import ImageFormatError, NonFiniteFrame
-from perception.preprocess import preprocess_frame
+from perception.runtime.preprocess import preprocess_frame
 
 
 def test_uint8_and_float_paths_agree():

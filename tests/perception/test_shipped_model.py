@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from perception.checkpoint import load_checkpoint
-from perception.shipped import MODEL_CARD, SHIPPED_CHECKPOINT, shipped_estimator
+from perception.model.checkpoint import load_checkpoint
+from perception.runtime.shipped import MODEL_CARD, SHIPPED_CHECKPOINT, shipped_estimator
 
 
 def test_shipped_checkpoint_and_card_are_in_the_repository():
@@ -18,7 +18,7 @@ def test_shipped_checkpoint_and_card_are_in_the_repository():
 @pytest.fixture(scope="module")
 def bench_frames():
     """An oblique bench frame with the tip hovering (0 N) and one pressed to 4 N."""
-    from robot.bench_scene import BenchConfig, BenchScene
+    from robot.sim.bench_scene import BenchConfig, BenchScene
 
     with BenchScene(BenchConfig(size_px=128)) as scene:
         scene.set_target(depth_m=-0.003)
@@ -44,8 +44,8 @@ def test_shipped_estimator_orders_idle_and_pressed_frames(bench_frames):
 def test_model_card_is_exactly_what_the_measured_files_give():
     import json
 
-    from perception.model_card import model_card
-    from perception.shipped import MODELS_DIR
+    from perception.evaluation.model_card import model_card
+    from perception.runtime.shipped import MODELS_DIR
 
     def read(name):
         return json.loads((MODELS_DIR / "eval" / name).read_text())

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import torch
 
-from perception.checkpoint import load_checkpoint, save_checkpoint
+from perception.model.checkpoint import load_checkpoint, save_checkpoint
 from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig, TrainingDiverged
-from perception.network import ARCHITECTURE_ID, ForceRegressor
-from perception.train import TrainConfig
+from perception.model.network import ARCHITECTURE_ID, ForceRegressor
+from perception.training.train import TrainConfig
 
 
 def test_two_epochs_loss_falls(trained):
@@ -99,7 +99,7 @@ def test_bad_train_config(field, value):
 
 def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     optuna = pytest.importorskip("optuna")
-    from perception.tune import SearchSpace, tune
+    from perception.training.tune import SearchSpace, tune
 
     base = TrainConfig(input_size_px=32, augment=False, threads=1)
     space = SearchSpace(batch_size=(8, 16), lr=(1e-4, 5e-4), early_stop_patience_epochs=(1, 2),
@@ -131,9 +131,9 @@ def test_training_leaves_denormals_enabled(trained):
 def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys):
     import json
 
-    from perception.dataset import load_dataset
-    from perception.evaluate import EvaluateConfig, evaluate
-    from perception.splits import split_by_frame
+    from perception.data.dataset import load_dataset
+    from perception.evaluation.evaluate import EvaluateConfig, evaluate
+    from perception.data.splits import split_by_frame
     from teleop.cli import main as silsim
 
     rc = silsim(["train", "--data", str(tiny_dataset), "--out", str(tmp_path / "frame.pt"),
@@ -159,7 +159,7 @@ def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys)
 
 
 def test_nan_validation_loss_is_a_clear_error(tiny_dataset, tmp_path, monkeypatch):
-    import perception.train as T
+    import perception.training.train as T
 
     real = T._run_epoch
 
@@ -178,7 +178,7 @@ def test_nan_validation_loss_is_a_clear_error(tiny_dataset, tmp_path, monkeypatc
 def test_early_stopping_restores_best_and_plateau_halves_lr(tiny_dataset, tmp_path, monkeypatch):
     import copy
 
-    import perception.train as T
+    import perception.training.train as T
 
     real, scripted, states = T._run_epoch, iter([1.0, 0.5, 0.6, 0.7, 0.8, 0.9]), []
 

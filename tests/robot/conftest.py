@@ -2,8 +2,8 @@
 
 import pytest
 
-from robot.model import RobotModel, load_model
-from robot.rcm_ik import RcmIkSolver
+from robot.kinematics.model import RobotModel, load_model
+from robot.kinematics.rcm_ik import RcmIkSolver
 
 
 @pytest.fixture(scope="module")

@@ -21,13 +21,13 @@ from robot.errors import (
     SingularConfiguration,
     TargetOutOfWorkspace,
 )
-from robot.frames import frame_jacobian, frame_pose
+from robot.kinematics.frames import frame_jacobian, frame_pose
 from robot.geometry import ParaSilsrobGeometry
-from robot.loop_closure import project_to_constraints
-from robot.model import DEFAULT_CLOSURES, DEFAULT_URDF, load_model
-from robot.platform_ik import PlatformLegs, platform_fk
-from robot.rcm_ik import RcmIkConfig, RcmIkSolver
-from robot.workspace import Workspace
+from robot.kinematics.loop_closure import project_to_constraints
+from robot.kinematics.model import DEFAULT_CLOSURES, DEFAULT_URDF, load_model
+from robot.kinematics.platform import PlatformLegs, platform_fk
+from robot.kinematics.rcm_ik import RcmIkConfig, RcmIkSolver
+from robot.kinematics.workspace import Workspace
 
 CENTRE = np.array([0.0, 0.0, -0.1])
 

@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robot.frames import KEY_FRAMES, frame_jacobian, frame_pose, frame_poses
+from robot.kinematics.frames import KEY_FRAMES, frame_jacobian, frame_pose, frame_poses
 
 TREE_FRAMES = (*KEY_FRAMES, "platform", "shaft_left", "jaw_right_2", "camera_shaft",
                "leg_end_1", "leg_end_4", "anchor_3", "ucross_5")

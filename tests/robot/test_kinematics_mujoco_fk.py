@@ -4,8 +4,8 @@ closed configuration: the names and conventions the simulation relies on."""
 import mujoco
 import numpy as np
 
-from robot.frames import frame_poses
-from robot.rcm_ik import RcmIkSolver
+from robot.kinematics.frames import frame_poses
+from robot.kinematics.rcm_ik import RcmIkSolver
 
 
 def to_mujoco_qpos(robot, mj_model, q):

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot.loop_closure import closure_residual, project_to_constraints
-from robot.platform_ik import PlatformLegs, platform_fk, pose_to_xyzquat
+from robot.kinematics.loop_closure import closure_residual, project_to_constraints
+from robot.kinematics.platform import PlatformLegs, platform_fk, pose_to_xyzquat
 
 
 @pytest.fixture(scope="module")

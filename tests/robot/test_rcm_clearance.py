@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from robot.clearance import segment_distance, shaft_clearance
-from robot.rcm_ik import RcmIkSolver
-from robot.workspace import Workspace
+from robot.kinematics.clearance import segment_distance, shaft_clearance
+from robot.kinematics.rcm_ik import RcmIkSolver
+from robot.kinematics.workspace import Workspace
 
 
 def brute_force(p1, q1, p2, q2, n=2001):

@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from robot.frames import frame_pose, point_line_distance, shaft_lines
-from robot.loop_closure import closure_residual
-from robot.model import ACTIVE_JOINTS
-from robot.workspace import Workspace
+from robot.kinematics.frames import frame_pose, point_line_distance, shaft_lines
+from robot.kinematics.loop_closure import closure_residual
+from robot.kinematics.model import ACTIVE_JOINTS
+from robot.kinematics.workspace import Workspace
 
 WS = Workspace()
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.bench_scene import BenchConfig, BenchScene
-from robot.sim_guard import warning_counts
+from robot.sim.bench_scene import BenchConfig, BenchScene
+from robot.sim.guards import warning_counts
 
 
 def _indent(scene: BenchScene, depth_m: float) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.bench_scene import BenchConfig, BenchScene
+from robot.sim.bench_scene import BenchConfig, BenchScene
 from robot.errors import (
     InvalidSimOption,
     MujocoWarning,
@@ -56,7 +56,7 @@ def test_nan_state_diverges(scene: BenchScene) -> None:
 
 
 def test_non_finite_state_is_caught() -> None:
-    from robot.sim_guard import check_finite
+    from robot.sim.guards import check_finite
 
     scene = BenchScene()
     scene.data.qacc[3] = np.inf

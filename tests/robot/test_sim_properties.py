@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from robot.render import FramePacer
-from robot.tissue import TissueConfig, _tributary_lengths_m, graded_axis_m
+from robot.sim.render import FramePacer
+from robot.sim.tissue import TissueConfig, _tributary_lengths_m, graded_axis_m
 
 
 @settings(max_examples=60, deadline=None)

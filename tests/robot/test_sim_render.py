@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from robot.bench_scene import VIEWS, BenchConfig, BenchScene
+from robot.sim.bench_scene import VIEWS, BenchConfig, BenchScene
 from robot.errors import InvalidSimOption
-from robot.randomize import RandomizationConfig
-from robot.render import EndoscopeRenderer, FramePacer
+from robot.sim.randomize import RandomizationConfig
+from robot.sim.render import EndoscopeRenderer, FramePacer
 
 
 @pytest.fixture(scope="module")
@@ -107,13 +107,13 @@ def test_render_errors(scene: BenchScene) -> None:
     with pytest.raises(InvalidSimOption, match="light_intensity_range"):
         RandomizationConfig(light_intensity_range=(0.2, 1.0))
     with pytest.raises(InvalidSimOption, match="camera"):
-        from robot.randomize import DomainRandomizer
+        from robot.sim.randomize import DomainRandomizer
         DomainRandomizer(scene.model, cameras=["nope"], lights=[])
 
 
 def test_render_unavailable_is_typed() -> None:
     # An EGL device that does not exist: context creation fails; the renderer says so, typed.
-    code = ("from robot.bench_scene import BenchScene\nfrom robot.errors import RenderUnavailable\n"
+    code = ("from robot.sim.bench_scene import BenchScene\nfrom robot.errors import RenderUnavailable\n"
             "s = BenchScene()\ntry:\n    s.render('frontal')\nexcept RenderUnavailable as e:\n"
             "    print('TYPED', e.backend)\n")
     env = {**os.environ, "MUJOCO_GL": "egl", "MUJOCO_EGL_DEVICE_ID": "99"}

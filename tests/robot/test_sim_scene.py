@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 
 from robot.errors import InvalidSimOption
-from robot.model import ACTIVE_JOINTS
-from robot.scene import SITE_FRAMES, SceneConfig, build_scene, qpos_from_pinocchio
+from robot.kinematics.model import ACTIVE_JOINTS
+from robot.sim.scene import SITE_FRAMES, SceneConfig, build_scene, qpos_from_pinocchio
 
 
 @pytest.fixture(scope="module")

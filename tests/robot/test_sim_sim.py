@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from robot.errors import InvalidSimOption, SimulationDiverged, ToolPunchedThrough
-from robot.model import load_model
-from robot.rcm_ik import RcmIkSolver
-from robot.scene import build_scene
-from robot.sim import SimConfig, Simulation
-from robot.sim_guard import warning_counts
-from robot.sim_script import PressAndWobble
+from robot.kinematics.model import load_model
+from robot.kinematics.rcm_ik import RcmIkSolver
+from robot.sim.scene import build_scene
+from robot.sim.simulation import SimConfig, Simulation
+from robot.sim.guards import warning_counts
+from robot.sim.scripts import PressAndWobble
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +139,7 @@ def test_divergence_is_detected(scene) -> None:
 
 
 def test_async_renderer_draws_the_same_frame(scene) -> None:
-    from robot.sim_async_render import AsyncEndoscopeRenderer
+    from robot.sim.async_render import AsyncEndoscopeRenderer
 
     sim = Simulation(SimConfig(render_size_px=64), scene=scene)
     sim.step(5)  # state 4 (t = 20 ms) is frame 1

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from robot.errors import InvalidSimOption
-from robot.sim_guard import warning_counts
-from robot.texture import mucosa_texture
-from robot.tissue import (
+from robot.sim.guards import warning_counts
+from robot.sim.texture import mucosa_texture
+from robot.sim.tissue import (
     TissueConfig,
     TissueHandle,
     apply_physics_options,

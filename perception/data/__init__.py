@@ -1,0 +1,1 @@
+"""Data sets: format, generation in the simulator, splits, augmentation, stress perturbations."""

@@ -1,0 +1,1 @@
+"""Metrics, baselines, evaluation runs, plots, the model card and the latency bench."""

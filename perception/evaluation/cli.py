@@ -1,0 +1,60 @@
+"""`silsim evaluate`: metrics, plots, baselines and (--perturb) stress tests of a checkpoint."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+__all__ = ["add_arguments", "main"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--data", required=True, help="dataset folder (holds labels.csv)")
+    from perception.runtime.shipped import SHIPPED_CHECKPOINT
+
+    parser.add_argument("--model", default=str(SHIPPED_CHECKPOINT),
+                        help="checkpoint file (.pt) (default: the shipped model)")
+    parser.add_argument("--out", required=True, help="folder for metrics.json and the PNGs")
+    parser.add_argument("--split", default="test", choices=("test", "val", "train", "all"),
+                        help="part of the checkpoint's split to evaluate (all: every frame)")
+    parser.add_argument("--perturb", action="store_true",
+                        help="also run the stress tests (5 kinds x 3 levels)")
+    parser.add_argument("--perturb-frames", type=int, default=0,
+                        help="frames per stress condition (0: the whole part)")
+    parser.add_argument("--backend", default="auto", choices=("auto", "onnx", "torch"))
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
+    parser.add_argument("--no-baselines", action="store_true", help="skip the classical baselines")
+    parser.add_argument("--json", action="store_true", help="print the summary table as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def main(args: argparse.Namespace) -> int:
+    from perception.evaluation.evaluate import EvaluateConfig, evaluate
+
+    cfg = EvaluateConfig(part=args.split, perturb=args.perturb, seed=args.seed,
+                         backend=args.backend, perturb_max_frames=args.perturb_frames,
+                         baselines=not args.no_baselines, progress=not args.quiet,
+                         threads=args.threads)
+    rep = evaluate(args.data, args.model, args.out, cfg)
+    summary = {"metrics": rep.metrics_path, "plots": rep.plots, "table": rep.metrics["table"],
+               "perturbations": [
+                   {k: r[k] for k in ("kind", "level", "mae_n")}
+                   for r in rep.metrics.get("perturbations", [])]}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"metrics: {rep.metrics_path}")
+    cols = ("model", "mae_n", "rmse_n", "mdae_n", "r2", "miss_red", "false_red")
+    print("  ".join(f"{c:>10}" for c in cols))
+    for row in rep.metrics["table"]:
+        print("  ".join(f"{_fmt(row[c]):>10}" for c in cols))
+    for r in summary["perturbations"]:
+        print(f"{r['kind']:>12} {r['level']:>5g}: MAE {_fmt(r['mae_n'])} N")
+    return 0
+
+
+def _fmt(v: object) -> str:
+    if v is None:
+        return "n/a"
+    return f"{v:.4f}" if isinstance(v, float) else str(v)

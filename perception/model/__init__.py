@@ -1,0 +1,1 @@
+"""The network (EfficientNetV2-B0 regressor) and its checkpoint format."""

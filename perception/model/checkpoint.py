@@ -1,0 +1,156 @@
+"""Checkpoint file of the force regressor: weights + everything inference and the gate need.
+
+A checkpoint is a `torch.save`d dict (loaded with `weights_only=True`, so no code runs):
+format id, architecture id, input size [px], input normalisation, network config, weights
+(fp16 for shipping, or fp32), the validation sigma 95th percentile [N] (the uncertainty gate),
+MC-dropout sample count, training metadata and metrics. Loading one of another format,
+architecture or input size raises CheckpointMismatch.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import torch
+
+from perception.errors import CheckpointError, CheckpointMismatch, PerceptionError
+from perception.model.network import (
+    ARCHITECTURE_ID,
+    IMAGENET_MEAN,
+    IMAGENET_STD,
+    ForceRegressor,
+    NetworkConfig,
+)
+
+__all__ = ["CHECKPOINT_FORMAT", "Checkpoint", "load_checkpoint", "save_checkpoint"]
+
+CHECKPOINT_FORMAT = "silsim-force-checkpoint/1"
+NORMALISATION = {
+    "input": "RGB float NCHW in [0, 1] (uint8 / 255)",
+    "inside_model": "ImageNet mean/std",
+    "mean": list(IMAGENET_MEAN),
+    "std": list(IMAGENET_STD),
+}
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """A loaded checkpoint: the model (eval mode, fp32) and its metadata."""
+
+    path: str
+    model: ForceRegressor
+    input_size_px: int
+    sigma_p95_n: float
+    mc_samples: int
+    training: dict[str, Any] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def save_checkpoint(
+    path: str | os.PathLike,
+    model: ForceRegressor,
+    input_size_px: int,
+    sigma_p95_n: float,
+    mc_samples: int,
+    training: dict[str, Any] | None = None,
+    metrics: dict[str, Any] | None = None,
+    fp16: bool = False,
+) -> None:
+    """Write a checkpoint (atomically: a crash never leaves half a file)."""
+    state = {
+        k: (v.half() if fp16 and v.is_floating_point() else v.clone())
+        for k, v in model.state_dict().items()
+    }
+    payload = {
+        "format": CHECKPOINT_FORMAT,
+        "architecture": ARCHITECTURE_ID,
+        "input_size_px": int(input_size_px),
+        "normalisation": NORMALISATION,
+        "network": {
+            "drop_connect_rate": model.config.drop_connect_rate,
+            "head_dropout_p": model.config.head_dropout_p,
+        },
+        "weights_dtype": "float16" if fp16 else "float32",
+        "state_dict": state,
+        "sigma_p95_n": float(sigma_p95_n),
+        "mc_samples": int(mc_samples),
+        "training": _plain(training or {}),
+        "metrics": _plain(metrics or {}),
+    }
+    path = os.fspath(path)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + ".tmp"
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+
+
+def _plain(obj: dict[str, Any]) -> dict[str, Any]:
+    """JSON-plain copy (numpy scalars -> numbers, anything else -> str): loadable weights-only."""
+
+    def default(o: object) -> object:
+        item = getattr(o, "item", None)
+        return item() if callable(item) else str(o)
+
+    return json.loads(json.dumps(obj, default=default))
+
+
+def load_checkpoint(
+    path: str | os.PathLike, expected_input_size_px: int | None = None
+) -> Checkpoint:
+    """Load and check a checkpoint; CheckpointMismatch for another architecture/size/format."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise CheckpointError(path, "file does not exist")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:
+        raise CheckpointError(path, f"not a readable torch checkpoint ({exc})") from exc
+    if not isinstance(payload, dict) or "format" not in payload:
+        raise CheckpointMismatch(path, "format", None, CHECKPOINT_FORMAT)
+    if payload["format"] != CHECKPOINT_FORMAT:
+        raise CheckpointMismatch(path, "format", payload["format"], CHECKPOINT_FORMAT)
+    if payload.get("architecture") != ARCHITECTURE_ID:
+        raise CheckpointMismatch(path, "architecture", payload.get("architecture"),
+                                 ARCHITECTURE_ID)
+    size = payload.get("input_size_px")
+    if expected_input_size_px is not None and size != expected_input_size_px:
+        raise CheckpointMismatch(path, "input_size_px", size, expected_input_size_px)
+    try:  # a hand-edited or foreign payload: one clear error, not a KeyError/TypeError
+        size_px = int(size)
+        sigma_p95_n = float(payload["sigma_p95_n"])
+        mc_samples = int(payload["mc_samples"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(path, "missing or malformed input_size_px / sigma_p95_n / "
+                              f"mc_samples ({type(exc).__name__}: {exc})") from exc
+    net = payload.get("network", {})
+    try:
+        model = ForceRegressor(NetworkConfig(**net))
+    except (TypeError, PerceptionError) as exc:
+        raise CheckpointMismatch(path, "network", net,
+                                 "NetworkConfig fields drop_connect_rate, head_dropout_p") from exc
+    own = model.state_dict()
+    state = payload.get("state_dict", {})
+    if not isinstance(state, dict):
+        state = {}
+
+    def differs(k: str) -> bool:  # a non-tensor entry differs too (no AttributeError)
+        return not isinstance(state[k], torch.Tensor) or state[k].shape != own[k].shape
+
+    if set(state) != set(own) or any(differs(k) for k in own):
+        bad = sorted(set(state) ^ set(own))[:5] or [k for k in own if differs(k)][:5]
+        raise CheckpointMismatch(path, "weights", f"keys/shapes differing at {bad}",
+                                 "the state dict of " + ARCHITECTURE_ID)
+    model.load_state_dict({k: v.to(own[k].dtype) for k, v in state.items()})
+    model.eval()
+    return Checkpoint(
+        path=path,
+        model=model,
+        input_size_px=size_px,
+        sigma_p95_n=sigma_p95_n,
+        mc_samples=mc_samples,
+        training=dict(payload.get("training", {})),
+        metrics=dict(payload.get("metrics", {})),
+    )

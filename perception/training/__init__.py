@@ -1,0 +1,1 @@
+"""Training the force regressor, and hyper-parameter search."""

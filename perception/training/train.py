@@ -1,0 +1,281 @@
+"""Training of the force regressor (the paper's section 2.3, from scratch).
+
+MSE loss, MAE metric, Adam, early stopping on the validation loss (patience 10, best weights
+restored), ReduceLROnPlateau (x0.5 after 5 flat epochs, floor 1e-6), the paper's augmentations
+on the training part only, tqdm progress on stderr, a training-curve PNG.
+
+Learning rate: the paper fine-tunes ImageNet weights at 1e-5. No pretrained weights exist here
+(no download), so the default trains from scratch at 5e-4, the top of the paper's own Optuna
+range (5e-6..5e-4): a randomly initialised network needs the high end, and 1e-3 made the
+training loss rise over the first epochs on the synthetic test set (measured). The plateau
+schedule halves it down to 1e-6 as validation flattens. The output bias starts at the mean
+training force, so the first steps learn image features, not the label offset.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from perception.data.augment import AugmentConfig
+from perception.model.checkpoint import save_checkpoint
+from perception.data.dataset import load_dataset
+from perception.errors import InvalidConfig, TrainingDiverged
+from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
+from perception.data.splits import SPLIT_KINDS, make_split
+from perception.data.torch_data import FrameTensorDataset
+from perception.runtime.uncertainty import head_weights, mc_head
+
+__all__ = ["EpochRecord", "TrainConfig", "TrainResult", "predict_embeddings", "train"]
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training hyper-parameters (defaults: the paper's callbacks, lr for training from scratch)."""
+
+    input_size_px: int = 128
+    epochs: int = 100
+    batch_size: int = 16
+    lr: float = 5e-4
+    early_stop_patience_epochs: int = 10
+    plateau_factor: float = 0.5
+    plateau_patience_epochs: int = 5
+    min_lr: float = 1e-6
+    seed: int = 0
+    split: str = "sequence"
+    augment: bool = True
+    head_dropout_p: float = 0.2
+    drop_connect_rate: float = 0.2
+    mc_samples: int = 8
+    threads: int = 0  # 0: every core
+    fp16_weights: bool = True
+    pretrained_backbone: str = ""  # local state-dict file, "" for none
+    max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
+
+    def __post_init__(self) -> None:
+        ints = {"input_size_px": 16, "epochs": 1, "batch_size": 2, "mc_samples": 2,
+                "early_stop_patience_epochs": 1, "plateau_patience_epochs": 1}
+        for name, lo in ints.items():
+            if int(getattr(self, name)) < lo:
+                raise InvalidConfig(name, getattr(self, name), f"an integer >= {lo}")
+        if self.input_size_px % 32:
+            raise InvalidConfig("input_size_px", self.input_size_px, "a multiple of 32")
+        if not 0 < self.lr < 1:
+            raise InvalidConfig("lr", self.lr, "in (0, 1)")
+        if not 0 < self.min_lr <= self.lr:
+            raise InvalidConfig("min_lr", self.min_lr, f"in (0, lr={self.lr}]")
+        if not 0 < self.plateau_factor < 1:
+            raise InvalidConfig("plateau_factor", self.plateau_factor, "in (0, 1)")
+        if self.split not in SPLIT_KINDS:
+            raise InvalidConfig("split", self.split, f"one of {', '.join(SPLIT_KINDS)}")
+        if self.threads < 0 or self.max_train_s < 0:
+            raise InvalidConfig("threads/max_train_s", (self.threads, self.max_train_s), ">= 0")
+        NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
+
+
+class EpochRecord(NamedTuple):
+    """One epoch: losses [N^2], MAEs [N], learning rate, wall time [s]."""
+
+    epoch: int
+    train_loss: float
+    train_mae_n: float
+    val_loss: float
+    val_mae_n: float
+    lr: float
+    time_s: float
+
+
+class TrainResult(NamedTuple):
+    """What a training run produced."""
+
+    checkpoint_path: str
+    curve_png: str
+    history: tuple[EpochRecord, ...]
+    best_epoch: int
+    best_val_loss: float
+    sigma_p95_n: float
+    test_mae_n: float
+    test_rmse_n: float
+    train_time_s: float
+    stopped_early: bool
+
+
+def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> DataLoader:
+    g = torch.Generator().manual_seed(seed)
+    # A final batch of one breaks BatchNorm in train mode: drop it when training.
+    drop_last = shuffle and len(ds) % batch == 1
+    return DataLoader(ds, batch_size=batch, shuffle=shuffle, generator=g, drop_last=drop_last)
+
+
+@torch.no_grad()
+def predict_embeddings(
+    model: ForceRegressor, ds: FrameTensorDataset, batch: int = 64
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eval-mode embeddings (N, 1280) and dropout-free forces (N,) [N] of a dataset."""
+    model.eval()
+    embs, preds = [], []
+    for x, _ in _loader(ds, batch, False, 0):
+        e = model.embed(x.contiguous(memory_format=torch.channels_last))
+        embs.append(e.numpy())
+        preds.append(model.head(e).numpy())
+    if not embs:
+        return np.zeros((0, 1280), np.float32), np.zeros(0)
+    return np.concatenate(embs), np.concatenate(preds).astype(np.float64)
+
+
+def _run_epoch(model, loader, opt, progress: bool, desc: str) -> tuple[float, float]:
+    from tqdm import tqdm
+
+    model.train(opt is not None)
+    total_sq = total_abs = 0.0
+    n = 0
+    ctx = torch.enable_grad() if opt is not None else torch.no_grad()
+    with ctx:
+        for x, y in tqdm(loader, desc=desc, file=sys.stderr, disable=not progress, leave=False):
+            pred = model(x.contiguous(memory_format=torch.channels_last))
+            loss = torch.nn.functional.mse_loss(pred, y)
+            if opt is not None:
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+            err = (pred.detach() - y).double()
+            total_sq += float((err**2).sum())
+            total_abs += float(err.abs().sum())
+            n += len(y)
+    return total_sq / max(n, 1), total_abs / max(n, 1)
+
+
+def train(
+    data_root: str | os.PathLike,
+    out_path: str | os.PathLike,
+    config: TrainConfig | None = None,
+    progress: bool = True,
+    on_epoch: Callable[[EpochRecord], None] | None = None,
+) -> TrainResult:
+    """Train on `data_root`, write the checkpoint to `out_path` and its curve PNG beside it.
+
+    `on_epoch` is called after each epoch (Optuna pruning hooks in there).
+    """
+    cfg = config or TrainConfig()
+    t_start = time.perf_counter()
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads or os.cpu_count() or 1)
+    # Denormal floats (SiLU of large negative pre-activations) made a CPU training step ~100x
+    # slower (measured: an epoch stalled in silu_backward); flush them to zero while training
+    # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
+    torch.set_flush_denormal(True)
+    try:
+        return _train(data_root, out_path, cfg, progress, on_epoch, t_start)
+    finally:
+        torch.set_flush_denormal(False)
+
+
+def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
+           ) -> TrainResult:
+    from perception.evaluation.plots import plot_training_curve
+
+    dataset = load_dataset(data_root)
+    split = make_split(dataset.records, cfg.split, cfg.seed)
+    aug = AugmentConfig() if cfg.augment else None
+    size = cfg.input_size_px
+    train_ds = FrameTensorDataset(dataset, split.train, size, aug, seed=cfg.seed)
+    val_ds = FrameTensorDataset(dataset, split.val, size)
+    test_ds = FrameTensorDataset(dataset, split.test, size)
+    if len(train_ds) < 2 or len(val_ds) < 1:
+        raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
+
+    model = ForceRegressor(NetworkConfig(cfg.drop_connect_rate, cfg.head_dropout_p))
+    if cfg.pretrained_backbone:
+        load_pretrained_backbone(model, cfg.pretrained_backbone)
+    with torch.no_grad():
+        model.head.fc2.bias.fill_(float(train_ds.forces_n().mean()))
+    model = model.to(memory_format=torch.channels_last)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
+        opt, mode="min", factor=cfg.plateau_factor, patience=cfg.plateau_patience_epochs,
+        min_lr=cfg.min_lr,
+    )
+    train_loader = _loader(train_ds, cfg.batch_size, True, cfg.seed)
+    val_loader = _loader(val_ds, 64, False, 0)
+
+    history: list[EpochRecord] = []
+    best_loss, best_epoch, best_state, wait = math.inf, 0, None, 0
+    stopped_early = False
+    for epoch in range(1, cfg.epochs + 1):
+        t0 = time.perf_counter()
+        tr_loss, tr_mae = _run_epoch(model, train_loader, opt, progress, f"epoch {epoch} train")
+        va_loss, va_mae = _run_epoch(model, val_loader, None, progress, f"epoch {epoch} val")
+        lr = opt.param_groups[0]["lr"]
+        rec = EpochRecord(epoch, tr_loss, tr_mae, va_loss, va_mae, lr, time.perf_counter() - t0)
+        history.append(rec)
+        if progress:
+            print(f"epoch {epoch}: loss {tr_loss:.4f} mae {tr_mae:.3f} N | val loss "
+                  f"{va_loss:.4f} mae {va_mae:.3f} N | lr {lr:.2e}", file=sys.stderr)
+        sched.step(va_loss)
+        if va_loss < best_loss:  # Keras EarlyStopping, min_delta 0
+            best_loss, best_epoch, wait = va_loss, epoch, 0
+            best_state = copy.deepcopy(model.state_dict())
+        else:
+            wait += 1
+        if on_epoch is not None:
+            on_epoch(rec)
+        if wait >= cfg.early_stop_patience_epochs:
+            stopped_early = True
+            break
+        if cfg.max_train_s and time.perf_counter() - t_start > cfg.max_train_s:
+            break
+    if best_state is None:  # NaN every epoch: `va_loss < inf` never held
+        raise TrainingDiverged([r.val_loss for r in history])
+    model.load_state_dict(best_state)  # restore_best_weights=True
+
+    # Uncertainty gate: 95th percentile of MC-dropout sigma on the validation part.
+    weights = head_weights(model)
+    val_emb, _ = predict_embeddings(model, val_ds)
+    sigma_val = mc_head(val_emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed)).sigma_n
+    sigma_p95 = float(np.percentile(sigma_val, 95))
+    test_err = np.zeros(0)
+    if len(test_ds):
+        _, test_pred = predict_embeddings(model, test_ds)
+        test_err = test_pred - test_ds.forces_n()
+    test_mae = float(np.abs(test_err).mean()) if test_err.size else math.nan
+    test_rmse = float(np.sqrt((test_err**2).mean())) if test_err.size else math.nan
+    train_time = time.perf_counter() - t_start
+
+    out_path = os.fspath(out_path)
+    recs = dataset.records
+    training = {
+        "config": asdict(cfg),
+        "dataset_root": os.path.abspath(os.fspath(data_root)),
+        "dataset_meta": dataset.manifest.get("meta", {}),
+        "frames": {"train": len(train_ds), "val": len(val_ds), "test": len(test_ds)},
+        "split": {
+            "kind": cfg.split,
+            "seed": cfg.seed,
+            "test_sequences": sorted({recs[i].sequence_id for i in split.test}),
+        },
+        "history": [list(r) for r in history],
+        "history_fields": list(EpochRecord._fields),
+        "best_epoch": best_epoch,
+        "stopped_early": stopped_early,
+        "train_time_s": train_time,
+        "torch": str(torch.__version__),
+        "threads": torch.get_num_threads(),
+    }
+    metrics = {"best_val_loss": best_loss, "val_mae_n": history[best_epoch - 1].val_mae_n,
+               "test_mae_n": test_mae, "test_rmse_n": test_rmse, "sigma_p95_n": sigma_p95}
+    save_checkpoint(out_path, model, size, sigma_p95, cfg.mc_samples, training, metrics,
+                    fp16=cfg.fp16_weights)
+    curve = os.path.splitext(out_path)[0] + "_curve.png"
+    plot_training_curve(history, curve)
+    return TrainResult(out_path, curve, tuple(history), best_epoch, best_loss, sigma_p95,
+                       test_mae, test_rmse, train_time, stopped_early)

@@ -1,0 +1,1 @@
+"""The robot package's `silsim` subcommands (rcm-check, bench sim)."""

@@ -1,0 +1,265 @@
+"""Parallel-platform kinematics: closed-form IK (pose -> rails + U angles) and Newton FK.
+
+The leg geometry is read from the Pinocchio model (rail placements and axes, U-joint
+offsets, leg-end and anchor frames), so the closed form agrees with the model by construction
+and the Newton FK (on the Pinocchio loop-closure constraints) checks it independently.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from robot.errors import (
+    JointLimitExceeded,
+    MalformedUrdf,
+    SingularConfiguration,
+    TargetOutOfWorkspace,
+)
+from robot.geometry import LEG_COUNT
+from robot.kinematics.loop_closure import project_to_constraints
+from robot.kinematics.model import RobotModel, check_array
+
+__all__ = [
+    "PlatformFkResult",
+    "PlatformIkResult",
+    "PlatformLegs",
+    "check_pose",
+    "platform_fk",
+]
+
+CONDITION_LIMIT = 100.0  # scaled platform Jacobian; nominal pose is ~4.2
+
+
+class PlatformIkResult(NamedTuple):
+    """Closed-form IK of the platform at one pose."""
+
+    rails_m: np.ndarray  # (6,) slider positions = rail joint values [m]
+    ujoint_a_rad: np.ndarray  # (6,) first U angle [rad]
+    ujoint_b_rad: np.ndarray  # (6,) second U angle [rad]
+    leg_directions: np.ndarray  # (6, 3) unit vectors U centre -> anchor, world
+    rail_jacobian: np.ndarray  # (6, 6) rail rates [m/s] from (v [m/s], omega [rad/s]) of the
+    # platform origin, world axes
+    condition_number: float  # of rail_jacobian with its angular columns x 1/anchor radius
+
+
+class PlatformFkResult(NamedTuple):
+    """Forward kinematics of the platform from its rail positions."""
+
+    T_world_platform: np.ndarray  # (4, 4)
+    q: np.ndarray  # full configuration on the closure manifold
+    residual_m: float  # largest loop-closure distance [m]
+    iterations: int
+
+
+def check_pose(T: np.ndarray, argument: str = "T_world_platform") -> np.ndarray:
+    """A finite 4x4 homogeneous transform; raises InvalidShape / NonFiniteInput."""
+    return check_array(T, argument, (4, 4))
+
+
+def _require(cond: bool, robot: RobotModel, reason: str) -> None:
+    if not cond:
+        raise MalformedUrdf(str(robot.urdf_path), f"closed-form platform IK: {reason}")
+
+
+@dataclass(frozen=True, eq=False)
+class PlatformLegs:
+    """Leg geometry extracted once from the model; `ik` is vectorised over the six legs."""
+
+    robot: RobotModel
+    rail_origin_w: np.ndarray  # (6, 3) rail joint origin [m]
+    rail_axis_w: np.ndarray  # (6, 3) unit slide direction
+    ucentre_offset_w: np.ndarray  # (6, 3) U centre from the slider origin, world [m]
+    R_world_ua: np.ndarray  # (6, 3, 3) orientation of the first U-joint frame at zero
+    anchor_p: np.ndarray  # (6, 3) anchor in the platform joint frame [m]
+    M_world_platformjoint: np.ndarray  # (4, 4) placement of the floating joint
+    leg_length_m: np.ndarray  # (6,)
+    rail_limits_m: np.ndarray  # (6, 2)
+    ua_limits_rad: np.ndarray  # (6, 2)
+    ub_limits_rad: np.ndarray  # (6, 2)
+    q_idx_rail: np.ndarray  # (6,) indices in q
+    q_idx_ua: np.ndarray
+    q_idx_ub: np.ndarray
+    q_idx_platform: int
+    anchor_radius_m: float
+
+    @classmethod
+    def from_model(cls, robot: RobotModel) -> PlatformLegs:
+        m = robot.model
+        _require(m.existJointName("platform_free"), robot, "no joint named platform_free")
+        pf = robot.joint_id("platform_free")
+        _require(m.joints[pf].shortname() == "JointModelFreeFlyer" and m.parents[pf] == 0,
+                 robot, "platform_free must be a floating joint on the world")
+        rows: dict[str, list] = {k: [] for k in ("o", "w", "c", "R", "A", "L", "lr", "la", "lb",
+                                                 "ir", "ia", "ib")}
+        for n in range(1, LEG_COUNT + 1):
+            jr, ja, jb = (robot.joint_id(f"rail_{n}"), robot.joint_id(f"ujoint_{n}_a"),
+                          robot.joint_id(f"ujoint_{n}_b"))
+            _require(m.parents[jr] == 0 and m.parents[ja] == jr and m.parents[jb] == ja, robot,
+                     f"leg {n} must be world -> rail_{n} -> ujoint_{n}_a -> ujoint_{n}_b")
+            kinds = (m.joints[jr].shortname(), m.joints[ja].shortname(), m.joints[jb].shortname())
+            _require(kinds == ("JointModelPZ", "JointModelRX", "JointModelRY"), robot,
+                     f"leg {n} joints must be prismatic z, revolute x, revolute y; got {kinds}")
+            Mr, Ma, Mb = m.jointPlacements[jr], m.jointPlacements[ja], m.jointPlacements[jb]
+            _require(np.allclose(Mb.translation, 0.0) and np.allclose(Mb.rotation, np.eye(3)),
+                     robot, f"ujoint_{n}_b must sit at ujoint_{n}_a (a true U joint)")
+            fe = m.frames[robot.frame_id(f"leg_end_{n}")]
+            fa = m.frames[robot.frame_id(f"anchor_{n}")]
+            _require(fe.parentJoint == jb and fa.parentJoint == pf, robot,
+                     f"leg_end_{n} must be on leg {n}, anchor_{n} on the platform")
+            length = float(-fe.placement.translation[2])
+            _require(length > 0 and np.allclose(fe.placement.translation[:2], 0.0), robot,
+                     f"leg_end_{n} must lie on the leg's -z axis")
+            rows["o"].append(Mr.translation)
+            rows["w"].append(Mr.rotation[:, 2])
+            rows["c"].append(Mr.rotation @ Ma.translation)
+            rows["R"].append(Mr.rotation @ Ma.rotation)
+            rows["A"].append(fa.placement.translation)
+            rows["L"].append(length)
+            for key, j in (("lr", jr), ("la", ja), ("lb", jb)):
+                iq = m.joints[j].idx_q
+                rows[key].append((m.lowerPositionLimit[iq], m.upperPositionLimit[iq]))
+            rows["ir"].append(m.joints[jr].idx_q)
+            rows["ia"].append(m.joints[ja].idx_q)
+            rows["ib"].append(m.joints[jb].idx_q)
+        arr = {k: np.array(v, dtype=float) for k, v in rows.items()}
+        anchor = arr["A"]
+        return cls(robot, arr["o"], arr["w"], arr["c"], arr["R"], anchor,
+                   m.jointPlacements[pf].homogeneous, arr["L"], arr["lr"], arr["la"], arr["lb"],
+                   arr["ir"].astype(int), arr["ia"].astype(int), arr["ib"].astype(int),
+                   int(m.joints[pf].idx_q),
+                   float(np.sqrt((anchor[:, :2] ** 2).sum(axis=1)).mean()))
+
+    def __post_init__(self) -> None:
+        # Derived constants for the hot path (frozen dataclass: set via object.__setattr__).
+        object.__setattr__(self, "_leg_base_w", self.rail_origin_w + self.ucentre_offset_w)
+        object.__setattr__(self, "_leg_length_sq", self.leg_length_m**2)
+        object.__setattr__(self, "_inv_leg_length", 1.0 / self.leg_length_m)
+        limits = np.stack((self.rail_limits_m, self.ua_limits_rad, self.ub_limits_rad))
+        object.__setattr__(self, "_lower", limits[:, :, 0].copy())
+        object.__setattr__(self, "_upper", limits[:, :, 1].copy())
+        object.__setattr__(self, "_column_scale",
+                           np.array([1.0, 1.0, 1.0, *([1.0 / self.anchor_radius_m] * 3)]))
+        object.__setattr__(self, "_joint_identity",
+                           bool(np.allclose(self.M_world_platformjoint, np.eye(4), atol=0.0)))
+
+    def joint_pose(self, T_world_platform: np.ndarray) -> np.ndarray:
+        """Configuration pose of the floating joint for a platform pose (4x4)."""
+        if self._joint_identity:
+            return T_world_platform
+        return np.linalg.solve(self.M_world_platformjoint, T_world_platform)
+
+    def ik(self, T_world_platform: np.ndarray, *, check: bool = True,
+           condition_limit: float = CONDITION_LIMIT) -> PlatformIkResult:
+        """Closed-form IK [m, rad]. With `check`, raises JointLimitExceeded (rails first, then
+        U joints: the largest excess) or SingularConfiguration (condition number above
+        `condition_limit`); always raises TargetOutOfWorkspace if a leg cannot reach."""
+        T = check_pose(T_world_platform)
+        R, p = T[:3, :3], T[:3, 3]
+        r = self.anchor_p @ R.T  # anchors relative to the platform origin, world
+        d = r + (p - self._leg_base_w)
+        w = self.rail_axis_w
+        dw = (d * w).sum(axis=1)
+        disc = dw * dw - (d * d).sum(axis=1) + self._leg_length_sq
+        if (disc < 0.0).any():
+            i = int(np.argmin(disc))
+            horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
+            raise TargetOutOfWorkspace("T_world_platform", p.round(6).tolist(),
+                                       f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
+                                       f"{horiz:.6g} m from its rail > leg length)",
+                                       horiz - float(self.leg_length_m[i]))
+        rails = dw + np.sqrt(disc)
+        leg = (d - rails[:, None] * w) * self._inv_leg_length[:, None]
+        local = np.einsum("ikj,ik->ij", self.R_world_ua, leg)  # R^T leg, per leg
+        # No clip: |local| = 1, and a NaN (U axis along the leg) fails the limit check below.
+        ub = np.arcsin(-local[:, 0])
+        ua = np.arctan2(local[:, 1], -local[:, 2])
+        # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating |a - u| = L).
+        jac = np.empty((LEG_COUNT, 6))
+        inv = 1.0 / (leg * w).sum(axis=1)
+        jac[:, :3] = leg * inv[:, None]
+        jac[:, 3] = (r[:, 1] * leg[:, 2] - r[:, 2] * leg[:, 1]) * inv
+        jac[:, 4] = (r[:, 2] * leg[:, 0] - r[:, 0] * leg[:, 2]) * inv
+        jac[:, 5] = (r[:, 0] * leg[:, 1] - r[:, 1] * leg[:, 0]) * inv
+        # Angular columns x 1/anchor radius: a unit-free condition number.
+        scaled = jac * self._column_scale
+        ev = np.linalg.eigvalsh(scaled.T @ scaled)
+        cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float("inf")
+        if check:
+            values = np.stack((rails, ua, ub))
+            inside = (values >= self._lower) & (values <= self._upper)  # False for NaN
+            if not inside.all():
+                self._raise_limit(values, inside)
+            if not cond <= condition_limit:
+                raise SingularConfiguration("platform Jacobian", cond, condition_limit)
+        return PlatformIkResult(rails, ua, ub, leg, jac, cond)
+
+    def _raise_limit(self, values: np.ndarray, inside: np.ndarray) -> None:
+        """JointLimitExceeded for the first kind (rails, then U a, U b) out of its limits,
+        naming its leg with the largest excess."""
+        kind = int(np.argmin(inside.all(axis=1)))
+        excess = np.maximum(self._lower[kind] - values[kind], values[kind] - self._upper[kind])
+        i = int(np.argmax(np.where(np.isnan(excess), np.inf, excess)))
+        label = ("rail_{}", "ujoint_{}_a", "ujoint_{}_b")[kind].format(i + 1)
+        raise JointLimitExceeded(label, float(values[kind, i]), float(self._lower[kind, i]),
+                                 float(self._upper[kind, i]))
+
+    def write_q(self, q: np.ndarray, T_world_platform: np.ndarray,
+                sol: PlatformIkResult) -> None:
+        """Write the platform pose and the leg joints of `sol` into q (in place)."""
+        q[self.q_idx_platform : self.q_idx_platform + 7] = pose_to_xyzquat(
+            self.joint_pose(T_world_platform))
+        q[self.q_idx_rail] = sol.rails_m
+        q[self.q_idx_ua] = sol.ujoint_a_rad
+        q[self.q_idx_ub] = sol.ujoint_b_rad
+
+
+def pose_to_xyzquat(T: np.ndarray) -> np.ndarray:
+    """[x y z qx qy qz qw] of a 4x4 transform (Pinocchio free-flyer order), no pin objects."""
+    R = T[:3, :3].tolist()  # Python floats: faster than numpy scalars for a 3x3
+    tr = R[0][0] + R[1][1] + R[2][2]
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        quat = [(R[2][1] - R[1][2]) / s, (R[0][2] - R[2][0]) / s, (R[1][0] - R[0][1]) / s,
+                0.25 * s]
+    else:
+        k = max(range(3), key=lambda n: R[n][n])
+        i, j = (k + 1) % 3, (k + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + R[k][k] - R[i][i] - R[j][j])
+        quat = [0.0, 0.0, 0.0, (R[j][i] - R[i][j]) / s]
+        quat[k] = 0.25 * s
+        quat[i] = (R[i][k] + R[k][i]) / s
+        quat[j] = (R[j][k] + R[k][j]) / s
+    return np.array([T[0, 3], T[1, 3], T[2, 3], *quat])
+
+
+def platform_fk(legs: PlatformLegs, rails_m: np.ndarray, q_guess: np.ndarray | None = None, *,
+                tolerance_m: float = 1e-13, max_iterations: int = 30) -> PlatformFkResult:
+    """Platform pose from the six rail positions [m]: Newton on the Pinocchio loop closures.
+
+    The rails are held; the platform pose and the U angles are solved. The start is `q_guess`
+    (default: the nominal pose, 200 mm above the incision).
+    """
+    robot = legs.robot
+    rails = check_array(rails_m, "rails_m", (LEG_COUNT,))
+    excess = np.maximum(legs.rail_limits_m[:, 0] - rails, rails - legs.rail_limits_m[:, 1])
+    if (excess > 0).any():
+        i = int(np.argmax(excess))
+        raise JointLimitExceeded(f"rail_{i + 1}", float(rails[i]), *legs.rail_limits_m[i])
+    if q_guess is None:
+        T0 = np.eye(4)
+        T0[2, 3] = 0.2
+        q_guess = robot.neutral()
+        legs.write_q(q_guess, T0, legs.ik(T0, check=False))
+    q = np.array(q_guess, dtype=float)
+    q[legs.q_idx_rail] = rails
+    fixed = tuple(f"rail_{n}" for n in range(1, LEG_COUNT + 1))
+    res = project_to_constraints(robot, q, tolerance_m=tolerance_m, max_iterations=max_iterations,
+                                 fixed_joints=fixed)
+    xyzquat = res.q[legs.q_idx_platform : legs.q_idx_platform + 7]
+    T = legs.M_world_platformjoint @ pin.XYZQUATToSE3(xyzquat).homogeneous
+    return PlatformFkResult(T, res.q, res.residual_m, res.iterations)

@@ -1,0 +1,1 @@
+"""MuJoCo simulation of PARA-SILSROB: scene, tissue, contacts, guards, endoscope rendering."""
