@@ -27,12 +27,16 @@ def _sweep(scene: BenchScene, depth_m: float) -> None:
     print("depth_mm  load_n  unload_n")
     deepest_mm = load[:, 0].max() * 1e3  # measured: the actuator gives ~1 mm at 5 N
     for d in [x for x in (0.4, 1, 2, 3, 4, 5, 6, 7, 8, 9) if x < deepest_mm] + [deepest_mm]:
-        print(f"{d:8.1f} {np.interp(d / 1e3, load[:, 0], load[:, 1]):7.3f} "
-              f"{np.interp(d / 1e3, unload[:, 0], unload[:, 1]):9.3f}")
-    print(f"max force {load[:, 1].max():.3f} N; smallest step-to-step change while ramping "
-          f"{np.diff(load[ramp, 1]).min():+.4f} N; load/unload max difference "
-          f"{(np.abs(f_un - load[:, 1])[sel] / load[sel, 1]).max():.2%} (F >= 0.5 N); "
-          f"{scene.time_s:.1f} s simulated, MuJoCo warnings {warning_counts(scene.data) or 'none'}")
+        print(
+            f"{d:8.1f} {np.interp(d / 1e3, load[:, 0], load[:, 1]):7.3f} "
+            f"{np.interp(d / 1e3, unload[:, 0], unload[:, 1]):9.3f}"
+        )
+    print(
+        f"max force {load[:, 1].max():.3f} N; smallest step-to-step change while ramping "
+        f"{np.diff(load[ramp, 1]).min():+.4f} N; load/unload max difference "
+        f"{(np.abs(f_un - load[:, 1])[sel] / load[sel, 1]).max():.2%} (F >= 0.5 N); "
+        f"{scene.time_s:.1f} s simulated, MuJoCo warnings {warning_counts(scene.data) or 'none'}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,8 +53,10 @@ def main(argv: list[str] | None = None) -> int:
         scene.set_target(depth_m=args.depth_mm / 1e3)
         samples = scene.run_until_settled()
         f = scene.contact_force()
-        print(f"t={scene.time_s:.3f} s depth={scene.depth_m * 1e3:.2f} mm "
-              f"force={f.force_n:.3f} N (normal {f.normal_n:.3f} N) after {len(samples)} steps")
+        print(
+            f"t={scene.time_s:.3f} s depth={scene.depth_m * 1e3:.2f} mm "
+            f"force={f.force_n:.3f} N (normal {f.normal_n:.3f} N) after {len(samples)} steps"
+        )
         if args.png:
             import cv2
 

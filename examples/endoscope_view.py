@@ -1,6 +1,6 @@
 """Run the scripted press-and-wobble motion to time T and save the endoscope frame as a PNG.
 
-    python examples/endoscope_view.py --t 3.0 --out docs/endoscope_view.png
+python examples/endoscope_view.py --t 3.0 --out docs/endoscope_view.png
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import argparse
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
-from robot.sim.simulation import SimConfig, Simulation
 from robot.sim.scripts import PressAndWobble
+from robot.sim.simulation import SimConfig, Simulation
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,8 +31,10 @@ def main(argv: list[str] | None = None) -> int:
         frame = sim.render()
         r = sim.reading()
         cv2.imwrite(args.out, frame.image[:, :, ::-1])
-        print(f"t={frame.t_exposure_s:.3f} s right tip force {r.tools['right'].contact.force_n:.2f}"
-              f" N -> {args.out}")
+        print(
+            f"t={frame.t_exposure_s:.3f} s right tip force {r.tools['right'].contact.force_n:.2f}"
+            f" N -> {args.out}"
+        )
     return 0
 
 

@@ -20,8 +20,12 @@ from haptics import ForceSample, HapticMapper, Mode, VirtualOmega7, load_preset
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="paper")
-    parser.add_argument("--sigma-gate-n", type=float, default=0.3,
-                        help="sigma gate [N] (the validation 95th percentile)")
+    parser.add_argument(
+        "--sigma-gate-n",
+        type=float,
+        default=0.3,
+        help="sigma gate [N] (the validation 95th percentile)",
+    )
     parser.add_argument("--quiet", action="store_true", help="only the summary")
     args = parser.parse_args(argv)
 
@@ -42,16 +46,23 @@ def main(argv: list[str] | None = None) -> int:
             device.render(cmd)
             modes.append(cmd.mode)
             if not args.quiet:
-                shown = "High/Unknown" if cmd.force_display_n is None else (
-                    f"{cmd.force_display_n:5.2f} N")
-                print(f"t={t:5.2f} s  F={f:5.2f} N  {cmd.band.value:7s} {cmd.mode.value:7s} "
-                      f"u={cmd.amplitude:5.3f}  shown: {shown}")
+                shown = (
+                    "High/Unknown"
+                    if cmd.force_display_n is None
+                    else (f"{cmd.force_display_n:5.2f} N")
+                )
+                print(
+                    f"t={t:5.2f} s  F={f:5.2f} N  {cmd.band.value:7s} {cmd.mode.value:7s} "
+                    f"u={cmd.amplitude:5.3f}  shown: {shown}"
+                )
         device.advance_to(t_s[-1] + 0.5)
     log = device.log()
     n_warn = sum(m is Mode.WARNING for m in modes)
-    print(f"{len(modes)} estimates, {n_warn} warnings; device ticks {log.t_s.size} at "
-          f"{config.device.servo_rate_hz:g} Hz, peak force {np.abs(log.force_n).max():.2f} N, "
-          f"vibration on in {int((log.vibration > 0).sum())} ticks")
+    print(
+        f"{len(modes)} estimates, {n_warn} warnings; device ticks {log.t_s.size} at "
+        f"{config.device.servo_rate_hz:g} Hz, peak force {np.abs(log.force_n).max():.2f} N, "
+        f"vibration on in {int((log.vibration > 0).sum())} ticks"
+    )
     return 0
 
 

@@ -39,8 +39,9 @@ def force_depth_curves(draws: int, seed: int) -> list[tuple[np.ndarray, np.ndarr
             scene.randomizer().apply(seed + k)
             scene.set_target(depth_m=DEPTH_MAX_M)
             samples = scene.step(round(6.0 / scene.model.opt.timestep))
-        curves.append((np.array([s.depth_m for s in samples]),
-                       np.array([s.force_n for s in samples])))
+        curves.append(
+            (np.array([s.depth_m for s in samples]), np.array([s.force_n for s in samples]))
+        )
     return curves
 
 
@@ -60,8 +61,9 @@ def stiffness_floor(draws: int = 12, seed: int = 1000) -> StiffnessFloor:
         draws=draws,
         force_at_6mm_n=[round(float(np.interp(0.006, grid, c)), 3) for c in forces],
         depth_oracle_mae_n=float(np.mean(every)),
-        depth_oracle_mae_by_1n_bin={f"{k}-{k + 1}": round(float(np.mean(v)), 3)
-                                    for k, v in sorted(errors.items())},
+        depth_oracle_mae_by_1n_bin={
+            f"{k}-{k + 1}": round(float(np.mean(v)), 3) for k, v in sorted(errors.items())
+        },
     )
 
 
@@ -76,8 +78,10 @@ def main() -> None:
         print(json.dumps(floor._asdict()))
     else:
         print(f"force at 6 mm over {floor.draws} stiffness draws: {floor.force_at_6mm_n} N")
-        print(f"depth-oracle MAE: {floor.depth_oracle_mae_n:.3f} N "
-              f"(by 1 N bin: {floor.depth_oracle_mae_by_1n_bin})")
+        print(
+            f"depth-oracle MAE: {floor.depth_oracle_mae_n:.3f} N "
+            f"(by 1 N bin: {floor.depth_oracle_mae_by_1n_bin})"
+        )
 
 
 if __name__ == "__main__":

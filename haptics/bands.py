@@ -48,8 +48,7 @@ class Gating(NamedTuple):
     gate: Gate
 
 
-def classify(force_n: float, sigma_n: float, config: HapticConfig,
-             t_s: float = 0.0) -> Gating:
+def classify(force_n: float, sigma_n: float, config: HapticConfig, t_s: float = 0.0) -> Gating:
     """Band and gate of an estimate force_n [N] with uncertainty sigma_n [N] at time t_s [s]."""
     if not math.isfinite(force_n) or force_n < config.force_min_valid_n:
         return Gating(Band.UNKNOWN, Gate.INVALID)

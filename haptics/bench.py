@@ -65,16 +65,22 @@ def _rise_time_s(t_s: np.ndarray, y: np.ndarray, t0_s: float, y0: float, y1: flo
     return float(t_s[np.argmax(reached)] - t0_s) if reached.any() else float("inf")
 
 
-def _run(smoother: Smoother, t_s: np.ndarray, z_n: np.ndarray,
-         sigma_n: float | np.ndarray) -> np.ndarray:
+def _run(
+    smoother: Smoother, t_s: np.ndarray, z_n: np.ndarray, sigma_n: float | np.ndarray
+) -> np.ndarray:
     smoother.reset()
     s_n = np.broadcast_to(np.asarray(sigma_n, dtype=float), t_s.shape)
-    return np.array([smoother.update(float(z), float(s), float(t))
-                     for t, z, s in zip(t_s, z_n, s_n, strict=True)])
+    return np.array(
+        [
+            smoother.update(float(z), float(s), float(t))
+            for t, z, s in zip(t_s, z_n, s_n, strict=True)
+        ]
+    )
 
 
-def smoother_figures(smoother: Smoother, rate_hz: float, noise_sigma_n: float,
-                     seed: int) -> SmootherFigures:
+def smoother_figures(
+    smoother: Smoother, rate_hz: float, noise_sigma_n: float, seed: int
+) -> SmootherFigures:
     """The lag and noise figures of one smoother at rate_hz [Hz]."""
     dt_s = 1.0 / rate_hz
     t = np.arange(round(6.0 * rate_hz)) * dt_s
@@ -102,8 +108,7 @@ def smoother_figures(smoother: Smoother, rate_hz: float, noise_sigma_n: float,
     return SmootherFigures(step_lag, overshoot, ramp_lag, noise, noise_missing, noise_mixed)
 
 
-def mapping_figures(config: HapticConfig, preset: str,
-                    sigma_n: float = 0.1) -> MappingFigures:
+def mapping_figures(config: HapticConfig, preset: str, sigma_n: float = 0.1) -> MappingFigures:
     """90 % step lag [s] of the full mapping's command for a 0 -> 1 N step at the cadence."""
     mapper = HapticMapper(config)
     dt_s = 1.0 / config.update_rate_hz
@@ -113,8 +118,7 @@ def mapping_figures(config: HapticConfig, preset: str,
     with VirtualOmega7(config.device) as device:
         for ti in t:
             device.advance_to(ti)
-            command = mapper.update(ForceSample(STEP_N if ti >= t0_s - 1e-12 else 0.0,
-                                                sigma_n, ti))
+            command = mapper.update(ForceSample(STEP_N if ti >= t0_s - 1e-12 else 0.0, sigma_n, ti))
             device.render(command)
             u.append(command.amplitude)
         device.advance_to(t[-1] + 1.0)
@@ -123,10 +127,15 @@ def mapping_figures(config: HapticConfig, preset: str,
     log = device.log()
     f_z = log.force_n[:, 2]
     f0 = float(f_z[log.t_s < t0_s - 1e-12][-1]) if np.any(log.t_s < t0_s - 1e-12) else 0.0
-    return MappingFigures(preset, config.smoother.kind, _rise_time_s(t, u_a, t0_s, u0, u_a[-1]),
-                          step_lag_bound_s(config), float(u_a[-1]),
-                          _rise_time_s(log.t_s, f_z, t0_s, f0, float(f_z[-1])),
-                          config.device.servo_rate_hz)
+    return MappingFigures(
+        preset,
+        config.smoother.kind,
+        _rise_time_s(t, u_a, t0_s, u0, u_a[-1]),
+        step_lag_bound_s(config),
+        float(u_a[-1]),
+        _rise_time_s(log.t_s, f_z, t0_s, f0, float(f_z[-1])),
+        config.device.servo_rate_hz,
+    )
 
 
 def run_bench(preset: str = "paper", noise_sigma_n: float = 0.1, seed: int = 0) -> dict:
@@ -141,10 +150,14 @@ def run_bench(preset: str = "paper", noise_sigma_n: float = 0.1, seed: int = 0) 
         "kalman_cv": SmootherConfig(kind="kalman", kalman_model="constant_velocity"),
         "kalman_rw": SmootherConfig(kind="kalman", kalman_model="random_walk"),
     }
-    table = {name: smoother_figures(make_smoother(sc), rate_hz, noise_sigma_n, seed)._asdict()
-             for name, sc in smoothers.items()}
-    mapping = {name: mapping_figures(config.replace(smoother=sc), preset, noise_sigma_n)._asdict()
-               for name, sc in smoothers.items()}
+    table = {
+        name: smoother_figures(make_smoother(sc), rate_hz, noise_sigma_n, seed)._asdict()
+        for name, sc in smoothers.items()
+    }
+    mapping = {
+        name: mapping_figures(config.replace(smoother=sc), preset, noise_sigma_n)._asdict()
+        for name, sc in smoothers.items()
+    }
     return {
         "update_rate_hz": rate_hz,
         "noise_sigma_n": noise_sigma_n,
@@ -158,8 +171,12 @@ def run_bench(preset: str = "paper", noise_sigma_n: float = 0.1, seed: int = 0) 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--preset", default="paper", help="preset name or .toml path")
-    parser.add_argument("--noise-sigma-n", type=float, default=0.1,
-                        help="std of the estimate noise [N] (default 0.1)")
+    parser.add_argument(
+        "--noise-sigma-n",
+        type=float,
+        default=0.1,
+        help="std of the estimate noise [N] (default 0.1)",
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -178,8 +195,10 @@ def main(args: argparse.Namespace) -> int:
     for name, row in result["mapping"].items():
         bound = row["step_lag_bound_s"]
         bound_text = "n/a" if bound is None else f"{bound:.4f}"
-        print(f"  {name:10s} {row['step_lag_90_s']:.4f} (bound {bound_text}); "
-              f"rendered at {row['servo_rate_hz']:g} Hz: {row['device_step_lag_90_s']:.4f}")
+        print(
+            f"  {name:10s} {row['step_lag_90_s']:.4f} (bound {bound_text}); "
+            f"rendered at {row['servo_rate_hz']:g} Hz: {row['device_step_lag_90_s']:.4f}"
+        )
     return 0
 
 

@@ -61,12 +61,25 @@ class Omega7Config:
         _number("device.force_max_n", self.force_max_n, 0.0, 100.0, lo_open=True)
         _number("device.gripper_force_max_n", self.gripper_force_max_n, 0.0, 100.0, lo_open=True)
         _number("device.workspace_radius_m", self.workspace_radius_m, 0.0, 1.0, lo_open=True)
-        _number("device.gripper_angle_max_rad", self.gripper_angle_max_rad, 0.0, math.pi,
-                lo_open=True)
-        _number("device.slew_rate_n_per_s", self.slew_rate_n_per_s, 0.0, 1e6, lo_open=True,
-                allow_inf=True)
-        _number("device.gripper_slew_rate_n_per_s", self.gripper_slew_rate_n_per_s, 0.0, 1e6,
-                lo_open=True, allow_inf=True)
+        _number(
+            "device.gripper_angle_max_rad", self.gripper_angle_max_rad, 0.0, math.pi, lo_open=True
+        )
+        _number(
+            "device.slew_rate_n_per_s",
+            self.slew_rate_n_per_s,
+            0.0,
+            1e6,
+            lo_open=True,
+            allow_inf=True,
+        )
+        _number(
+            "device.gripper_slew_rate_n_per_s",
+            self.gripper_slew_rate_n_per_s,
+            0.0,
+            1e6,
+            lo_open=True,
+            allow_inf=True,
+        )
 
 
 @dataclass(frozen=True)
@@ -93,17 +106,25 @@ class SmootherConfig:
     def __post_init__(self) -> None:
         if self.kind not in SMOOTHER_KINDS:
             raise ConfigError("smoother.kind", self.kind, f"one of {list(SMOOTHER_KINDS)}")
-        if isinstance(self.window, bool) or not isinstance(self.window, int) or not (
-            1 <= self.window <= 100
+        if (
+            isinstance(self.window, bool)
+            or not isinstance(self.window, int)
+            or not (1 <= self.window <= 100)
         ):
             raise ConfigError("smoother.window", self.window, "an integer in [1, 100]")
         if self.kalman_model not in KALMAN_MODELS:
-            raise ConfigError("smoother.kalman_model", self.kalman_model,
-                              f"one of {list(KALMAN_MODELS)}")
+            raise ConfigError(
+                "smoother.kalman_model", self.kalman_model, f"one of {list(KALMAN_MODELS)}"
+            )
         _number("smoother.kalman_q", self.kalman_q, 0.0, 1e6, lo_open=True)
         _number("smoother.sigma_floor_n", self.sigma_floor_n, 0.0, 10.0, lo_open=True)
-        _number("smoother.kalman_init_rate_sigma_n_per_s", self.kalman_init_rate_sigma_n_per_s,
-                0.0, 1e3, lo_open=True)
+        _number(
+            "smoother.kalman_init_rate_sigma_n_per_s",
+            self.kalman_init_rate_sigma_n_per_s,
+            0.0,
+            1e3,
+            lo_open=True,
+        )
 
 
 @dataclass(frozen=True)
@@ -144,40 +165,62 @@ class HapticConfig:
 
     def __post_init__(self) -> None:
         # the nested configs first: device.force_max_n bounds device_force_max_n below
-        for name, cls in (("warning", PulseTrain), ("smoother", SmootherConfig),
-                          ("device", Omega7Config)):
+        for name, cls in (
+            ("warning", PulseTrain),
+            ("smoother", SmootherConfig),
+            ("device", Omega7Config),
+        ):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(name, getattr(self, name), f"a {cls.__name__}")
         _number("force_max_pred_n", self.force_max_pred_n, 0.0, 1e3, lo_open=True)
-        _number("device_force_max_n", self.device_force_max_n, 0.0, self.device.force_max_n,
-                lo_open=True)
+        _number(
+            "device_force_max_n",
+            self.device_force_max_n,
+            0.0,
+            self.device.force_max_n,
+            lo_open=True,
+        )
         _number("gain", self.gain, 0.0, 100.0, lo_open=True)
         _number("deadband", self.deadband, 0.0, 1.0, hi_open=True)
         _number("tau_s", self.tau_s, 0.0, 10.0)
         _number("u_max", self.u_max, 0.0, 1.0, lo_open=True)
         _number("sigma_half_n", self.sigma_half_n, 0.0, 1e3, lo_open=True, allow_inf=True)
         _number("sigma_gate_n", self.sigma_gate_n, 0.0, 1e3, lo_open=True, allow_inf=True)
-        _number("clip_min_n", self.clip_min_n, -self.force_max_pred_n, self.force_max_pred_n,
-                hi_open=True)
+        _number(
+            "clip_min_n",
+            self.clip_min_n,
+            -self.force_max_pred_n,
+            self.force_max_pred_n,
+            hi_open=True,
+        )
         _number("green_max_n", self.green_max_n, -1e3, 1e3)
         _number("red_min_n", self.red_min_n, self.green_max_n, 1e3, lo_open=True)
         _number("force_min_valid_n", self.force_min_valid_n, -1e3, self.green_max_n, hi_open=True)
         _number("update_rate_hz", self.update_rate_hz, 0.0, 1e4, lo_open=True)
         if self.warning.min_render_rate_hz() > self.device.servo_rate_hz:
             # the servo must show at least one on and one off sample in every pulse period
-            f_max_hz = self.device.servo_rate_hz * self.warning.frequency_hz / (
-                self.warning.min_render_rate_hz())
-            raise ConfigError("warning.frequency_hz", self.warning.frequency_hz,
-                              f"<= {f_max_hz:g} Hz at duty {self.warning.duty} for a "
-                              f"{self.device.servo_rate_hz:g} Hz servo")
+            f_max_hz = (
+                self.device.servo_rate_hz
+                * self.warning.frequency_hz
+                / (self.warning.min_render_rate_hz())
+            )
+            raise ConfigError(
+                "warning.frequency_hz",
+                self.warning.frequency_hz,
+                f"<= {f_max_hz:g} Hz at duty {self.warning.duty} for a "
+                f"{self.device.servo_rate_hz:g} Hz servo",
+            )
 
     def replace(self, **changes: Any) -> HapticConfig:
         """A copy with some fields changed (validated again), e.g. replace(sigma_gate_n=0.3)."""
         return dataclasses.replace(self, **changes)
 
 
-_SECTIONS: dict[str, type] = {"warning": PulseTrain, "smoother": SmootherConfig,
-                              "device": Omega7Config}
+_SECTIONS: dict[str, type] = {
+    "warning": PulseTrain,
+    "smoother": SmootherConfig,
+    "device": Omega7Config,
+}
 
 
 def available_presets() -> list[str]:
@@ -216,12 +259,14 @@ def load_preset(name_or_path: str | Path) -> HapticConfig:
                 raise PresetFormatError(source, f"[{key}] must be a table")
             unknown = sorted(set(value) - set(_fields(cls)))
             if unknown:
-                raise PresetFormatError(source, f"unknown keys {unknown} in [{key}]", unknown,
-                                        _fields(cls))
+                raise PresetFormatError(
+                    source, f"unknown keys {unknown} in [{key}]", unknown, _fields(cls)
+                )
             kwargs[key] = cls(**value)
         elif key in top_valid:
             kwargs[key] = value
         else:
-            raise PresetFormatError(source, f"unknown key {key!r}", [key],
-                                    top_valid + [f"[{s}]" for s in _SECTIONS])
+            raise PresetFormatError(
+                source, f"unknown key {key!r}", [key], top_valid + [f"[{s}]" for s in _SECTIONS]
+            )
     return HapticConfig(**kwargs)

@@ -122,8 +122,10 @@ class HapticDevice(ABC):
         """Command a translational force (3,) [N] and a gripper force [N]; the device holds
         them (zero-order hold) until the next call, saturated to its envelope."""
         self._require("send_force")
-        self._send_force(as_vector("force_n", force_n, 3, "N"),
-                         as_scalar("gripper_force_n", gripper_force_n, "N"))
+        self._send_force(
+            as_vector("force_n", force_n, 3, "N"),
+            as_scalar("gripper_force_n", gripper_force_n, "N"),
+        )
 
     def vibrate(self, pattern: PulseTrain | None) -> None:
         """Play a vibrotactile pulse train from now on (None stops it)."""
@@ -132,8 +134,7 @@ class HapticDevice(ABC):
             raise DeviceCommandError("pattern", pattern, "a PulseTrain or None")
         self._vibrate(pattern)
 
-    def render(self, command: HapticCommand,
-               direction: ArrayLike = (0.0, 0.0, 1.0)) -> None:
+    def render(self, command: HapticCommand, direction: ArrayLike = (0.0, 0.0, 1.0)) -> None:
         """Render a HapticCommand: amplitude * force_max_n along the unit `direction` and
         amplitude * gripper_force_max_n on the gripper (the paper maps both the same way),
         and its vibration (the warning pattern, or none)."""

@@ -34,8 +34,9 @@ class PresetNotFound(HapticsError):
 class PresetFormatError(HapticsError):
     """A preset file that is not valid TOML, or whose sections hold unknown keys."""
 
-    def __init__(self, source: str, reason: str, unknown: Sequence[str] = (),
-                 valid: Sequence[str] = ()) -> None:
+    def __init__(
+        self, source: str, reason: str, unknown: Sequence[str] = (), valid: Sequence[str] = ()
+    ) -> None:
         self.source = source
         self.reason = reason
         self.unknown = list(unknown)
@@ -81,4 +82,3 @@ class SimTimeError(HapticsError):
             f"cannot advance to t_s={t_s!r}: the device clock is at {now_s!r} s "
             "(valid: a finite time >= the current time)"
         )
-

@@ -24,12 +24,19 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["dead_band", "effective_gain", "first_order", "saturate", "scale_to_unit",
-           "steps_to_90_percent"]
+__all__ = [
+    "dead_band",
+    "effective_gain",
+    "first_order",
+    "saturate",
+    "scale_to_unit",
+    "steps_to_90_percent",
+]
 
 
-def scale_to_unit(force_n: float, force_max_pred_n: float, clip_min_n: float = 0.0,
-                  full_scale: float = 1.0) -> float:
+def scale_to_unit(
+    force_n: float, force_max_pred_n: float, clip_min_n: float = 0.0, full_scale: float = 1.0
+) -> float:
     """Normalised command x [-] of an estimate force_n [N] (step 1); NaN stays NaN.
 
     full_scale: F_max_dev / F_full [-], the part of the device range the predicted range uses.

@@ -36,8 +36,7 @@ class HapticMapper:
         self.state = None
         self._smoothed_n = math.nan
 
-    def update(self, estimate: ForceEstimateLike,
-               t_issued_s: float | None = None) -> HapticCommand:
+    def update(self, estimate: ForceEstimateLike, t_issued_s: float | None = None) -> HapticCommand:
         """The command for one estimate (force_n [N], sigma_n [N], t_exposure_s [s])."""
         cfg = self.config
         t_s = _as_float(estimate.t_exposure_s)
@@ -51,8 +50,9 @@ class HapticMapper:
             else:
                 force_n = min(max(force_n, cfg.clip_min_n), cfg.force_max_pred_n)
             self._smoothed_n = self.smoother.update(force_n, sigma_n, t_s)
-        step = map_force(estimate, cfg, self.state, smoothed_force_n=self._smoothed_n,
-                         t_issued_s=t_issued_s)
+        step = map_force(
+            estimate, cfg, self.state, smoothed_force_n=self._smoothed_n, t_issued_s=t_issued_s
+        )
         self.state = step.state
         return step.command
 

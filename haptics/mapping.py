@@ -44,9 +44,14 @@ def _as_float(value: object) -> float:
         return math.nan
 
 
-def map_force(estimate: ForceEstimateLike, config: HapticConfig,
-              state: FilterState | None = None, *, smoothed_force_n: float | None = None,
-              t_issued_s: float | None = None) -> MappingStep:
+def map_force(
+    estimate: ForceEstimateLike,
+    config: HapticConfig,
+    state: FilterState | None = None,
+    *,
+    smoothed_force_n: float | None = None,
+    t_issued_s: float | None = None,
+) -> MappingStep:
     """Map one estimate to a command.
 
     estimate: force_n [N], sigma_n [N], t_exposure_s [s]; gating judges the raw values, and
@@ -71,8 +76,12 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
         gating = gating._replace(gate=Gate.UPSTREAM)
     target = math.nan
     if math.isfinite(magnitude_n) and math.isfinite(sigma_n) and sigma_n >= 0.0:
-        x = scale_to_unit(magnitude_n, config.force_max_pred_n, config.clip_min_n,
-                          config.device_force_max_n / config.device.force_max_n)
+        x = scale_to_unit(
+            magnitude_n,
+            config.force_max_pred_n,
+            config.clip_min_n,
+            config.device_force_max_n / config.device.force_max_n,
+        )
         k = effective_gain(sigma_n, config.gain, config.sigma_half_n)
         target = dead_band(k * x, config.deadband)
 
@@ -92,14 +101,19 @@ def map_force(estimate: ForceEstimateLike, config: HapticConfig,
     amplitude = saturate(y, config.u_max)
 
     if t_issued_s is None or not math.isfinite(_as_float(t_issued_s)):
-        t_issued_s = t_s if math.isfinite(t_s) else (
-            state.t_s if state is not None and math.isfinite(state.t_s) else 0.0)
+        t_issued_s = (
+            t_s
+            if math.isfinite(t_s)
+            else (state.t_s if state is not None and math.isfinite(state.t_s) else 0.0)
+        )
     if gating.gate is not Gate.NONE:
-        command = HapticCommand(0.0, Mode.WARNING, config.warning, float(t_issued_s),
-                                gating.band, gating.gate, None)
+        command = HapticCommand(
+            0.0, Mode.WARNING, config.warning, float(t_issued_s), gating.band, gating.gate, None
+        )
     else:
         display_n = min(max(magnitude_n, config.clip_min_n), config.force_max_pred_n)
         mode = Mode.NUMERIC if amplitude != 0.0 else Mode.IDLE
-        command = HapticCommand(amplitude, mode, None, float(t_issued_s), gating.band,
-                                Gate.NONE, display_n)
+        command = HapticCommand(
+            amplitude, mode, None, float(t_issued_s), gating.band, Gate.NONE, display_n
+        )
     return MappingStep(command, new_state)

@@ -43,8 +43,9 @@ class RenderLog(NamedTuple):
     vibration: NDArray[np.float64]
 
 
-def _slew(previous: NDArray[np.float64], target: NDArray[np.float64],
-          max_step: float) -> NDArray[np.float64]:
+def _slew(
+    previous: NDArray[np.float64], target: NDArray[np.float64], max_step: float
+) -> NDArray[np.float64]:
     delta = target - previous
     norm = float(np.linalg.norm(delta))
     if norm <= max_step:
@@ -77,9 +78,13 @@ class VirtualOmega7(HapticDevice):
         self._log: list[tuple[float, float, float, float, float, float]] = []
 
     # the simulated hand ------------------------------------------------------------------
-    def set_handle(self, position_m: ArrayLike, rotation: ArrayLike | None = None,
-                   gripper_angle_rad: float | None = None,
-                   buttons: tuple[bool, ...] | None = None) -> None:
+    def set_handle(
+        self,
+        position_m: ArrayLike,
+        rotation: ArrayLike | None = None,
+        gripper_angle_rad: float | None = None,
+        buttons: tuple[bool, ...] | None = None,
+    ) -> None:
         """Place the simulated hand: position (3,) [m] (clamped to the workspace sphere),
         rotation (3x3, the passive wrist), gripper angle [rad] (clamped to [0, max])."""
         p = as_vector("position_m", position_m, 3, "m")

@@ -9,8 +9,16 @@ from haptics.errors import ConfigError
 __all__ = ["number"]
 
 
-def number(name: str, value: object, lo: float, hi: float, *, lo_open: bool = False,
-           hi_open: bool = False, allow_inf: bool = False) -> None:
+def number(
+    name: str,
+    value: object,
+    lo: float,
+    hi: float,
+    *,
+    lo_open: bool = False,
+    hi_open: bool = False,
+    allow_inf: bool = False,
+) -> None:
     """Raise ConfigError unless value is a real number in the interval (lo|[lo, hi]|hi)."""
     lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
     valid = f"a number in {lb}{lo}, {hi}{rb}" + (" (inf allowed)" if allow_inf else "")

@@ -68,20 +68,24 @@ class JointLimitExceeded(RobotError):
         self.joint, self.value, self.lower, self.upper = joint, float(value), lower, upper
         self.limit = upper if value > upper else lower
         self.excess = abs(self.value - self.limit)
-        super().__init__(f"joint {joint!r} needs {self.value:.6g}, outside [{lower:.6g}, "
-                         f"{upper:.6g}] by {self.excess:.6g} (rad for revolute, m for prismatic)")
+        super().__init__(
+            f"joint {joint!r} needs {self.value:.6g}, outside [{lower:.6g}, "
+            f"{upper:.6g}] by {self.excess:.6g} (rad for revolute, m for prismatic)"
+        )
 
 
 class TargetOutOfWorkspace(RobotError):
     """A target lies outside the documented workspace or the robot's reach; `excess` says by
     how much, in `unit`."""
 
-    def __init__(self, target: str, value: object, reason: str, excess: float,
-                 unit: str = "m") -> None:
+    def __init__(
+        self, target: str, value: object, reason: str, excess: float, unit: str = "m"
+    ) -> None:
         self.target, self.value, self.reason = target, value, reason
         self.excess, self.unit = float(excess), unit
-        super().__init__(f"{target}={value!r} is out of the workspace: {reason} "
-                         f"(by {self.excess:.6g} {unit})")
+        super().__init__(
+            f"{target}={value!r} is out of the workspace: {reason} (by {self.excess:.6g} {unit})"
+        )
 
 
 class SingularConfiguration(RobotError):
@@ -89,18 +93,25 @@ class SingularConfiguration(RobotError):
 
     def __init__(self, what: str, condition_number: float, limit: float) -> None:
         self.what, self.condition_number, self.limit = what, condition_number, limit
-        super().__init__(f"{what} is near-singular: condition number {condition_number:.4g} "
-                         f"> {limit:.4g}")
+        super().__init__(
+            f"{what} is near-singular: condition number {condition_number:.4g} > {limit:.4g}"
+        )
 
 
 class ConvergenceFailure(RobotError):
     """An iterative solve (loop-closure projection, forward kinematics) did not converge."""
 
     def __init__(self, what: str, residual: float, tolerance: float, iterations: int) -> None:
-        self.what, self.residual, self.tolerance, self.iterations = (what, residual, tolerance,
-                                                                    iterations)
-        super().__init__(f"{what} did not converge: residual {residual:.3g} > {tolerance:.3g} "
-                         f"after {iterations} iterations")
+        self.what, self.residual, self.tolerance, self.iterations = (
+            what,
+            residual,
+            tolerance,
+            iterations,
+        )
+        super().__init__(
+            f"{what} did not converge: residual {residual:.3g} > {tolerance:.3g} "
+            f"after {iterations} iterations"
+        )
 
 
 # --- end of kinematics errors ----------------------------------------------------------------
@@ -135,13 +146,21 @@ class SimulationDiverged(SimError):
 class ToolPunchedThrough(SimError):
     """A tool tip went through the tissue (`surface`: the shell or the rigid wall around it)."""
 
-    def __init__(self, tool: str, time_s: float, below_m: float, limit_m: float,
-                 surface: str = "the deformed shell") -> None:
+    def __init__(
+        self,
+        tool: str,
+        time_s: float,
+        below_m: float,
+        limit_m: float,
+        surface: str = "the deformed shell",
+    ) -> None:
         self.tool, self.time_s, self.below_m, self.limit_m = tool, float(time_s), below_m, limit_m
         self.surface = surface
-        super().__init__(f"tool {tool!r} punched through the tissue at t={self.time_s:.4f} s: "
-                         f"tip {below_m * 1e3:.2f} mm beyond {surface} "
-                         f"(limit {limit_m * 1e3:.2f} mm); ramp the tool, never step it")
+        super().__init__(
+            f"tool {tool!r} punched through the tissue at t={self.time_s:.4f} s: "
+            f"tip {below_m * 1e3:.2f} mm beyond {surface} "
+            f"(limit {limit_m * 1e3:.2f} mm); ramp the tool, never step it"
+        )
 
 
 class MujocoWarning(SimError):
@@ -158,9 +177,11 @@ class RenderUnavailable(SimError):
 
     def __init__(self, backend: str, reason: str) -> None:
         self.backend, self.reason = backend, reason
-        super().__init__(f"cannot render offscreen with MUJOCO_GL={backend!r}: {reason}; "
-                         f"valid backends: egl, osmesa, glfw (egl works headless here; "
-                         f"MUJOCO_GL is read when mujoco is first imported: import robot first)")
+        super().__init__(
+            f"cannot render offscreen with MUJOCO_GL={backend!r}: {reason}; "
+            f"valid backends: egl, osmesa, glfw (egl works headless here; "
+            f"MUJOCO_GL is read when mujoco is first imported: import robot first)"
+        )
 
 
 # --- end of simulation errors ----------------------------------------------------------------

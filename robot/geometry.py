@@ -75,8 +75,11 @@ class ParaSilsrobGeometry:
             raise InvalidGeometry("rail_z_min_m", self.rail_z_min_m, "must be < rail_z_max_m")
         reach = self.rcm_offset_x_m + self.instrument_shaft_diameter_m / 2.0
         if reach >= self.port_radius_m:
-            raise InvalidGeometry("port_radius_m", self.port_radius_m,
-                                  f"must exceed RCM offset + shaft radius = {reach} m")
+            raise InvalidGeometry(
+                "port_radius_m",
+                self.port_radius_m,
+                f"must exceed RCM offset + shaft radius = {reach} m",
+            )
 
     @property
     def rail_azimuths_deg(self) -> tuple[float, ...]:

@@ -19,12 +19,18 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "rcm-check": ("robot.cli.rcm_check", "sample the workspace, solve RCM IK, check every bound"),
     "dataset": ("perception.data.cli", "render a labelled force dataset from the simulator"),
     "train": ("perception.training.cli", "train the force regressor on a dataset"),
-    "evaluate": ("perception.evaluation.cli", "evaluate a checkpoint: metrics, plots, stress tests"),
+    "evaluate": (
+        "perception.evaluation.cli",
+        "evaluate a checkpoint: metrics, plots, stress tests",
+    ),
 }
 BENCHES: dict[str, tuple[str, str]] = {
     "haptics": ("haptics.bench", "lag/noise of the 5-sample mean vs the Kalman smoother"),
     "sim": ("robot.cli.bench", "physics steps/s, real-time factor and render cost"),
-    "perception": ("perception.evaluation.bench", "per-prediction latency at the shipped and 384 px sizes"),
+    "perception": (
+        "perception.evaluation.bench",
+        "per-prediction latency at the shipped and 384 px sizes",
+    ),
 }
 
 
@@ -42,8 +48,9 @@ def _first_word(argv: Sequence[str]) -> str | None:
     return next((a for a in argv if not a.startswith("-")), None)
 
 
-def _add_table(subparsers: argparse._SubParsersAction, table: dict[str, tuple[str, str]],
-               wanted: str | None) -> None:
+def _add_table(
+    subparsers: argparse._SubParsersAction, table: dict[str, tuple[str, str]], wanted: str | None
+) -> None:
     """One parser per entry; only the wanted one imports its module for its arguments."""
     for name, (module, help_) in table.items():
         if name == wanted:

@@ -30,8 +30,13 @@ class AugmentConfig:
     brightness_fraction: float = 0.2
 
     def __post_init__(self) -> None:
-        for name, hi in (("rotation_deg", 180.0), ("shift_fraction", 1.0), ("shear_deg", 45.0),
-                         ("zoom_fraction", 0.9), ("brightness_fraction", 1.0)):
+        for name, hi in (
+            ("rotation_deg", 180.0),
+            ("shift_fraction", 1.0),
+            ("shear_deg", 45.0),
+            ("zoom_fraction", 0.9),
+            ("brightness_fraction", 1.0),
+        ):
             v = getattr(self, name)
             if not 0.0 <= v <= hi:
                 raise InvalidConfig(name, v, f"in [0, {hi}]")
@@ -58,6 +63,7 @@ def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) 
     centre = np.array([(w - 1) / 2.0, (h - 1) / 2.0])
     offset = centre + np.array([tx, ty]) - lin @ centre
     matrix = np.hstack([lin, offset[:, None]])
-    out = cv2.warpAffine(image, matrix, (w, h), flags=cv2.INTER_LINEAR,
-                         borderMode=cv2.BORDER_REPLICATE)
+    out = cv2.warpAffine(
+        image, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
     return cv2.convertScaleAbs(out, alpha=gain)  # saturating x gain

@@ -183,8 +183,9 @@ class DatasetWriter:
         self._labels = os.path.join(self.root, LABELS)
         self.manifest = _read_manifest(self.root)
         if self.manifest.get("format") != FORMAT_ID:
-            raise DatasetWriteError(self.root, f"manifest format {self.manifest.get('format')!r}"
-                                    f" is not {FORMAT_ID!r}")
+            raise DatasetWriteError(
+                self.root, f"manifest format {self.manifest.get('format')!r} is not {FORMAT_ID!r}"
+            )
         self._complete: list[str] = list(self.manifest.get("complete_sequences", []))
         kept = self._drop_incomplete()
         self._counts: dict[str, int] = {}
@@ -238,18 +239,25 @@ class DatasetWriter:
         """Write one frame (RGB uint8 (H, W, 3)) with its force [N] and time [s]; its record."""
         img = np.asarray(image_rgb_uint8)
         if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
-            raise ImageFormatError("DatasetWriter.add", img.shape, str(img.dtype),
-                                   "uint8 of shape (H, W, 3) (RGB)")
+            raise ImageFormatError(
+                "DatasetWriter.add", img.shape, str(img.dtype), "uint8 of shape (H, W, 3) (RGB)"
+            )
         if self.image_size_px is not None and img.shape[:2] != (self.image_size_px,) * 2:
-            raise ImageFormatError("DatasetWriter.add", img.shape, str(img.dtype),
-                                   f"shape ({self.image_size_px}, {self.image_size_px}, 3)")
+            raise ImageFormatError(
+                "DatasetWriter.add",
+                img.shape,
+                str(img.dtype),
+                f"shape ({self.image_size_px}, {self.image_size_px}, 3)",
+            )
         if not (math.isfinite(force_n) and force_n >= 0.0):
             raise DatasetWriteError(self.root, f"force_n={force_n!r} is not finite and >= 0")
         if not math.isfinite(t_s):
             raise DatasetWriteError(self.root, f"t_s={t_s!r} is not finite")
         if not sequence_id or any(c in sequence_id for c in ',/\\"\n'):
-            raise DatasetWriteError(self.root, f"sequence_id {sequence_id!r} must be non-empty "
-                                    "without , / \\ \" or newlines")
+            raise DatasetWriteError(
+                self.root,
+                f'sequence_id {sequence_id!r} must be non-empty without , / \\ " or newlines',
+            )
         if self.is_complete(sequence_id):
             raise DatasetWriteError(self.root, f"sequence {sequence_id!r} is already complete")
         index = self._counts.get(sequence_id, 0)

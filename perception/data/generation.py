@@ -49,11 +49,15 @@ class Protocol:
 
     def __post_init__(self) -> None:
         checks = {
-            "hover_s": self.hover_s >= 0, "hover_height_m": 0 <= self.hover_height_m <= 0.01,
+            "hover_s": self.hover_s >= 0,
+            "hover_height_m": 0 <= self.hover_height_m <= 0.01,
             "hold_s": self.hold_s > 0,
-            "settle_timeout_s": self.settle_timeout_s > 0, "traction_s": self.traction_s >= 0,
-            "traction_m": 0 <= self.traction_m <= 0.005, "unload_s": self.unload_s > 0,
-            "force_max_n": 0 < self.force_max_n <= 5.0, "levels": 1 <= self.levels <= 10,
+            "settle_timeout_s": self.settle_timeout_s > 0,
+            "traction_s": self.traction_s >= 0,
+            "traction_m": 0 <= self.traction_m <= 0.005,
+            "unload_s": self.unload_s > 0,
+            "force_max_n": 0 < self.force_max_n <= 5.0,
+            "levels": 1 <= self.levels <= 10,
             "record_rate_hz": 0 < self.record_rate_hz <= 60.0,
             "size_px": 16 <= self.size_px <= 1024,
         }
@@ -66,9 +70,19 @@ PROTOCOLS: dict[str, Protocol] = {
     # ~35 s of simulated time and ~265 frames a sequence: 40 sequences give ~10,000 frames.
     "paper": Protocol(),
     # Seconds a sequence, for tests and smoke runs.
-    "tiny": Protocol(hover_s=0.2, hover_height_m=0.001, hold_s=0.3, settle_timeout_s=5.0,
-                     traction_s=0.4, traction_m=0.001, unload_s=0.6, force_max_n=2.5, levels=2,
-                     record_rate_hz=10.0, size_px=48),
+    "tiny": Protocol(
+        hover_s=0.2,
+        hover_height_m=0.001,
+        hold_s=0.3,
+        settle_timeout_s=5.0,
+        traction_s=0.4,
+        traction_m=0.001,
+        unload_s=0.6,
+        force_max_n=2.5,
+        levels=2,
+        record_rate_hz=10.0,
+        size_px=48,
+    ),
 }
 
 
@@ -97,7 +111,9 @@ def sequence_plan(seed: int, k: int, protocol: Protocol, views: tuple[str, ...])
     levels = [float(rng.uniform(i * width, (i + 1) * width)) for i in range(protocol.levels)]
     order = rng.permutation(protocol.levels)
     return SequencePlan(
-        sequence_id=f"seq{k:04d}", view=views[k % len(views)], specimen=k % SPECIMENS,
+        sequence_id=f"seq{k:04d}",
+        view=views[k % len(views)],
+        specimen=k % SPECIMENS,
         levels_n=tuple(levels[i] for i in order),
         traction_level=int(rng.integers(protocol.levels)),
         randomization_seed=int(rng.integers(2**31)),
@@ -121,8 +137,13 @@ class _Recorder:
         if self.scene.frame_due():
             if self._seen % self.every == 0:
                 frame = self.scene.render(self.plan.view)
-                self.writer.add(frame.image, max(sample.force_n, 0.0), self.plan.sequence_id,
-                                self.plan.view, frame.t_exposure_s)
+                self.writer.add(
+                    frame.image,
+                    max(sample.force_n, 0.0),
+                    self.plan.sequence_id,
+                    self.plan.view,
+                    frame.t_exposure_s,
+                )
                 self.frames += 1
             self._seen += 1
         return sample
@@ -163,16 +184,22 @@ def _render_sequence(writer: DatasetWriter, plan: SequencePlan, protocol: Protoc
 
 
 def generate_dataset(
-    out_dir: str | os.PathLike, sequences: int = 40, seed: int = 0,
-    protocol: Protocol | str = "paper", size_px: int | None = None, progress: bool = True,
+    out_dir: str | os.PathLike,
+    sequences: int = 40,
+    seed: int = 0,
+    protocol: Protocol | str = "paper",
+    size_px: int | None = None,
+    progress: bool = True,
 ) -> GenerationResult:
     """Render `sequences` sequences into out_dir (resumable); returns what is on disk."""
     from robot.sim.bench_scene import VIEWS
 
     if isinstance(protocol, str):
         if protocol not in PROTOCOLS:
-            raise DatasetWriteError(os.fspath(out_dir), f"unknown protocol {protocol!r}; "
-                                    f"choose one of {sorted(PROTOCOLS)}")
+            raise DatasetWriteError(
+                os.fspath(out_dir),
+                f"unknown protocol {protocol!r}; choose one of {sorted(PROTOCOLS)}",
+            )
         protocol = PROTOCOLS[protocol]
     if size_px is not None:
         protocol = Protocol(**{**asdict(protocol), "size_px": size_px})
@@ -183,12 +210,20 @@ def generate_dataset(
         meta = writer.manifest.get("meta")
         wanted = {"seed": seed, "protocol": asdict(protocol)}
         if meta and any(meta.get(k) != v for k, v in wanted.items()):
-            raise DatasetWriteError(os.fspath(out_dir), "folder holds a dataset of another "
-                                    f"seed/protocol ({ {k: meta.get(k) for k in wanted} }); "
-                                    "use a new --out or the same options")
-        writer.set_meta(**wanted, sequences=sequences, views=list(views), specimens=SPECIMENS,
-                        generator="perception.data.generation", labels="true tip-tissue contact "
-                        "force magnitude at frame mid-exposure [N]")
+            raise DatasetWriteError(
+                os.fspath(out_dir),
+                "folder holds a dataset of another "
+                f"seed/protocol ({ {k: meta.get(k) for k in wanted} }); "
+                "use a new --out or the same options",
+            )
+        writer.set_meta(
+            **wanted,
+            sequences=sequences,
+            views=list(views),
+            specimens=SPECIMENS,
+            generator="perception.data.generation",
+            labels="true tip-tissue contact force magnitude at frame mid-exposure [N]",
+        )
         todo = [k for k in range(sequences) if not writer.is_complete(f"seq{k:04d}")]
         frames = 0
         bar = tqdm(todo, desc="sequences", unit="seq", file=sys.stderr, disable=not progress)
@@ -199,4 +234,3 @@ def generate_dataset(
             bar.set_postfix(frames=frames)
     total = len(load_dataset(out_dir, check_files=False))
     return GenerationResult(os.fspath(out_dir), sequences, len(todo), total)
-

@@ -60,8 +60,9 @@ def _spline(rng: np.random.Generator, h: int, w: int, n: int = 40) -> np.ndarray
     return (1 - s) ** 2 * p[0] + 2 * (1 - s) * s * p[1] + s**2 * p[2]
 
 
-def _grow_strokes(h: int, w: int, target: float, rng: np.random.Generator, width_frac: float
-                  ) -> np.ndarray:
+def _grow_strokes(
+    h: int, w: int, target: float, rng: np.random.Generator, width_frac: float
+) -> np.ndarray:
     """Binary mask of spline strokes drawn segment by segment until `target` coverage."""
     mask = np.zeros((h, w), np.uint8)
     goal = target * h * w
@@ -75,8 +76,7 @@ def _grow_strokes(h: int, w: int, target: float, rng: np.random.Generator, width
     return mask
 
 
-def _blood(img: np.ndarray, coverage: float, rng: np.random.Generator
-           ) -> tuple[np.ndarray, float]:
+def _blood(img: np.ndarray, coverage: float, rng: np.random.Generator) -> tuple[np.ndarray, float]:
     h, w = img.shape[:2]
     mask = _grow_strokes(h, w, coverage, rng, width_frac=0.04).astype(bool)
     colour = np.array([115.0, 8.0, 12.0]) * rng.uniform(0.8, 1.1)
@@ -118,16 +118,19 @@ def _glare(img: np.ndarray, area: float, rng: np.random.Generator) -> tuple[np.n
     return out, float(core.mean())
 
 
-def _occlusion(img: np.ndarray, area: float, rng: np.random.Generator
-               ) -> tuple[np.ndarray, float]:
+def _occlusion(img: np.ndarray, area: float, rng: np.random.Generator) -> tuple[np.ndarray, float]:
     h, w = img.shape[:2]
     mask = np.zeros((h, w), np.uint8)
     goal = area * h * w
     if rng.random() < 0.5:  # instrument shaft entering from the border
         colour = np.array([150.0, 152.0, 158.0]) * rng.uniform(0.85, 1.1)
         side = rng.integers(4)
-        start = [(rng.uniform(0, w), 0.0), (rng.uniform(0, w), h - 1.0),
-                 (0.0, rng.uniform(0, h)), (w - 1.0, rng.uniform(0, h))][side]
+        start = [
+            (rng.uniform(0, w), 0.0),
+            (rng.uniform(0, w), h - 1.0),
+            (0.0, rng.uniform(0, h)),
+            (w - 1.0, rng.uniform(0, h)),
+        ][side]
         target = (rng.uniform(0.3, 0.7) * w, rng.uniform(0.3, 0.7) * h)
         d = np.subtract(target, start)
         d /= np.linalg.norm(d)
@@ -176,8 +179,13 @@ def _blur(img: np.ndarray, length: float, rng: np.random.Generator) -> tuple[np.
     return out, float(n)
 
 
-_FUNCS = {"smoke": _smoke, "blood": _blood, "glare": _glare, "occlusion": _occlusion,
-          "motion_blur": _blur}
+_FUNCS = {
+    "smoke": _smoke,
+    "blood": _blood,
+    "glare": _glare,
+    "occlusion": _occlusion,
+    "motion_blur": _blur,
+}
 
 
 def perturb(image: np.ndarray, kind: str, level: float, rng: np.random.Generator) -> Perturbed:

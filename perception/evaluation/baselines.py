@@ -16,8 +16,7 @@ import numpy as np
 from perception.errors import InvalidConfig
 from perception.runtime.preprocess import resize_rgb
 
-__all__ = ["BASELINES", "FEATURE_NAMES", "LeastSquaresBaseline", "fit_baseline",
-           "image_features"]
+__all__ = ["BASELINES", "FEATURE_NAMES", "LeastSquaresBaseline", "fit_baseline", "image_features"]
 
 FEATURE_NAMES = ("mean_r", "mean_g", "mean_b", "std_r", "std_g", "std_b", "edge_density")
 BASELINES = {"linear": 1, "polynomial2": 2}

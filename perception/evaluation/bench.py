@@ -42,14 +42,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from perception.runtime.shipped import SHIPPED_CHECKPOINT
 
     shipped = str(SHIPPED_CHECKPOINT) if SHIPPED_CHECKPOINT.is_file() else None
-    parser.add_argument("--model", default=shipped, help="checkpoint to time at its size "
-                        "(default: the shipped model); other sizes use random weights")
+    parser.add_argument(
+        "--model",
+        default=shipped,
+        help="checkpoint to time at its size "
+        "(default: the shipped model); other sizes use random weights",
+    )
     parser.add_argument("--sizes", default="128,384", help="input sizes [px], comma separated")
     parser.add_argument("--backends", default="torch,onnx", help="torch and/or onnx")
     parser.add_argument("--repeats", type=int, default=50, help="timed calls per case")
     parser.add_argument("--frame-px", type=int, default=384, help="camera frame size [px]")
-    parser.add_argument("--threads", default="1", help="thread counts to time, comma separated "
-                        "(0: every core; default 1, the estimator's)")
+    parser.add_argument(
+        "--threads",
+        default="1",
+        help="thread counts to time, comma separated (0: every core; default 1, the estimator's)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -69,8 +76,14 @@ def _checkpoint_for(size: int, model_path: str | None, tmp: str) -> str:
     return path
 
 
-def bench(sizes: list[int], backends: list[str], repeats: int, frame_px: int,
-          model_path: str | None = None, threads: tuple[int, ...] = (1,)) -> list[BenchRow]:
+def bench(
+    sizes: list[int],
+    backends: list[str],
+    repeats: int,
+    frame_px: int,
+    model_path: str | None = None,
+    threads: tuple[int, ...] = (1,),
+) -> list[BenchRow]:
     from perception.runtime.estimator import ForceEstimator
     from perception.runtime.guardrails import apply_guardrails
     from perception.runtime.preprocess import preprocess_frame
@@ -106,9 +119,21 @@ def bench(sizes: list[int], backends: list[str], repeats: int, frame_px: int,
                     guard.append(t4 - t3)
                     single.append(t5 - t4)
                 med, p95 = _ms(total)
-                rows.append(BenchRow(size, est.backend, est.threads, med, p95, _ms(pre)[0],
-                                     _ms(net)[0], _ms(head)[0], _ms(single)[0],
-                                     _ms(guard)[0], est.mc_samples))
+                rows.append(
+                    BenchRow(
+                        size,
+                        est.backend,
+                        est.threads,
+                        med,
+                        p95,
+                        _ms(pre)[0],
+                        _ms(net)[0],
+                        _ms(head)[0],
+                        _ms(single)[0],
+                        _ms(guard)[0],
+                        est.mc_samples,
+                    )
+                )
     return rows
 
 
@@ -119,8 +144,9 @@ def main(args: argparse.Namespace) -> int:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
         threads = tuple(int(s) for s in str(args.threads).split(",") if s.strip())
     except ValueError:
-        raise InvalidConfig("sizes/threads", (args.sizes, args.threads),
-                            "comma-separated integers, e.g. 128,384") from None
+        raise InvalidConfig(
+            "sizes/threads", (args.sizes, args.threads), "comma-separated integers, e.g. 128,384"
+        ) from None
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     for b in backends:
         if b not in ("torch", "onnx"):
@@ -141,10 +167,14 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(out))
         return 0
     print(f"per-prediction latency, batch 1, frame {args.frame_px} px")
-    print(f"{'size':>5} {'backend':>8} {'thr':>3} {'median':>8} {'p95':>8} {'pre':>6} {'net':>7} "
-          f"{'head K':>7} {'head 1':>7}  [ms]")
+    print(
+        f"{'size':>5} {'backend':>8} {'thr':>3} {'median':>8} {'p95':>8} {'pre':>6} {'net':>7} "
+        f"{'head K':>7} {'head 1':>7}  [ms]"
+    )
     for r in rows:
-        print(f"{r.size_px:>5} {r.backend:>8} {r.threads:>3} {r.median_ms:8.2f} {r.p95_ms:8.2f} "
-              f"{r.preprocess_ms:6.2f} {r.network_ms:7.2f} {r.head_mc_ms:7.2f} "
-              f"{r.head_single_ms:7.2f}")
+        print(
+            f"{r.size_px:>5} {r.backend:>8} {r.threads:>3} {r.median_ms:8.2f} {r.p95_ms:8.2f} "
+            f"{r.preprocess_ms:6.2f} {r.network_ms:7.2f} {r.head_mc_ms:7.2f} "
+            f"{r.head_single_ms:7.2f}"
+        )
     return 0

@@ -12,15 +12,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="dataset folder (holds labels.csv)")
     from perception.runtime.shipped import SHIPPED_CHECKPOINT
 
-    parser.add_argument("--model", default=str(SHIPPED_CHECKPOINT),
-                        help="checkpoint file (.pt) (default: the shipped model)")
+    parser.add_argument(
+        "--model",
+        default=str(SHIPPED_CHECKPOINT),
+        help="checkpoint file (.pt) (default: the shipped model)",
+    )
     parser.add_argument("--out", required=True, help="folder for metrics.json and the PNGs")
-    parser.add_argument("--split", default="test", choices=("test", "val", "train", "all"),
-                        help="part of the checkpoint's split to evaluate (all: every frame)")
-    parser.add_argument("--perturb", action="store_true",
-                        help="also run the stress tests (5 kinds x 3 levels)")
-    parser.add_argument("--perturb-frames", type=int, default=0,
-                        help="frames per stress condition (0: the whole part)")
+    parser.add_argument(
+        "--split",
+        default="test",
+        choices=("test", "val", "train", "all"),
+        help="part of the checkpoint's split to evaluate (all: every frame)",
+    )
+    parser.add_argument(
+        "--perturb", action="store_true", help="also run the stress tests (5 kinds x 3 levels)"
+    )
+    parser.add_argument(
+        "--perturb-frames",
+        type=int,
+        default=0,
+        help="frames per stress condition (0: the whole part)",
+    )
     parser.add_argument("--backend", default="auto", choices=("auto", "onnx", "torch"))
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
@@ -32,15 +44,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from perception.evaluation.evaluate import EvaluateConfig, evaluate
 
-    cfg = EvaluateConfig(part=args.split, perturb=args.perturb, seed=args.seed,
-                         backend=args.backend, perturb_max_frames=args.perturb_frames,
-                         baselines=not args.no_baselines, progress=not args.quiet,
-                         threads=args.threads)
+    cfg = EvaluateConfig(
+        part=args.split,
+        perturb=args.perturb,
+        seed=args.seed,
+        backend=args.backend,
+        perturb_max_frames=args.perturb_frames,
+        baselines=not args.no_baselines,
+        progress=not args.quiet,
+        threads=args.threads,
+    )
     rep = evaluate(args.data, args.model, args.out, cfg)
-    summary = {"metrics": rep.metrics_path, "plots": rep.plots, "table": rep.metrics["table"],
-               "perturbations": [
-                   {k: r[k] for k in ("kind", "level", "mae_n")}
-                   for r in rep.metrics.get("perturbations", [])]}
+    summary = {
+        "metrics": rep.metrics_path,
+        "plots": rep.plots,
+        "table": rep.metrics["table"],
+        "perturbations": [
+            {k: r[k] for k in ("kind", "level", "mae_n")}
+            for r in rep.metrics.get("perturbations", [])
+        ],
+    }
     if args.json:
         print(json.dumps(summary))
         return 0

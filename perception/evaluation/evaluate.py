@@ -19,16 +19,16 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from perception.data.dataset import ForceDataset, load_dataset
+from perception.data.perturb import PERTURBATIONS, perturb
+from perception.data.splits import make_split
+from perception.errors import InvalidConfig, SplitError
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.model.checkpoint import load_checkpoint
-from perception.data.dataset import ForceDataset, load_dataset
-from perception.errors import InvalidConfig, SplitError
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import GREEN_MAX_N, RED_MIN_N, apply_guardrails
-from perception.data.perturb import PERTURBATIONS, perturb
 from perception.runtime.preprocess import preprocess_frame
-from perception.data.splits import make_split
 
 __all__ = ["PARTS", "EvaluateConfig", "EvaluationReport", "evaluate", "summarise", "to_jsonable"]
 
@@ -54,8 +54,11 @@ class EvaluateConfig:
         if self.part not in PARTS:
             raise InvalidConfig("split", self.part, f"one of {', '.join(PARTS)}")
         if self.batch_size < 1 or self.perturb_max_frames < 0:
-            raise InvalidConfig("batch_size/perturb_max_frames",
-                                (self.batch_size, self.perturb_max_frames), ">= 1 / >= 0")
+            raise InvalidConfig(
+                "batch_size/perturb_max_frames",
+                (self.batch_size, self.perturb_max_frames),
+                ">= 1 / >= 0",
+            )
 
 
 class EvaluationReport(NamedTuple):
@@ -100,19 +103,23 @@ def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) ->
             "mae_n": float(np.median([r.mae for r in per_seq.values()])),
             "rmse_n": float(np.median([r.rmse for r in per_seq.values()])),
             "r2": float(np.nanmedian([r.r2 for r in per_seq.values()]))
-            if any(np.isfinite(r.r2) for r in per_seq.values()) else math.nan,
+            if any(np.isfinite(r.r2) for r in per_seq.values())
+            else math.nan,
             "n_sequences": len(per_seq),
         },
         "bands": M.band_metrics(y, p),
-        "crossing_lag": {f"{thr:.1f}": M.crossing_lags(t_s, y, p, seq, thr)
-                         for thr in (GREEN_MAX_N, RED_MIN_N)},
+        "crossing_lag": {
+            f"{thr:.1f}": M.crossing_lags(t_s, y, p, seq, thr) for thr in (GREEN_MAX_N, RED_MIN_N)
+        },
         "calibration": M.calibration_deciles(y, p),
         "bland_altman": M.bland_altman(y, p),
         "cross_correlation": {
             "median_peak_r": float(np.nanmedian([c.peak_r for c in xcorr.values()]))
-            if any(np.isfinite(c.peak_r) for c in xcorr.values()) else math.nan,
+            if any(np.isfinite(c.peak_r) for c in xcorr.values())
+            else math.nan,
             "median_lag_s": float(np.nanmedian([c.lag_s for c in xcorr.values()]))
-            if any(np.isfinite(c.lag_s) for c in xcorr.values()) else math.nan,
+            if any(np.isfinite(c.lag_s) for c in xcorr.values())
+            else math.nan,
             "per_sequence": xcorr,
         },
         "per_bin": M.per_bin_errors(y, p),
@@ -126,13 +133,14 @@ def _progress(it, total: int, desc: str, on: bool):
     return tqdm(it, total=total, desc=desc, file=sys.stderr, disable=not on, leave=False)
 
 
-def _predict(est: ForceEstimator, images: Sequence[np.ndarray], batch: int, desc: str,
-             progress: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _predict(
+    est: ForceEstimator, images: Sequence[np.ndarray], batch: int, desc: str, progress: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Clipped force, sigma and withheld flag of every image (runtime path)."""
     forces, sigmas, withheld = [], [], []
     starts = range(0, len(images), batch)
     for a in _progress(starts, len(starts), desc, progress):
-        x = np.stack([preprocess_frame(im, est.size_px) for im in images[a:a + batch]])
+        x = np.stack([preprocess_frame(im, est.size_px) for im in images[a : a + batch]])
         f, s = est.raw(x)
         for fi, si in zip(f, s, strict=True):
             g = apply_guardrails(fi, si, 0.0, est.guardrails)
@@ -155,15 +163,18 @@ def _part_indices(ds: ForceDataset, ck, part: str) -> tuple[list[int], list[int]
         info["matches_training_split"] = here == sorted(sp["test_sequences"])
         same_root = os.path.abspath(ds.root) == ck.training.get("dataset_root")
         if same_root and not info["matches_training_split"]:
-            raise SplitError("the test sequences differ from those recorded at training "
-                             "(dataset changed since?); use --split all on a new dataset")
+            raise SplitError(
+                "the test sequences differ from those recorded at training "
+                "(dataset changed since?); use --split all on a new dataset"
+            )
     if not idx:
         raise SplitError(f"the {part} part is empty", PARTS)
     return idx, list(split.train), info
 
 
-def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
-             config: EvaluateConfig | None = None) -> EvaluationReport:
+def evaluate(
+    data_root: str, checkpoint_path: str, out_dir: str, config: EvaluateConfig | None = None
+) -> EvaluationReport:
     """Evaluate and write OUT/metrics.json and the PNG plots."""
     from perception.evaluation import plots
 
@@ -194,9 +205,12 @@ def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
     }
     if cfg.baselines and train_idx:
         size = cfg.baseline_size_px
-        f_train = np.array([image_features(ds.image(i), size) for i in
-                            _progress(train_idx, len(train_idx), "baseline features",
-                                      cfg.progress)])
+        f_train = np.array(
+            [
+                image_features(ds.image(i), size)
+                for i in _progress(train_idx, len(train_idx), "baseline features", cfg.progress)
+            ]
+        )
         f_eval = np.array([image_features(im, size) for im in images])
         y_train = np.array([ds.records[i].force_n for i in train_idx])
         out["baselines"] = {}
@@ -207,16 +221,20 @@ def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
     figs = [
         plots.plot_pred_vs_true(y, p, os.path.join(out_dir, "pred_vs_true.png")),
         plots.plot_calibration(cnn["calibration"], os.path.join(out_dir, "calibration.png")),
-        plots.plot_bland_altman(y, p, cnn["bland_altman"],
-                                os.path.join(out_dir, "bland_altman.png")),
+        plots.plot_bland_altman(
+            y, p, cnn["bland_altman"], os.path.join(out_dir, "bland_altman.png")
+        ),
         plots.plot_per_bin(cnn["per_bin"], os.path.join(out_dir, "per_bin_error.png")),
         plots.plot_residual_over_time(t, y, p, seq, os.path.join(out_dir, "residual_time.png")),
     ]
     if cfg.perturb:
         rows = _stress(est, images, y, cfg)
         out["perturbations"] = rows
-        figs.append(plots.plot_perturbations(rows, os.path.join(out_dir, "perturbations.png"),
-                                             cnn["regression"].mae))
+        figs.append(
+            plots.plot_perturbations(
+                rows, os.path.join(out_dir, "perturbations.png"), cnn["regression"].mae
+            )
+        )
     out["table"] = _table(out)
     path = os.path.join(out_dir, "metrics.json")
     data = to_jsonable(out)
@@ -225,8 +243,9 @@ def evaluate(data_root: str, checkpoint_path: str, out_dir: str,
     return EvaluationReport(path, figs, data)
 
 
-def _stress(est: ForceEstimator, images: list[np.ndarray], y: np.ndarray,
-            cfg: EvaluateConfig) -> list[dict[str, Any]]:
+def _stress(
+    est: ForceEstimator, images: list[np.ndarray], y: np.ndarray, cfg: EvaluateConfig
+) -> list[dict[str, Any]]:
     n = len(images) if not cfg.perturb_max_frames else min(len(images), cfg.perturb_max_frames)
     pick = np.sort(np.random.default_rng(cfg.seed).permutation(len(images))[:n])
     rows = []
@@ -234,17 +253,26 @@ def _stress(est: ForceEstimator, images: list[np.ndarray], y: np.ndarray,
         for l_i, level in enumerate(levels):
             rng = np.random.default_rng([cfg.seed, k_i, l_i])
             pert = [perturb(images[i], kind, level, rng) for i in pick]
-            p, _, withheld = _predict(est, [q.image for q in pert], cfg.batch_size,
-                                      f"{kind} {level:g}", cfg.progress)
+            p, _, withheld = _predict(
+                est, [q.image for q in pert], cfg.batch_size, f"{kind} {level:g}", cfg.progress
+            )
             reg = M.regression_metrics(y[pick], p)
             bands = M.band_metrics(y[pick], p)
-            rows.append({
-                "kind": kind, "level": level, "level_index": l_i,
-                "achieved_mean": float(np.mean([q.achieved for q in pert])),
-                "n": int(n), "mae_n": reg.mae, "rmse_n": reg.rmse, "r2": reg.r2,
-                "miss_red": bands.miss_red.rate, "false_red": bands.false_red.rate,
-                "withheld_fraction": float(withheld.mean()),
-            })
+            rows.append(
+                {
+                    "kind": kind,
+                    "level": level,
+                    "level_index": l_i,
+                    "achieved_mean": float(np.mean([q.achieved for q in pert])),
+                    "n": int(n),
+                    "mae_n": reg.mae,
+                    "rmse_n": reg.rmse,
+                    "r2": reg.r2,
+                    "miss_red": bands.miss_red.rate,
+                    "false_red": bands.false_red.rate,
+                    "withheld_fraction": float(withheld.mean()),
+                }
+            )
     return rows
 
 
@@ -254,10 +282,20 @@ def _table(out: dict[str, Any]) -> list[dict[str, Any]]:
     named = [("cnn", out["cnn"]), *out.get("baselines", {}).items()]
     for name, s in named:
         r, b, ba = s["regression"], s["bands"], s["bland_altman"]
-        rows.append({
-            "model": name, "mse": r.mse, "mae_n": r.mae, "rmse_n": r.rmse, "mdae_n": r.mdae,
-            "msle": r.msle, "r2": r.r2, "median_seq_mae_n": s["median_across_sequences"]["mae_n"],
-            "miss_red": b.miss_red.rate, "false_red": b.false_red.rate,
-            "calib_slope": s["calibration"].slope, "ba_bias_n": ba.bias_n,
-        })
+        rows.append(
+            {
+                "model": name,
+                "mse": r.mse,
+                "mae_n": r.mae,
+                "rmse_n": r.rmse,
+                "mdae_n": r.mdae,
+                "msle": r.msle,
+                "r2": r.r2,
+                "median_seq_mae_n": s["median_across_sequences"]["mae_n"],
+                "miss_red": b.miss_red.rate,
+                "false_red": b.false_red.rate,
+                "calib_slope": s["calibration"].slope,
+                "ba_bias_n": ba.bias_n,
+            }
+        )
     return rows

@@ -77,8 +77,15 @@ def regression_metrics(y_true, y_pred) -> RegressionMetrics:
     msle = float(np.mean((np.log1p(np.maximum(y, 0)) - np.log1p(np.maximum(p, 0))) ** 2))
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     r2 = 1.0 - float(np.sum(err**2)) / ss_tot if ss_tot > 0 else math.nan
-    return RegressionMetrics(int(y.size), mse, float(np.mean(np.abs(err))), math.sqrt(mse),
-                             float(np.median(np.abs(err))), msle, r2)
+    return RegressionMetrics(
+        int(y.size),
+        mse,
+        float(np.mean(np.abs(err))),
+        math.sqrt(mse),
+        float(np.median(np.abs(err))),
+        msle,
+        r2,
+    )
 
 
 def band_indices(force_n) -> np.ndarray:
@@ -147,8 +154,9 @@ class CrossingLag(NamedTuple):
     median_lag_s: float
 
 
-def crossing_lags(t_s, y_true, y_pred, sequence_ids: Sequence[str], threshold_n: float
-                  ) -> CrossingLag:
+def crossing_lags(
+    t_s, y_true, y_pred, sequence_ids: Sequence[str], threshold_n: float
+) -> CrossingLag:
     y, p = _arrays(y_true, y_pred)
     t = np.asarray(t_s, np.float64)
     seq = np.asarray(sequence_ids)
@@ -232,8 +240,7 @@ class CrossCorrelation(NamedTuple):
     lag_s: float
 
 
-def cross_correlation(y_true, y_pred, dt_s: float, max_lag: int | None = None
-                      ) -> CrossCorrelation:
+def cross_correlation(y_true, y_pred, dt_s: float, max_lag: int | None = None) -> CrossCorrelation:
     """r(k) = corr(y[i], yhat[i + k]) over the overlap, k in [-max_lag, max_lag] samples."""
     y, p = _arrays(y_true, y_pred)
     n = y.size
@@ -261,8 +268,9 @@ class BinError(NamedTuple):
     rmse_n: float
 
 
-def per_bin_errors(y_true, y_pred, edges_n: Sequence[float] = tuple(np.arange(0.0, 5.51, 0.5))
-                   ) -> list[BinError]:
+def per_bin_errors(
+    y_true, y_pred, edges_n: Sequence[float] = tuple(np.arange(0.0, 5.51, 0.5))
+) -> list[BinError]:
     """MAE/RMSE per bin of the true force; the last bin is closed at its top."""
     y, p = _arrays(y_true, y_pred)
     out = []
@@ -275,8 +283,9 @@ def per_bin_errors(y_true, y_pred, edges_n: Sequence[float] = tuple(np.arange(0.
     return out
 
 
-def per_sequence_metrics(y_true, y_pred, sequence_ids: Sequence[str]
-                         ) -> dict[str, RegressionMetrics]:
+def per_sequence_metrics(
+    y_true, y_pred, sequence_ids: Sequence[str]
+) -> dict[str, RegressionMetrics]:
     """Regression metrics of each sequence (the paper reports their median)."""
     y, p = _arrays(y_true, y_pred)
     seq = np.asarray(sequence_ids)

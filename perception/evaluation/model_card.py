@@ -14,8 +14,12 @@ from typing import Any
 
 __all__ = ["main", "model_card"]
 
-TARGETS = {"mae_n": ("<=", 0.10), "r2": (">=", 0.98), "miss_red": ("<=", 0.0),
-           "false_red": ("<=", 0.02)}
+TARGETS = {
+    "mae_n": ("<=", 0.10),
+    "r2": (">=", 0.98),
+    "miss_red": ("<=", 0.0),
+    "false_red": ("<=", 0.02),
+}
 
 
 def _f(x: Any, digits: int = 3) -> str:
@@ -31,63 +35,94 @@ def _ok(value: float | None, kind: str, limit: float) -> str:
 def _rate(r: dict) -> str:
     if r.get("rate") is None:
         return "n/a (no frames)"
-    return f"{100 * r['rate']:.1f} % ({r['k']}/{r['n']}; 95 % CI {100 * r['ci_low']:.1f}-" \
-           f"{100 * r['ci_high']:.1f} %)"
+    return (
+        f"{100 * r['rate']:.1f} % ({r['k']}/{r['n']}; 95 % CI {100 * r['ci_low']:.1f}-"
+        f"{100 * r['ci_high']:.1f} %)"
+    )
 
 
 def _summary_rows(m: dict) -> list[str]:
     cnn = m["cnn"]
     reg, bands = cnn["regression"], cnn["bands"]
-    values = {"mae_n": reg["mae"], "r2": reg["r2"], "miss_red": bands["miss_red"]["rate"],
-              "false_red": bands["false_red"]["rate"]}
+    values = {
+        "mae_n": reg["mae"],
+        "r2": reg["r2"],
+        "miss_red": bands["miss_red"]["rate"],
+        "false_red": bands["false_red"]["rate"],
+    }
     rows = ["| figure | measured | target | |", "|---|---|---|---|"]
     for key, (kind, limit) in TARGETS.items():
-        rows.append(f"| {key} | {_f(values[key], 4)} | {kind} {limit} | "
-                    f"{_ok(values[key], kind, limit)} |")
+        rows.append(
+            f"| {key} | {_f(values[key], 4)} | {kind} {limit} | {_ok(values[key], kind, limit)} |"
+        )
     return rows
 
 
 def _metrics_section(m: dict) -> list[str]:
     cnn = m["cnn"]
-    reg, bands, cal, ba, xc = (cnn[k] for k in ("regression", "bands", "calibration",
-                                                "bland_altman", "cross_correlation"))
+    reg, bands, cal, ba, xc = (
+        cnn[k] for k in ("regression", "bands", "calibration", "bland_altman", "cross_correlation")
+    )
     med = cnn["median_across_sequences"]
-    lines = [f"{m['n_frames']} frames of the `{m['split']['part']}` part "
-             f"({m['split']['kind']} split, seed {m['split']['seed']}; matches the training "
-             f"split: {m['split']['matches_training_split']}), backend {m['backend']}; "
-             f"{100 * m['withheld_fraction']:.1f} % of frames withheld as High/Unknown "
-             f"(sigma gate {m['sigma_gate_n']:.3f} N).", "", *_summary_rows(m), "",
-             "| MSE [N^2] | MAE [N] | RMSE [N] | MdAE [N] | MSLE | R2 | median MAE across "
-             "sequences [N] |", "|---|---|---|---|---|---|---|",
-             f"| {_f(reg['mse'], 4)} | {_f(reg['mae'], 4)} | {_f(reg['rmse'], 4)} | "
-             f"{_f(reg['mdae'], 4)} | {_f(reg['msle'], 4)} | {_f(reg['r2'], 4)} | "
-             f"{_f(med['mae_n'], 4)} ({med['n_sequences']} sequences) |", "",
-             f"- Band confusion (rows true Green/Yellow/Red, columns predicted): "
-             f"`{bands['confusion']}`; Miss-Red {_rate(bands['miss_red'])}; "
-             f"False-Red {_rate(bands['false_red'])} (Wilson intervals).",
-             f"- Calibration by deciles: slope {_f(cal['slope'])}, intercept "
-             f"{_f(cal['intercept_n'])} N.",
-             f"- Bland-Altman: bias {_f(ba['bias_n'])} N, limits of agreement "
-             f"[{_f(ba['loa_low_n'])}, {_f(ba['loa_high_n'])}] N, proportional-bias slope "
-             f"{_f(ba['prop_slope'])}.",
-             f"- Cross-correlation: median peak r {_f(xc['median_peak_r'])} at lag "
-             f"{_f(xc['median_lag_s'])} s."]
+    lines = [
+        f"{m['n_frames']} frames of the `{m['split']['part']}` part "
+        f"({m['split']['kind']} split, seed {m['split']['seed']}; matches the training "
+        f"split: {m['split']['matches_training_split']}), backend {m['backend']}; "
+        f"{100 * m['withheld_fraction']:.1f} % of frames withheld as High/Unknown "
+        f"(sigma gate {m['sigma_gate_n']:.3f} N).",
+        "",
+        *_summary_rows(m),
+        "",
+        "| MSE [N^2] | MAE [N] | RMSE [N] | MdAE [N] | MSLE | R2 | median MAE across "
+        "sequences [N] |",
+        "|---|---|---|---|---|---|---|",
+        f"| {_f(reg['mse'], 4)} | {_f(reg['mae'], 4)} | {_f(reg['rmse'], 4)} | "
+        f"{_f(reg['mdae'], 4)} | {_f(reg['msle'], 4)} | {_f(reg['r2'], 4)} | "
+        f"{_f(med['mae_n'], 4)} ({med['n_sequences']} sequences) |",
+        "",
+        f"- Band confusion (rows true Green/Yellow/Red, columns predicted): "
+        f"`{bands['confusion']}`; Miss-Red {_rate(bands['miss_red'])}; "
+        f"False-Red {_rate(bands['false_red'])} (Wilson intervals).",
+        f"- Calibration by deciles: slope {_f(cal['slope'])}, intercept "
+        f"{_f(cal['intercept_n'])} N.",
+        f"- Bland-Altman: bias {_f(ba['bias_n'])} N, limits of agreement "
+        f"[{_f(ba['loa_low_n'])}, {_f(ba['loa_high_n'])}] N, proportional-bias slope "
+        f"{_f(ba['prop_slope'])}.",
+        f"- Cross-correlation: median peak r {_f(xc['median_peak_r'])} at lag "
+        f"{_f(xc['median_lag_s'])} s.",
+    ]
     for thr, c in cnn["crossing_lag"].items():
-        lines.append(f"- Threshold crossing at {thr} N: median lag {_f(c.get('median_lag_s'))} s "
-                     f"over {c['n_sequences_crossing']} crossing sequences, {c['n_missed']} "
-                     f"missed, {c['n_spurious']} spurious.")
-    lines += ["", "Per-bin error (true force bins):", "", "| bin [N] | frames | MAE [N] | "
-              "RMSE [N] |", "|---|---|---|---|"]
-    lines += [f"| {b['lo_n']:.1f}-{b['hi_n']:.1f} | {b['n']} | {_f(b['mae_n'])} | "
-              f"{_f(b['rmse_n'])} |" for b in cnn["per_bin"] if b["n"]]
-    lines += ["", "Baselines on the same frames (fitted on the training part):", "",
-              "| model | MAE [N] | RMSE [N] | R2 | Miss-Red | False-Red |", "|---|---|---|---|---|"
-              "---|"]
+        lines.append(
+            f"- Threshold crossing at {thr} N: median lag {_f(c.get('median_lag_s'))} s "
+            f"over {c['n_sequences_crossing']} crossing sequences, {c['n_missed']} "
+            f"missed, {c['n_spurious']} spurious."
+        )
+    lines += [
+        "",
+        "Per-bin error (true force bins):",
+        "",
+        "| bin [N] | frames | MAE [N] | RMSE [N] |",
+        "|---|---|---|---|",
+    ]
+    lines += [
+        f"| {b['lo_n']:.1f}-{b['hi_n']:.1f} | {b['n']} | {_f(b['mae_n'])} | {_f(b['rmse_n'])} |"
+        for b in cnn["per_bin"]
+        if b["n"]
+    ]
+    lines += [
+        "",
+        "Baselines on the same frames (fitted on the training part):",
+        "",
+        "| model | MAE [N] | RMSE [N] | R2 | Miss-Red | False-Red |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, b in [("cnn", cnn), *m.get("baselines", {}).items()]:
         r = b["regression"]
-        lines.append(f"| {name} | {_f(r['mae'])} | {_f(r['rmse'])} | {_f(r['r2'])} | "
-                     f"{_f(b['bands']['miss_red']['rate'])} | "
-                     f"{_f(b['bands']['false_red']['rate'])} |")
+        lines.append(
+            f"| {name} | {_f(r['mae'])} | {_f(r['rmse'])} | {_f(r['r2'])} | "
+            f"{_f(b['bands']['miss_red']['rate'])} | "
+            f"{_f(b['bands']['false_red']['rate'])} |"
+        )
     return lines
 
 
@@ -95,28 +130,45 @@ def _perturb_section(m: dict) -> list[str]:
     rows = m.get("perturbations", [])
     if not rows:
         return ["Not run (evaluate without --perturb)."]
-    out = ["| perturbation | level | achieved | frames | MAE [N] | middle level <= 0.30 N |",
-           "|---|---|---|---|---|---|"]
+    out = [
+        "| perturbation | level | achieved | frames | MAE [N] | middle level <= 0.30 N |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in rows:
         middle = _ok(r["mae_n"], "<=", 0.30) if r["level_index"] == 1 else ""
-        out.append(f"| {r['kind']} | {r['level']} | {_f(r.get('achieved_mean'))} | {r['n']} | "
-                   f"{_f(r['mae_n'])} | {middle} |")
+        out.append(
+            f"| {r['kind']} | {r['level']} | {_f(r.get('achieved_mean'))} | {r['n']} | "
+            f"{_f(r['mae_n'])} | {middle} |"
+        )
     return out
 
 
 def _bench_section(bench: dict) -> list[str]:
-    out = [f"Batch 1, {bench['repeats']} calls per case, camera frame {bench['frame_px']} px, "
-           f"model: {Path(str(bench['model'])).name} at its size, random weights elsewhere.", "",
-           "| input [px] | backend | threads | median [ms] | p95 [ms] | network [ms] | "
-           "MC head x8 [ms] |", "|---|---|---|---|---|---|---|"]
-    out += [f"| {r['size_px']} | {r['backend']} | {r['threads']} | {r['median_ms']:.1f} | "
-            f"{r['p95_ms']:.1f} | {r['network_ms']:.1f} | {r['head_mc_ms']:.1f} |"
-            for r in bench["results"]]
+    out = [
+        f"Batch 1, {bench['repeats']} calls per case, camera frame {bench['frame_px']} px, "
+        f"model: {Path(str(bench['model'])).name} at its size, random weights elsewhere.",
+        "",
+        "| input [px] | backend | threads | median [ms] | p95 [ms] | network [ms] | "
+        "MC head x8 [ms] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    out += [
+        f"| {r['size_px']} | {r['backend']} | {r['threads']} | {r['median_ms']:.1f} | "
+        f"{r['p95_ms']:.1f} | {r['network_ms']:.1f} | {r['head_mc_ms']:.1f} |"
+        for r in bench["results"]
+    ]
     return out
 
 
-def model_card(checkpoint: str, metrics: dict, transfer: dict | None, bench: dict | None,
-               floor: dict | None, commands: str, notes: str = "") -> str:
+def model_card(
+    checkpoint: str,
+    metrics: dict,
+    transfer: dict | None,
+    bench: dict | None,
+    floor: dict | None,
+    commands: str,
+    notes: str = "",
+) -> str:
     import torch
 
     ck = torch.load(checkpoint, map_location="cpu", weights_only=True)
@@ -124,55 +176,86 @@ def model_card(checkpoint: str, metrics: dict, transfer: dict | None, bench: dic
     cfg, meta, hist = tr["config"], tr["dataset_meta"], tr["history"]
     best = min(hist, key=lambda h: h[3])
     lines = [
-        "# Model card: image-only tool-tissue force regressor (shipped)", "",
+        "# Model card: image-only tool-tissue force regressor (shipped)",
+        "",
         f"`{Path(checkpoint).name}`: {ck['architecture']} (EfficientNetV2-B0 backbone + GAP + "
         "Dense(1024, ReLU) + Dense(1)), 7,171,473 trainable parameters, trained here from "
         f"scratch (no ImageNet weights can be had), {ck['weights_dtype']} weights, input "
         f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]; MC-dropout on the head "
         f"({ck['mc_samples']} samples) gives sigma; guardrails clip to [0, 5] N and withhold "
         f"the value (High/Unknown) at >= 4.5 N or sigma > {ck['sigma_p95_n']:.3f} N (the "
-        "validation 95th percentile).", "",
-        "Every figure below is read from a measured file by `python -m perception.evaluation.model_card`.",
-        "", "## Data", "",
+        "validation 95th percentile).",
+        "",
+        "Every figure below is read from a measured file by "
+        "`python -m perception.evaluation.model_card`.",
+        "",
+        "## Data",
+        "",
         f"`silsim dataset` (seed {meta['seed']}, {meta['sequences']} sequences, views "
         f"{', '.join(meta['views'])}, {meta['specimens']} specimen textures): the bench "
         "indentation scene, graded elastic shell, true tip-tissue contact force as label. "
         f"Protocol: `{json.dumps(meta['protocol'])}`. Per sequence: camera jitter, light "
         "40-150 % and tint, tissue colour/specularity, stiffness (Young 2.0e5-4.0e5 Pa, "
-        "foundation x0.75-1.25). Frames: " + ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
-        + f"; test sequences {tr['split']['test_sequences']}.", "",
-        "## Training", "",
+        "foundation x0.75-1.25). Frames: "
+        + ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
+        + f"; test sequences {tr['split']['test_sequences']}.",
+        "",
+        "## Training",
+        "",
         f"Adam lr {cfg['lr']}, batch {cfg['batch_size']}, MSE loss, early stopping patience "
         f"{cfg['early_stop_patience_epochs']}, plateau x{cfg['plateau_factor']} after "
         f"{cfg['plateau_patience_epochs']} epochs (min {cfg['min_lr']}), the paper's "
         f"augmentations: {cfg['augment']}; {len(hist)} epochs in "
         f"{tr['train_time_s'] / 60:.1f} min on {tr['threads']} CPU thread(s) "
         f"(torch {tr['torch']}); best epoch {best[0]} (val MAE {best[4]:.3f} N); stopped "
-        f"early: {tr['stopped_early']}. Curve: `{Path(checkpoint).stem}_curve.png`.", "",
+        f"early: {tr['stopped_early']}. Curve: `{Path(checkpoint).stem}_curve.png`.",
+        "",
         "| epoch | train loss | train MAE [N] | val loss | val MAE [N] | lr |",
         "|---|---|---|---|---|---|",
-        *[f"| {h[0]} | {h[1]:.4f} | {h[2]:.3f} | {h[3]:.4f} | {h[4]:.3f} | {h[5]:.1e} |"
-          for h in hist], "",
-        "## Held-out test sequences", "", *_metrics_section(metrics), "",
-        "## Stress tests (held-out test frames, seeded)", "", *_perturb_section(metrics), ""]
+        *[
+            f"| {h[0]} | {h[1]:.4f} | {h[2]:.3f} | {h[3]:.4f} | {h[4]:.3f} | {h[5]:.1e} |"
+            for h in hist
+        ],
+        "",
+        "## Held-out test sequences",
+        "",
+        *_metrics_section(metrics),
+        "",
+        "## Stress tests (held-out test frames, seeded)",
+        "",
+        *_perturb_section(metrics),
+        "",
+    ]
     if transfer:
         t = transfer["cnn"]["regression"]
-        lines += ["## Transfer: the same sequences regenerated by the final code", "",
-                  f"{transfer['n_frames']} test frames of `{transfer['dataset']}`: MAE "
-                  f"{_f(t['mae'])} N, RMSE {_f(t['rmse'])} N, R2 {_f(t['r2'])}.", ""]
+        lines += [
+            "## Transfer: the same sequences regenerated by the final code",
+            "",
+            f"{transfer['n_frames']} test frames of `{transfer['dataset']}`: MAE "
+            f"{_f(t['mae'])} N, RMSE {_f(t['rmse'])} N, R2 {_f(t['r2'])}.",
+            "",
+        ]
     if floor:
-        lines += ["## Why the accuracy target is out of reach here: the stiffness floor", "",
-                  f"Over {floor['draws']} stiffness draws of the dataset's range the force at "
-                  f"6 mm depth spans {min(floor['force_at_6mm_n']):.2f}-"
-                  f"{max(floor['force_at_6mm_n']):.2f} N. An oracle that knows the exact "
-                  "indentation depth but not the (invisible) stiffness has MAE "
-                  f"{floor['depth_oracle_mae_n']:.3f} N (by 1 N bin: "
-                  f"{floor['depth_oracle_mae_by_1n_bin']}): no estimator that reads depth "
-                  "from the image can do better on average (`python examples/"
-                  "stiffness_floor.py --json`).", ""]
+        lines += [
+            "## Why the accuracy target is out of reach here: the stiffness floor",
+            "",
+            f"Over {floor['draws']} stiffness draws of the dataset's range the force at "
+            f"6 mm depth spans {min(floor['force_at_6mm_n']):.2f}-"
+            f"{max(floor['force_at_6mm_n']):.2f} N. An oracle that knows the exact "
+            "indentation depth but not the (invisible) stiffness has MAE "
+            f"{floor['depth_oracle_mae_n']:.3f} N (by 1 N bin: "
+            f"{floor['depth_oracle_mae_by_1n_bin']}): no estimator that reads depth "
+            "from the image can do better on average (`python examples/"
+            "stiffness_floor.py --json`).",
+            "",
+        ]
     if bench:
-        lines += ["## Per-prediction latency (preprocess + network + MC head + guardrails)",
-                  "", *_bench_section(bench), ""]
+        lines += [
+            "## Per-prediction latency (preprocess + network + MC head + guardrails)",
+            "",
+            *_bench_section(bench),
+            "",
+        ]
     if notes:
         lines += [notes.strip(), ""]
     lines += ["## Reproduce", "", "```", commands.strip(), "```", ""]
@@ -194,9 +277,15 @@ def main() -> None:
     def read(path: str | None) -> dict | None:
         return json.loads(Path(path).read_text()) if path else None
 
-    text = model_card(a.checkpoint, read(a.metrics), read(a.transfer), read(a.bench),
-                      read(a.floor), Path(a.commands).read_text(),
-                      Path(a.notes).read_text() if a.notes else "")
+    text = model_card(
+        a.checkpoint,
+        read(a.metrics),
+        read(a.transfer),
+        read(a.bench),
+        read(a.floor),
+        Path(a.commands).read_text(),
+        Path(a.notes).read_text() if a.notes else "",
+    )
     Path(a.out).write_text(text)
 
 

@@ -54,10 +54,11 @@ def plot_training_curve(history: Sequence, path: str) -> str:
     return _save(fig, path)
 
 
-
-
-_BANDS = ((0.0, GREEN_MAX_N, "#d9f2d9", "Green"), (GREEN_MAX_N, RED_MIN_N, "#fff3c4", "Yellow"),
-          (RED_MIN_N, 5.5, "#f8d0d0", "Red"))
+_BANDS = (
+    (0.0, GREEN_MAX_N, "#d9f2d9", "Green"),
+    (GREEN_MAX_N, RED_MIN_N, "#fff3c4", "Yellow"),
+    (RED_MIN_N, 5.5, "#f8d0d0", "Red"),
+)
 
 
 def _shade_bands(ax, vertical: bool = True) -> None:
@@ -74,8 +75,13 @@ def plot_pred_vs_true(y: np.ndarray, p: np.ndarray, path: str, title: str = "") 
     _shade_bands(ax)
     ax.plot([0, 5.5], [0, 5.5], "k--", lw=1, label="identity")
     ax.scatter(y, p, s=6, alpha=0.5, c="tab:blue", zorder=3)
-    ax.set(xlabel="true force [N]", ylabel="estimated force [N]", xlim=(0, 5.5),
-           ylim=(0, 5.5), title=title or "estimated vs true")
+    ax.set(
+        xlabel="true force [N]",
+        ylabel="estimated force [N]",
+        xlim=(0, 5.5),
+        ylim=(0, 5.5),
+        title=title or "estimated vs true",
+    )
     ax.legend(loc="upper left", fontsize=8)
     return _save(fig, path)
 
@@ -85,8 +91,11 @@ def plot_calibration(cal, path: str) -> str:
     fig, ax = plt.subplots(figsize=(5, 5))
     ax.plot([0, 5.5], [0, 5.5], "k--", lw=1, label="identity")
     ax.plot(cal.pred_mean_n, cal.true_mean_n, "o-", c="tab:red", label="deciles")
-    ax.set(xlabel="mean estimated force [N]", ylabel="mean true force [N]",
-           title=f"calibration: slope {cal.slope:.3f}, intercept {cal.intercept_n:.3f} N")
+    ax.set(
+        xlabel="mean estimated force [N]",
+        ylabel="mean true force [N]",
+        title=f"calibration: slope {cal.slope:.3f}, intercept {cal.intercept_n:.3f} N",
+    )
     ax.grid(alpha=0.3)
     ax.legend()
     return _save(fig, path)
@@ -97,16 +106,24 @@ def plot_bland_altman(y: np.ndarray, p: np.ndarray, ba, path: str) -> str:
     mean, diff = (p + y) / 2, p - y
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.scatter(mean, diff, s=6, alpha=0.5)
-    for v, style, label in ((ba.bias_n, "-", f"bias {ba.bias_n:.3f} N"),
-                            (ba.loa_low_n, "--", f"LoA {ba.loa_low_n:.3f} N"),
-                            (ba.loa_high_n, "--", f"LoA {ba.loa_high_n:.3f} N")):
+    for v, style, label in (
+        (ba.bias_n, "-", f"bias {ba.bias_n:.3f} N"),
+        (ba.loa_low_n, "--", f"LoA {ba.loa_low_n:.3f} N"),
+        (ba.loa_high_n, "--", f"LoA {ba.loa_high_n:.3f} N"),
+    ):
         ax.axhline(v, color="k", ls=style, lw=1, label=label)
     if np.isfinite(ba.prop_slope):
         xs = np.array([mean.min(), mean.max()])
-        ax.plot(xs, ba.prop_slope * xs + ba.prop_intercept_n, "r-", lw=1,
-                label=f"proportional bias {ba.prop_slope:.3f} N/N")
-    ax.set(xlabel="mean of estimate and truth [N]", ylabel="estimate - truth [N]",
-           title="Bland-Altman")
+        ax.plot(
+            xs,
+            ba.prop_slope * xs + ba.prop_intercept_n,
+            "r-",
+            lw=1,
+            label=f"proportional bias {ba.prop_slope:.3f} N/N",
+        )
+    ax.set(
+        xlabel="mean of estimate and truth [N]", ylabel="estimate - truth [N]", title="Bland-Altman"
+    )
     ax.legend(fontsize=8)
     return _save(fig, path)
 
@@ -119,18 +136,25 @@ def plot_per_bin(bins: Sequence, path: str) -> str:
     width = (bins[0].hi_n - bins[0].lo_n) * 0.4 if bins else 0.2
     ax.bar(np.subtract(centres, width / 2), [b.mae_n for b in bins], width, label="MAE")
     ax.bar(np.add(centres, width / 2), [b.rmse_n for b in bins], width, label="RMSE")
-    ax.set(xlabel="true force bin [N]", ylabel="error [N]", title="error per force bin",
-           xlim=(0, 5.5))
+    ax.set(
+        xlabel="true force bin [N]", ylabel="error [N]", title="error per force bin", xlim=(0, 5.5)
+    )
     ax.legend(fontsize=8)
     return _save(fig, path)
 
 
-def plot_residual_over_time(t: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray,
-                            path: str, margin_n: float = 0.1, max_sequences: int = 4) -> str:
+def plot_residual_over_time(
+    t: np.ndarray,
+    y: np.ndarray,
+    p: np.ndarray,
+    seq: np.ndarray,
+    path: str,
+    margin_n: float = 0.1,
+    max_sequences: int = 4,
+) -> str:
     plt = _pyplot()
     names = list(dict.fromkeys(seq.tolist()))[:max_sequences]
-    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * max(1, len(names))),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * max(1, len(names))), squeeze=False)
     for ax, s in zip(axes[:, 0], names, strict=True):
         m = seq == s
         order = np.argsort(t[m])
@@ -148,15 +172,25 @@ def plot_perturbations(rows: Sequence[dict], path: str, clean_mae_n: float) -> s
     fig, ax = plt.subplots(figsize=(8, 4))
     width = 0.25
     for j in range(3):
-        vals = [next((r["mae_n"] for r in rows if r["kind"] == k and r["level_index"] == j),
-                     np.nan) for k in kinds]
-        labels = [next((r["level"] for r in rows if r["kind"] == k and r["level_index"] == j),
-                       "") for k in kinds]
-        bars = ax.bar(np.arange(len(kinds)) + (j - 1) * width, vals, width,
-                      label=["low", "middle", "high"][j])
+        vals = [
+            next((r["mae_n"] for r in rows if r["kind"] == k and r["level_index"] == j), np.nan)
+            for k in kinds
+        ]
+        labels = [
+            next((r["level"] for r in rows if r["kind"] == k and r["level_index"] == j), "")
+            for k in kinds
+        ]
+        bars = ax.bar(
+            np.arange(len(kinds)) + (j - 1) * width, vals, width, label=["low", "middle", "high"][j]
+        )
         for b, lab in zip(bars, labels, strict=True):
-            ax.annotate(f"{lab:g}", (b.get_x() + b.get_width() / 2, b.get_height()),
-                        ha="center", va="bottom", fontsize=7)
+            ax.annotate(
+                f"{lab:g}",
+                (b.get_x() + b.get_width() / 2, b.get_height()),
+                ha="center",
+                va="bottom",
+                fontsize=7,
+            )
     ax.axhline(clean_mae_n, color="k", ls="--", lw=1, label=f"clean {clean_mae_n:.3f} N")
     ax.axhline(0.30, color="r", ls=":", lw=1, label="target 0.30 N (middle level)")
     ax.set_xticks(range(len(kinds)), kinds)

@@ -113,8 +113,7 @@ def load_checkpoint(
     if payload["format"] != CHECKPOINT_FORMAT:
         raise CheckpointMismatch(path, "format", payload["format"], CHECKPOINT_FORMAT)
     if payload.get("architecture") != ARCHITECTURE_ID:
-        raise CheckpointMismatch(path, "architecture", payload.get("architecture"),
-                                 ARCHITECTURE_ID)
+        raise CheckpointMismatch(path, "architecture", payload.get("architecture"), ARCHITECTURE_ID)
     size = payload.get("input_size_px")
     if expected_input_size_px is not None and size != expected_input_size_px:
         raise CheckpointMismatch(path, "input_size_px", size, expected_input_size_px)
@@ -123,14 +122,18 @@ def load_checkpoint(
         sigma_p95_n = float(payload["sigma_p95_n"])
         mc_samples = int(payload["mc_samples"])
     except (KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(path, "missing or malformed input_size_px / sigma_p95_n / "
-                              f"mc_samples ({type(exc).__name__}: {exc})") from exc
+        raise CheckpointError(
+            path,
+            "missing or malformed input_size_px / sigma_p95_n / "
+            f"mc_samples ({type(exc).__name__}: {exc})",
+        ) from exc
     net = payload.get("network", {})
     try:
         model = ForceRegressor(NetworkConfig(**net))
     except (TypeError, PerceptionError) as exc:
-        raise CheckpointMismatch(path, "network", net,
-                                 "NetworkConfig fields drop_connect_rate, head_dropout_p") from exc
+        raise CheckpointMismatch(
+            path, "network", net, "NetworkConfig fields drop_connect_rate, head_dropout_p"
+        ) from exc
     own = model.state_dict()
     state = payload.get("state_dict", {})
     if not isinstance(state, dict):
@@ -141,8 +144,12 @@ def load_checkpoint(
 
     if set(state) != set(own) or any(differs(k) for k in own):
         bad = sorted(set(state) ^ set(own))[:5] or [k for k in own if differs(k)][:5]
-        raise CheckpointMismatch(path, "weights", f"keys/shapes differing at {bad}",
-                                 "the state dict of " + ARCHITECTURE_ID)
+        raise CheckpointMismatch(
+            path,
+            "weights",
+            f"keys/shapes differing at {bad}",
+            "the state dict of " + ARCHITECTURE_ID,
+        )
     model.load_state_dict({k: v.to(own[k].dtype) for k, v in state.items()})
     model.eval()
     return Checkpoint(

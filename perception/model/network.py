@@ -189,11 +189,19 @@ class EfficientNetV2B0Backbone(nn.Module):
                 stride = spec.stride if j == 0 else 1
                 drop = drop_connect_rate * b / total
                 if spec.fused:
-                    blk = FusedMBConv(c_in, spec.out_channels, spec.expand_ratio, spec.kernel,
-                                      stride, drop)
+                    blk = FusedMBConv(
+                        c_in, spec.out_channels, spec.expand_ratio, spec.kernel, stride, drop
+                    )
                 else:
-                    blk = MBConv(c_in, spec.out_channels, spec.expand_ratio, spec.kernel, stride,
-                                 spec.se_ratio, drop)
+                    blk = MBConv(
+                        c_in,
+                        spec.out_channels,
+                        spec.expand_ratio,
+                        spec.kernel,
+                        stride,
+                        spec.se_ratio,
+                        drop,
+                    )
                 blocks.append(blk)
                 b += 1
         self.blocks = nn.Sequential(*blocks)
@@ -291,7 +299,7 @@ def load_pretrained_backbone(model: ForceRegressor, path: str | os.PathLike) -> 
     if not isinstance(state, dict):
         raise CheckpointError(path, f"holds a {type(state).__name__}, expected a state dict")
     if any(k.startswith("backbone.") for k in state):
-        state = {k[len("backbone."):]: v for k, v in state.items() if k.startswith("backbone.")}
+        state = {k[len("backbone.") :]: v for k, v in state.items() if k.startswith("backbone.")}
     own = model.backbone.state_dict()
     missing = sorted(set(own) - set(state))
     unexpected = sorted(set(state) - set(own))

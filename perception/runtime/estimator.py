@@ -17,8 +17,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.errors import InvalidConfig, UnknownChoice
+from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.runtime.guardrails import ForceEstimate, GuardrailConfig, apply_guardrails
 from perception.runtime.preprocess import preprocess_frame
 from perception.runtime.uncertainty import head_weights, mc_head
@@ -130,9 +130,9 @@ class ForceEstimator:
             raise InvalidConfig("t_exposure_s", len(t_exposure_s), f"{len(frames)} times")
         if not frames:
             return []
-        batch = np.stack([
-            preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)
-        ])
+        batch = np.stack(
+            [preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)]
+        )
         res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
         return [
             apply_guardrails(f, s, t, self.guardrails)

@@ -69,8 +69,9 @@ class GuardrailConfig:
 
     def __post_init__(self) -> None:
         if not self.min_force_n < self.high_force_n <= self.max_force_n:
-            raise InvalidConfig("high_force_n", self.high_force_n,
-                                f"in ({self.min_force_n}, {self.max_force_n}]")
+            raise InvalidConfig(
+                "high_force_n", self.high_force_n, f"in ({self.min_force_n}, {self.max_force_n}]"
+            )
         if not self.sigma_gate_n > 0:
             raise InvalidConfig("sigma_gate_n", self.sigma_gate_n, "> 0 (inf: no gate)")
 
@@ -81,8 +82,9 @@ def apply_guardrails(
     """Clip, gate and band one raw estimate. A non-finite output is withheld at the maximum."""
     raw, sigma = float(raw_force_n), float(sigma_n)
     if not (math.isfinite(raw) and math.isfinite(sigma)):
-        return ForceEstimate(config.max_force_n, math.inf, t_exposure_s, Band.HIGH_UNKNOWN,
-                             True, raw)
+        return ForceEstimate(
+            config.max_force_n, math.inf, t_exposure_s, Band.HIGH_UNKNOWN, True, raw
+        )
     force = min(max(raw, config.min_force_n), config.max_force_n)
     withheld = force >= config.high_force_n or sigma > config.sigma_gate_n
     band = Band.HIGH_UNKNOWN if withheld else band_of(force)

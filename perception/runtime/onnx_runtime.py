@@ -37,8 +37,13 @@ def export_backbone_onnx(model, path: str | os.PathLike, size_px: int, opset: in
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # TorchScript exporter notice
             torch.onnx.export(
-                _Embed(model), (torch.zeros(1, 3, size_px, size_px),), tmp, dynamo=False,
-                input_names=["image"], output_names=["embedding"], opset_version=opset,
+                _Embed(model),
+                (torch.zeros(1, 3, size_px, size_px),),
+                tmp,
+                dynamo=False,
+                input_names=["image"],
+                output_names=["embedding"],
+                opset_version=opset,
                 dynamic_axes={"image": {0: "batch"}, "embedding": {0: "batch"}},
             )
     finally:

@@ -31,8 +31,9 @@ def check_frame(frame: object, source: str = "frame") -> np.ndarray:
         raise NonFiniteFrame(source, bad)
     lo, hi = float(frame.min()), float(frame.max())
     if lo < 0.0 or hi > 1.0:
-        raise ImageFormatError(source, frame.shape, f"{frame.dtype} in [{lo:.3g}, {hi:.3g}]",
-                               _EXPECTED)
+        raise ImageFormatError(
+            source, frame.shape, f"{frame.dtype} in [{lo:.3g}, {hi:.3g}]", _EXPECTED
+        )
     return frame
 
 

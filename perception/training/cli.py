@@ -15,28 +15,56 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = TrainConfig()
     parser.add_argument("--data", required=True, help="dataset folder (holds labels.csv)")
     parser.add_argument("--out", required=True, help="checkpoint file to write (.pt)")
-    parser.add_argument("--size", type=int, default=d.input_size_px,
-                        help=f"input size [px], multiple of 32 (default {d.input_size_px})")
+    parser.add_argument(
+        "--size",
+        type=int,
+        default=d.input_size_px,
+        help=f"input size [px], multiple of 32 (default {d.input_size_px})",
+    )
     parser.add_argument("--epochs", type=int, default=d.epochs, help="maximum epochs")
     parser.add_argument("--batch-size", type=int, default=d.batch_size)
-    parser.add_argument("--lr", type=float, default=d.lr,
-                        help=f"Adam learning rate (default {d.lr:g}: from scratch)")
+    parser.add_argument(
+        "--lr",
+        type=float,
+        default=d.lr,
+        help=f"Adam learning rate (default {d.lr:g}: from scratch)",
+    )
     parser.add_argument("--seed", type=int, default=d.seed)
-    parser.add_argument("--split", choices=("sequence", "frame"), default=d.split,
-                        help="60/20/20 by sequence (default) or by random frame (the paper's)")
-    parser.add_argument("--patience", type=int, default=d.early_stop_patience_epochs,
-                        help="early-stopping patience [epochs]")
+    parser.add_argument(
+        "--split",
+        choices=("sequence", "frame"),
+        default=d.split,
+        help="60/20/20 by sequence (default) or by random frame (the paper's)",
+    )
+    parser.add_argument(
+        "--patience",
+        type=int,
+        default=d.early_stop_patience_epochs,
+        help="early-stopping patience [epochs]",
+    )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: every core)")
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
-    parser.add_argument("--pretrained-backbone", default="",
-                        help="local backbone state-dict file to start from (never downloaded)")
-    parser.add_argument("--max-minutes", type=float, default=0.0,
-                        help="wall-clock budget; stops after the epoch that exceeds it")
-    parser.add_argument("--optuna-trials", type=int, default=0,
-                        help="run an Optuna search of this many trials (paper's ranges)")
-    parser.add_argument("--optuna-storage", default=None,
-                        help="Optuna RDB URL (default sqlite:///CKPT_optuna.db)")
+    parser.add_argument(
+        "--pretrained-backbone",
+        default="",
+        help="local backbone state-dict file to start from (never downloaded)",
+    )
+    parser.add_argument(
+        "--max-minutes",
+        type=float,
+        default=0.0,
+        help="wall-clock budget; stops after the epoch that exceeds it",
+    )
+    parser.add_argument(
+        "--optuna-trials",
+        type=int,
+        default=0,
+        help="run an Optuna search of this many trials (paper's ranges)",
+    )
+    parser.add_argument(
+        "--optuna-storage", default=None, help="Optuna RDB URL (default sqlite:///CKPT_optuna.db)"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON summary on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -49,28 +77,54 @@ def main(args: argparse.Namespace) -> int:
     from perception.training.train import TrainConfig, train
 
     cfg = TrainConfig(
-        input_size_px=args.size, epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
-        min_lr=min(1e-6, args.lr), seed=args.seed, split=args.split,
-        early_stop_patience_epochs=args.patience, augment=not args.no_augment,
-        threads=args.threads, fp16_weights=not args.fp32,
-        pretrained_backbone=args.pretrained_backbone, max_train_s=60.0 * args.max_minutes,
+        input_size_px=args.size,
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        lr=args.lr,
+        min_lr=min(1e-6, args.lr),
+        seed=args.seed,
+        split=args.split,
+        early_stop_patience_epochs=args.patience,
+        augment=not args.no_augment,
+        threads=args.threads,
+        fp16_weights=not args.fp32,
+        pretrained_backbone=args.pretrained_backbone,
+        max_train_s=60.0 * args.max_minutes,
     )
     progress = not args.quiet
     if args.optuna_trials:
         from perception.training.tune import tune
 
-        res = tune(args.data, args.out, args.optuna_trials, args.optuna_storage, base=cfg,
-                   progress=progress)
-        summary = {"checkpoint": res.checkpoint_path, "best_params": res.best_params,
-                   "best_val_loss": res.best_val_loss, "n_trials": res.n_trials,
-                   "storage": res.storage, "study": res.study_name}
+        res = tune(
+            args.data,
+            args.out,
+            args.optuna_trials,
+            args.optuna_storage,
+            base=cfg,
+            progress=progress,
+        )
+        summary = {
+            "checkpoint": res.checkpoint_path,
+            "best_params": res.best_params,
+            "best_val_loss": res.best_val_loss,
+            "n_trials": res.n_trials,
+            "storage": res.storage,
+            "study": res.study_name,
+        }
     else:
         r = train(args.data, args.out, cfg, progress=progress)
-        summary = {"checkpoint": r.checkpoint_path, "curve_png": r.curve_png,
-                   "epochs_run": len(r.history), "best_epoch": r.best_epoch,
-                   "best_val_loss": r.best_val_loss, "sigma_p95_n": r.sigma_p95_n,
-                   "test_mae_n": _clean(r.test_mae_n), "test_rmse_n": _clean(r.test_rmse_n),
-                   "train_time_s": r.train_time_s, "stopped_early": r.stopped_early}
+        summary = {
+            "checkpoint": r.checkpoint_path,
+            "curve_png": r.curve_png,
+            "epochs_run": len(r.history),
+            "best_epoch": r.best_epoch,
+            "best_val_loss": r.best_val_loss,
+            "sigma_p95_n": r.sigma_p95_n,
+            "test_mae_n": _clean(r.test_mae_n),
+            "test_rmse_n": _clean(r.test_rmse_n),
+            "train_time_s": r.train_time_s,
+            "stopped_early": r.stopped_early,
+        }
     if args.json:
         print(json.dumps(summary))
     else:

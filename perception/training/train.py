@@ -28,12 +28,12 @@ import torch
 from torch.utils.data import DataLoader
 
 from perception.data.augment import AugmentConfig
-from perception.model.checkpoint import save_checkpoint
 from perception.data.dataset import load_dataset
-from perception.errors import InvalidConfig, TrainingDiverged
-from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
 from perception.data.splits import SPLIT_KINDS, make_split
 from perception.data.torch_data import FrameTensorDataset
+from perception.errors import InvalidConfig, TrainingDiverged
+from perception.model.checkpoint import save_checkpoint
+from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
 from perception.runtime.uncertainty import head_weights, mc_head
 
 __all__ = ["EpochRecord", "TrainConfig", "TrainResult", "predict_embeddings", "train"]
@@ -63,8 +63,14 @@ class TrainConfig:
     max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
 
     def __post_init__(self) -> None:
-        ints = {"input_size_px": 16, "epochs": 1, "batch_size": 2, "mc_samples": 2,
-                "early_stop_patience_epochs": 1, "plateau_patience_epochs": 1}
+        ints = {
+            "input_size_px": 16,
+            "epochs": 1,
+            "batch_size": 2,
+            "mc_samples": 2,
+            "early_stop_patience_epochs": 1,
+            "plateau_patience_epochs": 1,
+        }
         for name, lo in ints.items():
             if int(getattr(self, name)) < lo:
                 raise InvalidConfig(name, getattr(self, name), f"an integer >= {lo}")
@@ -180,8 +186,9 @@ def train(
         torch.set_flush_denormal(False)
 
 
-def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
-           ) -> TrainResult:
+def _train(
+    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
+) -> TrainResult:
     from perception.evaluation.plots import plot_training_curve
 
     dataset = load_dataset(data_root)
@@ -202,7 +209,10 @@ def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_st
     model = model.to(memory_format=torch.channels_last)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
-        opt, mode="min", factor=cfg.plateau_factor, patience=cfg.plateau_patience_epochs,
+        opt,
+        mode="min",
+        factor=cfg.plateau_factor,
+        patience=cfg.plateau_patience_epochs,
         min_lr=cfg.min_lr,
     )
     train_loader = _loader(train_ds, cfg.batch_size, True, cfg.seed)
@@ -219,8 +229,11 @@ def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_st
         rec = EpochRecord(epoch, tr_loss, tr_mae, va_loss, va_mae, lr, time.perf_counter() - t0)
         history.append(rec)
         if progress:
-            print(f"epoch {epoch}: loss {tr_loss:.4f} mae {tr_mae:.3f} N | val loss "
-                  f"{va_loss:.4f} mae {va_mae:.3f} N | lr {lr:.2e}", file=sys.stderr)
+            print(
+                f"epoch {epoch}: loss {tr_loss:.4f} mae {tr_mae:.3f} N | val loss "
+                f"{va_loss:.4f} mae {va_mae:.3f} N | lr {lr:.2e}",
+                file=sys.stderr,
+            )
         sched.step(va_loss)
         if va_loss < best_loss:  # Keras EarlyStopping, min_delta 0
             best_loss, best_epoch, wait = va_loss, epoch, 0
@@ -271,11 +284,27 @@ def _train(data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_st
         "torch": str(torch.__version__),
         "threads": torch.get_num_threads(),
     }
-    metrics = {"best_val_loss": best_loss, "val_mae_n": history[best_epoch - 1].val_mae_n,
-               "test_mae_n": test_mae, "test_rmse_n": test_rmse, "sigma_p95_n": sigma_p95}
-    save_checkpoint(out_path, model, size, sigma_p95, cfg.mc_samples, training, metrics,
-                    fp16=cfg.fp16_weights)
+    metrics = {
+        "best_val_loss": best_loss,
+        "val_mae_n": history[best_epoch - 1].val_mae_n,
+        "test_mae_n": test_mae,
+        "test_rmse_n": test_rmse,
+        "sigma_p95_n": sigma_p95,
+    }
+    save_checkpoint(
+        out_path, model, size, sigma_p95, cfg.mc_samples, training, metrics, fp16=cfg.fp16_weights
+    )
     curve = os.path.splitext(out_path)[0] + "_curve.png"
     plot_training_curve(history, curve)
-    return TrainResult(out_path, curve, tuple(history), best_epoch, best_loss, sigma_p95,
-                       test_mae, test_rmse, train_time, stopped_early)
+    return TrainResult(
+        out_path,
+        curve,
+        tuple(history),
+        best_epoch,
+        best_loss,
+        sigma_p95,
+        test_mae,
+        test_rmse,
+        train_time,
+        stopped_early,
+    )

@@ -74,13 +74,17 @@ def tune(
     storage = storage or default_storage(out_path)
     try:
         study = optuna.create_study(
-            study_name=study_name, storage=storage, direction="minimize", load_if_exists=True,
+            study_name=study_name,
+            storage=storage,
+            direction="minimize",
+            load_if_exists=True,
             sampler=optuna.samplers.TPESampler(seed=base.seed),
             pruner=optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=3),
         )
     except Exception as exc:  # bad URL, unreachable database, missing driver
-        raise InvalidConfig("optuna_storage", storage,
-                            f"an Optuna RDB URL such as sqlite:///study.db ({exc})") from exc
+        raise InvalidConfig(
+            "optuna_storage", storage, f"an Optuna RDB URL such as sqlite:///study.db ({exc})"
+        ) from exc
     stem = os.path.splitext(out_path)[0]
 
     def objective(trial: optuna.Trial) -> float:
@@ -89,7 +93,8 @@ def tune(
             batch_size=trial.suggest_int("batch_size", *space.batch_size),
             lr=trial.suggest_float("lr", *space.lr, log=True),
             early_stop_patience_epochs=trial.suggest_int(
-                "early_stop_patience_epochs", *space.early_stop_patience_epochs),
+                "early_stop_patience_epochs", *space.early_stop_patience_epochs
+            ),
             epochs=trial.suggest_int("epochs", *space.epochs),
         )
         cfg = dataclasses.replace(cfg, min_lr=min(cfg.min_lr, cfg.lr))
@@ -115,5 +120,11 @@ def tune(
         curve = os.path.splitext(best_ckpt)[0] + "_curve.png"
         if os.path.isfile(curve):
             shutil.copyfile(curve, stem + "_curve.png")
-    return TuneResult(out_path if os.path.isfile(out_path) else best_ckpt, dict(best.params),
-                      float(best.value), len(study.trials), storage, study_name)
+    return TuneResult(
+        out_path if os.path.isfile(out_path) else best_ckpt,
+        dict(best.params),
+        float(best.value),
+        len(study.trials),
+        storage,
+        study_name,
+    )

@@ -90,8 +90,8 @@ def _render_cost(sim: object, size: int, n: int) -> RenderCost:
 
 def _overlapped_rtf(cfg: object, scene: object, ik: object, script: object, n: int) -> float:
     """RTF of the same lockstep run with the frames drawn on a worker thread."""
-    from robot.sim.simulation import Simulation
     from robot.sim.async_render import AsyncEndoscopeRenderer
+    from robot.sim.simulation import Simulation
 
     sim = Simulation(cfg, scene=scene)  # type: ignore[arg-type]
     with AsyncEndoscopeRenderer(sim.model, "endoscope", cfg.render_size_px) as r:  # type: ignore[attr-defined]
@@ -111,14 +111,15 @@ def _overlapped_rtf(cfg: object, scene: object, ik: object, script: object, n: i
     return n * sim.dt_s / wall
 
 
-def run_bench(seconds: float = 5.0, size_px: int = 128,
-              render_sizes: tuple[int, ...] = (384, 224, 128)) -> SimBenchResult:
+def run_bench(
+    seconds: float = 5.0, size_px: int = 128, render_sizes: tuple[int, ...] = (384, 224, 128)
+) -> SimBenchResult:
     """Build the default scene, run it in lockstep for `seconds` of sim time, measure."""
     from robot.kinematics.model import load_model
     from robot.kinematics.rcm_ik import RcmIkSolver
     from robot.sim.scene import SceneConfig, build_scene
-    from robot.sim.simulation import SimConfig, Simulation
     from robot.sim.scripts import PressAndWobble
+    from robot.sim.simulation import SimConfig, Simulation
 
     if not 0.1 <= seconds <= 600:
         raise InvalidSimOption("seconds", seconds, "in [0.1, 600] s")
@@ -163,24 +164,42 @@ def run_bench(seconds: float = 5.0, size_px: int = 128,
     rtf_overlapped = _overlapped_rtf(cfg, scene, ik, script, n)
     costs = {str(s): _render_cost(sim, s, 60) for s in render_sizes}
     other = max(wall - t_phys - t_ctrl - t_render, 0.0)
-    share = {"physics": t_phys / wall, "control_ik": t_ctrl / wall,
-             "render": t_render / wall, "other": other / wall}
+    share = {
+        "physics": t_phys / wall,
+        "control_ik": t_ctrl / wall,
+        "render": t_render / wall,
+        "other": other / wall,
+    }
     return SimBenchResult(
-        seconds_simulated=n * sim.dt_s, size_px=size_px, physics_steps_per_s=n / t_phys,
-        real_time_factor=n * sim.dt_s / wall, render_ms=costs,
-        render_ms_in_loop=_stats_ms(render_s), step_ms=_stats_ms(step_s),
-        model_compile_s=scene.compile_s, scene_build_s=scene.build_s, time_share=share,
-        frames=frames, real_time_factor_overlapped=rtf_overlapped,
-        cpu_utilisation=cpu / wall, nv=int(sim.model.nv), max_force_right_n=force,
+        seconds_simulated=n * sim.dt_s,
+        size_px=size_px,
+        physics_steps_per_s=n / t_phys,
+        real_time_factor=n * sim.dt_s / wall,
+        render_ms=costs,
+        render_ms_in_loop=_stats_ms(render_s),
+        step_ms=_stats_ms(step_s),
+        model_compile_s=scene.compile_s,
+        scene_build_s=scene.build_s,
+        time_share=share,
+        frames=frames,
+        real_time_factor_overlapped=rtf_overlapped,
+        cpu_utilisation=cpu / wall,
+        nv=int(sim.model.nv),
+        max_force_right_n=force,
         rcm_error_p99_m=float(np.percentile(rcm, 99)) if rcm else float("nan"),
-        closure_residual_max_m=residual)
+        closure_residual_max_m=residual,
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds [s]")
-    parser.add_argument("--size", type=int, default=128,
-                        help="endoscope render size during the run [px] (the CNN input size: "
-                        "128 for the shipped estimator)")
+    parser.add_argument(
+        "--size",
+        type=int,
+        default=128,
+        help="endoscope render size during the run [px] (the CNN input size: "
+        "128 for the shipped estimator)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -193,20 +212,29 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(res.to_json()))
         return 0
     print(f"physics_steps_per_s  {res.physics_steps_per_s:9.1f}   (nv {res.nv})")
-    print(f"real_time_factor     {res.real_time_factor:9.2f}   (physics + IK + 60 FPS render at "
-          f"{res.size_px} px, one thread; CPU use {res.cpu_utilisation:.0%} of wall)")
+    print(
+        f"real_time_factor     {res.real_time_factor:9.2f}   (physics + IK + 60 FPS render at "
+        f"{res.size_px} px, one thread; CPU use {res.cpu_utilisation:.0%} of wall)"
+    )
     print(f"  overlapped         {res.real_time_factor_overlapped:9.2f}   (render on a 2nd thread)")
-    print(f"step_ms              median {res.step_ms.median:6.2f}  p95 {res.step_ms.p95:6.2f}"
-          "   (one 5 ms physics step with its checks)")
+    print(
+        f"step_ms              median {res.step_ms.median:6.2f}  p95 {res.step_ms.p95:6.2f}"
+        "   (one 5 ms physics step with its checks)"
+    )
     for size, c in res.render_ms.items():
         print(f"render_ms @{size:>4}     median {c.median:6.2f}  p95 {c.p95:6.2f}")
     c = res.render_ms_in_loop
-    print(f"render_ms in loop    median {c.median:6.2f}  p95 {c.p95:6.2f}   (@{res.size_px}, "
-          "between physics steps)")
-    print(f"model_compile_s      {res.model_compile_s:9.3f}   "
-          f"(scene build {res.scene_build_s:.3f})")
+    print(
+        f"render_ms in loop    median {c.median:6.2f}  p95 {c.p95:6.2f}   (@{res.size_px}, "
+        "between physics steps)"
+    )
+    print(
+        f"model_compile_s      {res.model_compile_s:9.3f}   (scene build {res.scene_build_s:.3f})"
+    )
     print("time share           " + ", ".join(f"{k} {v:.0%}" for k, v in res.time_share.items()))
-    print(f"checks               max force {res.max_force_right_n:.2f} N, RCM error p99 "
-          f"{res.rcm_error_p99_m * 1e3:.3f} mm, closure residual max "
-          f"{res.closure_residual_max_m * 1e6:.1f} um")
+    print(
+        f"checks               max force {res.max_force_right_n:.2f} N, RCM error p99 "
+        f"{res.rcm_error_p99_m * 1e3:.3f} mm, closure residual max "
+        f"{res.closure_residual_max_m * 1e6:.1f} um"
+    )
     return 0

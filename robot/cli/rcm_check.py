@@ -16,8 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from robot.kinematics.clearance import shaft_clearance
 from robot.errors import InvalidArgument, RobotError
+from robot.kinematics.clearance import shaft_clearance
 from robot.kinematics.frames import point_line_distance, shaft_lines
 from robot.kinematics.loop_closure import closure_residual
 from robot.kinematics.model import ACTIVE_JOINTS, load_model
@@ -57,8 +57,13 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
     req = ws.sample(np.random.default_rng(seed), samples)
     for k in range(min(samples, 20)):  # warm caches before timing
         try:
-            solver.solve(req.tip_left_w[k], req.tip_right_w[k], req.view_dir_w[k],
-                         req.camera_depth_m[k], req.view_roll_rad[k])
+            solver.solve(
+                req.tip_left_w[k],
+                req.tip_right_w[k],
+                req.view_dir_w[k],
+                req.camera_depth_m[k],
+                req.view_roll_rad[k],
+            )
         except RobotError:
             pass
     sides = ("left", "right", "camera")
@@ -71,8 +76,13 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
     for k in range(samples):
         t0 = time.perf_counter()
         try:
-            sol = solver.solve(req.tip_left_w[k], req.tip_right_w[k], req.view_dir_w[k],
-                               req.camera_depth_m[k], req.view_roll_rad[k])
+            sol = solver.solve(
+                req.tip_left_w[k],
+                req.tip_right_w[k],
+                req.view_dir_w[k],
+                req.camera_depth_m[k],
+                req.view_roll_rad[k],
+            )
         except RobotError as exc:
             key = type(exc).__name__ + (f"({exc.joint})" if hasattr(exc, "joint") else "")
             failures[key] = failures.get(key, 0) + 1
@@ -82,19 +92,29 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
             raise RobotError("joint targets do not name every active joint")
         lines = shaft_lines(robot, sol.q, incision)
         for s in sides:
-            rcm_err[s].append(point_line_distance(lines.rcm_w[s], lines.shaft_point_w[s],
-                                                  lines.shaft_dir_w[s]))
-        tip_err.append(max(float(np.linalg.norm(lines.tip_w["left"] - req.tip_left_w[k])),
-                           float(np.linalg.norm(lines.tip_w["right"] - req.tip_right_w[k]))))
+            rcm_err[s].append(
+                point_line_distance(lines.rcm_w[s], lines.shaft_point_w[s], lines.shaft_dir_w[s])
+            )
+        tip_err.append(
+            max(
+                float(np.linalg.norm(lines.tip_w["left"] - req.tip_left_w[k])),
+                float(np.linalg.norm(lines.tip_w["right"] - req.tip_right_w[k])),
+            )
+        )
         view = req.view_dir_w[k] / np.linalg.norm(req.view_dir_w[k])
         view_err.append(float(np.linalg.norm(lines.shaft_dir_w["camera"] - view)))
-        margin.append(ws.port_radius_m - max(
-            float(np.linalg.norm(lines.rcm_w["left"] - incision)) + r_inst,
-            float(np.linalg.norm(lines.rcm_w["right"] - incision)) + r_inst,
-            rcm_err["camera"][-1] + r_cam))
+        margin.append(
+            ws.port_radius_m
+            - max(
+                float(np.linalg.norm(lines.rcm_w["left"] - incision)) + r_inst,
+                float(np.linalg.norm(lines.rcm_w["right"] - incision)) + r_inst,
+                rcm_err["camera"][-1] + r_cam,
+            )
+        )
         closure.append(closure_residual(robot, sol.q).max_m)
-        clearance.append(shaft_clearance(robot, sol.q, camera_radius_m=r_cam,
-                                         instrument_radius_m=r_inst))
+        clearance.append(
+            shaft_clearance(robot, sol.q, camera_radius_m=r_cam, instrument_radius_m=r_inst)
+        )
         fk = platform_fk(solver.legs, sol.q[solver.legs.q_idx_rail])
         # Round trip measured at the anchors: covers platform position and orientation.
         a_ik = solver.legs.anchor_p @ sol.T_world_platform[:3, :3].T + sol.T_world_platform[:3, 3]
@@ -134,26 +154,36 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
             "camera_left_min_m": mn([c.camera_left_m for c in clearance]),
             "camera_right_min_m": mn([c.camera_right_m for c in clearance]),
             "left_right_min_m": mn([c.left_right_m for c in clearance]),
-            "overlap_rate": (sum(c.min_m < 0.0 for c in clearance) / len(clearance)
-                             if clearance else None),
+            "overlap_rate": (
+                sum(c.min_m < 0.0 for c in clearance) / len(clearance) if clearance else None
+            ),
         },
-        "ik_solve_us": {"median": float(np.median(us)) if solved else None,
-                        "p95": float(np.percentile(us, 95)) if solved else None},
-        "workspace": {"site_centre_w_m": list(ws.site_centre_w_m),
-                      "box_size_m": list(ws.box_size_m),
-                      "view_cone_half_angle_rad": ws.view_cone_half_angle_rad,
-                      "camera_depth_m": [ws.camera_depth_min_m, ws.camera_depth_max_m],
-                      "view_roll_max_rad": ws.view_roll_max_rad,
-                      "port_radius_m": ws.port_radius_m,
-                      "handed": ws.handed},
+        "ik_solve_us": {
+            "median": float(np.median(us)) if solved else None,
+            "p95": float(np.percentile(us, 95)) if solved else None,
+        },
+        "workspace": {
+            "site_centre_w_m": list(ws.site_centre_w_m),
+            "box_size_m": list(ws.box_size_m),
+            "view_cone_half_angle_rad": ws.view_cone_half_angle_rad,
+            "camera_depth_m": [ws.camera_depth_min_m, ws.camera_depth_max_m],
+            "view_roll_max_rad": ws.view_roll_max_rad,
+            "port_radius_m": ws.port_radius_m,
+            "handed": ws.handed,
+        },
     }
     bounds = {}
     for name, bound in BOUNDS.items():
         value = report["ik_solve_us"]["median"] if name == "ik_solve_us_median" else report[name]
-        ok = value is not None and (value >= bound.limit if bound.at_least
-                                    else value <= bound.limit)
-        bounds[name] = {"value": value, "limit": bound.limit,
-                        "kind": ">=" if bound.at_least else "<=", "ok": bool(ok)}
+        ok = value is not None and (
+            value >= bound.limit if bound.at_least else value <= bound.limit
+        )
+        bounds[name] = {
+            "value": value,
+            "limit": bound.limit,
+            "kind": ">=" if bound.at_least else "<=",
+            "ok": bool(ok),
+        }
     report["bounds"] = bounds
     report["failed_bounds"] = [n for n, b in bounds.items() if not b["ok"]]
     report["ok"] = not report["failed_bounds"]
@@ -161,13 +191,20 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--samples", type=int, default=1000,
-                        help="number of random workspace samples (default 1000)")
+    parser.add_argument(
+        "--samples",
+        type=int,
+        default=1000,
+        help="number of random workspace samples (default 1000)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    parser.add_argument("--collision-free", action="store_true",
-                        help="sample the shaft-collision-free workspace variant (camera tip at "
-                             "the incision, each tip on its own side) instead of the full one")
+    parser.add_argument(
+        "--collision-free",
+        action="store_true",
+        help="sample the shaft-collision-free workspace variant (camera tip at "
+        "the incision, each tip on its own side) instead of the full one",
+    )
 
 
 def _g(value: float | None) -> str:
@@ -175,22 +212,36 @@ def _g(value: float | None) -> str:
 
 
 def _table(report: dict) -> str:
-    lines = [f"rcm-check: {report['solved']}/{report['samples']} solved "
-             f"(seed {report['seed']}), failures: {report['failures'] or 'none'}",
-             f"ik_solve_us: median {report['ik_solve_us']['median']:.1f}, "
-             f"p95 {report['ik_solve_us']['p95']:.1f}" if report["solved"] else "no solves",
-             "shaft overlap (information, not a bound): {} of samples; min clearance [m] "
-             "camera-left {}, camera-right {}, left-right {}".format(
-                 *(_g(report["shaft_clearance"][k]) for k in (
-                     "overlap_rate", "camera_left_min_m", "camera_right_min_m",
-                     "left_right_min_m"))),
-             f"{'bound':<30} {'value':>12} {'':2} {'limit':>10}  ok"]
+    lines = [
+        f"rcm-check: {report['solved']}/{report['samples']} solved "
+        f"(seed {report['seed']}), failures: {report['failures'] or 'none'}",
+        f"ik_solve_us: median {report['ik_solve_us']['median']:.1f}, "
+        f"p95 {report['ik_solve_us']['p95']:.1f}"
+        if report["solved"]
+        else "no solves",
+        "shaft overlap (information, not a bound): {} of samples; min clearance [m] "
+        "camera-left {}, camera-right {}, left-right {}".format(
+            *(
+                _g(report["shaft_clearance"][k])
+                for k in (
+                    "overlap_rate",
+                    "camera_left_min_m",
+                    "camera_right_min_m",
+                    "left_right_min_m",
+                )
+            )
+        ),
+        f"{'bound':<30} {'value':>12} {'':2} {'limit':>10}  ok",
+    ]
     for name, b in report["bounds"].items():
         value = "n/a" if b["value"] is None else f"{b['value']:.3g}"
-        lines.append(f"{name:<30} {value:>12} {b['kind']:2} {b['limit']:>10.3g}  "
-                     f"{'yes' if b['ok'] else 'NO'}")
-    lines.append("all bounds hold" if report["ok"] else
-                 f"FAILED: {', '.join(report['failed_bounds'])}")
+        lines.append(
+            f"{name:<30} {value:>12} {b['kind']:2} {b['limit']:>10.3g}  "
+            f"{'yes' if b['ok'] else 'NO'}"
+        )
+    lines.append(
+        "all bounds hold" if report["ok"] else f"FAILED: {', '.join(report['failed_bounds'])}"
+    )
     return "\n".join(lines)
 
 

@@ -55,14 +55,18 @@ def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndar
     return float(np.linalg.norm((p1 + s * d1) - (p2 + t * d2)))
 
 
-def shaft_clearance(robot: RobotModel, q: np.ndarray, *, camera_radius_m: float = 0.005,
-                    instrument_radius_m: float = 0.0025,
-                    incision_w: np.ndarray | None = None) -> ShaftClearance:
+def shaft_clearance(
+    robot: RobotModel,
+    q: np.ndarray,
+    *,
+    camera_radius_m: float = 0.005,
+    instrument_radius_m: float = 0.0025,
+    incision_w: np.ndarray | None = None,
+) -> ShaftClearance:
     """Gaps between the endoscope (incision -> camera tip) and the instrument shafts (RCM ->
     jaw hinge) at q, minus the shaft radii [m]."""
     incision = np.zeros(3) if incision_w is None else np.asarray(incision_w, dtype=float)
-    poses = frame_poses(robot, q, ("camera", "rcm_left", "shaft_left", "rcm_right",
-                                   "shaft_right"))
+    poses = frame_poses(robot, q, ("camera", "rcm_left", "shaft_left", "rcm_right", "shaft_right"))
     cam_tip = poses["camera"][:3, 3]
     seg = {s: (poses[f"rcm_{s}"][:3, 3], poses[f"shaft_{s}"][:3, 3]) for s in ("left", "right")}
     cam_r, ins_r = camera_radius_m, instrument_radius_m

@@ -46,8 +46,9 @@ def frame_pose(robot: RobotModel, q: np.ndarray, name: str) -> np.ndarray:
     return robot.data.oMf[fid].homogeneous.copy()
 
 
-def frame_poses(robot: RobotModel, q: np.ndarray,
-                names: tuple[str, ...] = KEY_FRAMES) -> dict[str, np.ndarray]:
+def frame_poses(
+    robot: RobotModel, q: np.ndarray, names: tuple[str, ...] = KEY_FRAMES
+) -> dict[str, np.ndarray]:
     """T_world_<name> for several frames from one FK pass."""
     ids = [robot.frame_id(n) for n in names]
     q = check_configuration(robot, q)
@@ -55,8 +56,9 @@ def frame_poses(robot: RobotModel, q: np.ndarray,
     return {n: robot.data.oMf[i].homogeneous.copy() for n, i in zip(names, ids, strict=True)}
 
 
-def frame_jacobian(robot: RobotModel, q: np.ndarray, name: str,
-                   reference: str = "local_world_aligned") -> np.ndarray:
+def frame_jacobian(
+    robot: RobotModel, q: np.ndarray, name: str, reference: str = "local_world_aligned"
+) -> np.ndarray:
     """6 x nv Jacobian of frame `name` at q, rows [linear; angular].
 
     reference: "local_world_aligned" (velocity of the frame origin and angular velocity, both
@@ -70,26 +72,47 @@ def frame_jacobian(robot: RobotModel, q: np.ndarray, name: str,
     return pin.computeFrameJacobian(robot.model, robot.data, q, fid, _REFERENCES[reference])
 
 
-def point_line_distance(point: np.ndarray, line_point: np.ndarray,
-                        line_dir: np.ndarray) -> float:
+def point_line_distance(point: np.ndarray, line_point: np.ndarray, line_dir: np.ndarray) -> float:
     """Shortest distance from `point` to the line through `line_point` along unit `line_dir`."""
     v = np.asarray(point) - np.asarray(line_point)
     return float(np.linalg.norm(v - np.dot(v, line_dir) * line_dir))
 
 
-def shaft_lines(robot: RobotModel, q: np.ndarray,
-                incision_w: np.ndarray | None = None) -> ShaftLines:
+def shaft_lines(
+    robot: RobotModel, q: np.ndarray, incision_w: np.ndarray | None = None
+) -> ShaftLines:
     """Shaft lines from FK: instrument shafts are the -z axes of `shaft_*` frames, the
     endoscope the -z axis of `camera_shaft`; RCMs are `rcm_*` and the incision."""
-    poses = frame_poses(robot, q, ("shaft_left", "shaft_right", "camera_shaft", "rcm_left",
-                                   "rcm_right", "tip_left", "tip_right", "camera"))
+    poses = frame_poses(
+        robot,
+        q,
+        (
+            "shaft_left",
+            "shaft_right",
+            "camera_shaft",
+            "rcm_left",
+            "rcm_right",
+            "tip_left",
+            "tip_right",
+            "camera",
+        ),
+    )
     point, direction = {}, {}
-    for key, frame in (("left", "shaft_left"), ("right", "shaft_right"),
-                       ("camera", "camera_shaft")):
+    for key, frame in (
+        ("left", "shaft_left"),
+        ("right", "shaft_right"),
+        ("camera", "camera_shaft"),
+    ):
         point[key] = poses[frame][:3, 3]
         direction[key] = -poses[frame][:3, 2]
-    rcm = {"left": poses["rcm_left"][:3, 3], "right": poses["rcm_right"][:3, 3],
-           "camera": np.zeros(3) if incision_w is None else np.asarray(incision_w, dtype=float)}
-    tip = {"left": poses["tip_left"][:3, 3], "right": poses["tip_right"][:3, 3],
-           "camera": poses["camera"][:3, 3]}
+    rcm = {
+        "left": poses["rcm_left"][:3, 3],
+        "right": poses["rcm_right"][:3, 3],
+        "camera": np.zeros(3) if incision_w is None else np.asarray(incision_w, dtype=float),
+    }
+    tip = {
+        "left": poses["tip_left"][:3, 3],
+        "right": poses["tip_right"][:3, 3],
+        "camera": poses["camera"][:3, 3],
+    }
     return ShaftLines(point, direction, rcm, tip)

@@ -67,18 +67,28 @@ def read_loop_closures(path: Path) -> list[LoopClosure]:
         if missing:
             raise MalformedUrdf(str(path), f"closure {k} lacks {missing}")
         if entry["type"] not in CLOSURE_TYPES:
-            raise MalformedUrdf(str(path), f"closure {entry['name']!r} has type "
-                                f"{entry['type']!r}; valid types: {list(CLOSURE_TYPES)}")
+            raise MalformedUrdf(
+                str(path),
+                f"closure {entry['name']!r} has type "
+                f"{entry['type']!r}; valid types: {list(CLOSURE_TYPES)}",
+            )
         out.append(LoopClosure(entry["name"], entry["type"], entry["frame_a"], entry["frame_b"]))
     return out
 
 
-def constraint_model(model: pin.Model, frame_a: pin.Frame, frame_b: pin.Frame,
-                     name: str) -> pin.RigidConstraintModel:
+def constraint_model(
+    model: pin.Model, frame_a: pin.Frame, frame_b: pin.Frame, name: str
+) -> pin.RigidConstraintModel:
     """A 3D point constraint joining two frames (placements relative to their parent joints)."""
-    cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, frame_a.parentJoint,
-                                  frame_a.placement, frame_b.parentJoint, frame_b.placement,
-                                  pin.ReferenceFrame.LOCAL)
+    cm = pin.RigidConstraintModel(
+        pin.ContactType.CONTACT_3D,
+        model,
+        frame_a.parentJoint,
+        frame_a.placement,
+        frame_b.parentJoint,
+        frame_b.placement,
+        pin.ReferenceFrame.LOCAL,
+    )
     cm.name = name
     return cm
 
@@ -104,14 +114,22 @@ def _residual_and_jacobian(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for k, (fa, fb) in enumerate(robot.closure_frame_ids):
         r[3 * k : 3 * k + 3] = data.oMf[fb].translation - data.oMf[fa].translation
-        jac[3 * k : 3 * k + 3] = (pin.getFrameJacobian(model, data, fb, lwa)[:3]
-                                  - pin.getFrameJacobian(model, data, fa, lwa)[:3])
+        jac[3 * k : 3 * k + 3] = (
+            pin.getFrameJacobian(model, data, fb, lwa)[:3]
+            - pin.getFrameJacobian(model, data, fa, lwa)[:3]
+        )
     return r, jac
 
 
-def project_to_constraints(robot: RobotModel, q: np.ndarray, *, tolerance_m: float = 1e-12,
-                           max_iterations: int = 50, damping: float = 1e-10,
-                           fixed_joints: tuple[str, ...] = ()) -> ProjectionResult:
+def project_to_constraints(
+    robot: RobotModel,
+    q: np.ndarray,
+    *,
+    tolerance_m: float = 1e-12,
+    max_iterations: int = 50,
+    damping: float = 1e-10,
+    fixed_joints: tuple[str, ...] = (),
+) -> ProjectionResult:
     """Project q onto the loop-closure manifold by damped Gauss-Newton (minimum-norm steps).
 
     `fixed_joints` (names) keep their values (e.g. the rails, for forward kinematics).

@@ -93,8 +93,9 @@ def check_configuration(robot: RobotModel, q: np.ndarray, argument: str = "q") -
     return check_array(q, argument, (robot.model.nq,))
 
 
-def load_model(urdf_path: Path | str = DEFAULT_URDF,
-               closures_path: Path | str = DEFAULT_CLOSURES) -> RobotModel:
+def load_model(
+    urdf_path: Path | str = DEFAULT_URDF, closures_path: Path | str = DEFAULT_CLOSURES
+) -> RobotModel:
     """Load the URDF into Pinocchio and the loop closures as `pin.RigidConstraintModel`s.
 
     Raises MalformedUrdf if the URDF cannot be parsed, FrameNotFound if a closure names a frame
@@ -116,11 +117,20 @@ def load_model(urdf_path: Path | str = DEFAULT_URDF,
         for frame in (c.frame_a, c.frame_b):
             if not model.existFrame(frame, pin.FrameType.BODY):
                 raise FrameNotFound(frame, available=names)
-        fa, fb = (model.getFrameId(c.frame_a, pin.FrameType.BODY),
-                  model.getFrameId(c.frame_b, pin.FrameType.BODY))
+        fa, fb = (
+            model.getFrameId(c.frame_a, pin.FrameType.BODY),
+            model.getFrameId(c.frame_b, pin.FrameType.BODY),
+        )
         ids.append((int(fa), int(fb)))
         cms.append(constraint_model(model, model.frames[fa], model.frames[fb], c.name))
     data = model.createData()
-    return RobotModel(model=model, data=data, closures=closures, constraints=tuple(cms),
-                      constraint_datas=tuple(cm.createData() for cm in cms),
-                      closure_frame_ids=tuple(ids), urdf_path=urdf_path, _frame_names=names)
+    return RobotModel(
+        model=model,
+        data=data,
+        closures=closures,
+        constraints=tuple(cms),
+        constraint_datas=tuple(cm.createData() for cm in cms),
+        closure_frame_ids=tuple(ids),
+        urdf_path=urdf_path,
+        _frame_names=names,
+    )

@@ -92,28 +92,50 @@ class PlatformLegs:
         m = robot.model
         _require(m.existJointName("platform_free"), robot, "no joint named platform_free")
         pf = robot.joint_id("platform_free")
-        _require(m.joints[pf].shortname() == "JointModelFreeFlyer" and m.parents[pf] == 0,
-                 robot, "platform_free must be a floating joint on the world")
-        rows: dict[str, list] = {k: [] for k in ("o", "w", "c", "R", "A", "L", "lr", "la", "lb",
-                                                 "ir", "ia", "ib")}
+        _require(
+            m.joints[pf].shortname() == "JointModelFreeFlyer" and m.parents[pf] == 0,
+            robot,
+            "platform_free must be a floating joint on the world",
+        )
+        rows: dict[str, list] = {
+            k: [] for k in ("o", "w", "c", "R", "A", "L", "lr", "la", "lb", "ir", "ia", "ib")
+        }
         for n in range(1, LEG_COUNT + 1):
-            jr, ja, jb = (robot.joint_id(f"rail_{n}"), robot.joint_id(f"ujoint_{n}_a"),
-                          robot.joint_id(f"ujoint_{n}_b"))
-            _require(m.parents[jr] == 0 and m.parents[ja] == jr and m.parents[jb] == ja, robot,
-                     f"leg {n} must be world -> rail_{n} -> ujoint_{n}_a -> ujoint_{n}_b")
+            jr, ja, jb = (
+                robot.joint_id(f"rail_{n}"),
+                robot.joint_id(f"ujoint_{n}_a"),
+                robot.joint_id(f"ujoint_{n}_b"),
+            )
+            _require(
+                m.parents[jr] == 0 and m.parents[ja] == jr and m.parents[jb] == ja,
+                robot,
+                f"leg {n} must be world -> rail_{n} -> ujoint_{n}_a -> ujoint_{n}_b",
+            )
             kinds = (m.joints[jr].shortname(), m.joints[ja].shortname(), m.joints[jb].shortname())
-            _require(kinds == ("JointModelPZ", "JointModelRX", "JointModelRY"), robot,
-                     f"leg {n} joints must be prismatic z, revolute x, revolute y; got {kinds}")
+            _require(
+                kinds == ("JointModelPZ", "JointModelRX", "JointModelRY"),
+                robot,
+                f"leg {n} joints must be prismatic z, revolute x, revolute y; got {kinds}",
+            )
             Mr, Ma, Mb = m.jointPlacements[jr], m.jointPlacements[ja], m.jointPlacements[jb]
-            _require(np.allclose(Mb.translation, 0.0) and np.allclose(Mb.rotation, np.eye(3)),
-                     robot, f"ujoint_{n}_b must sit at ujoint_{n}_a (a true U joint)")
+            _require(
+                np.allclose(Mb.translation, 0.0) and np.allclose(Mb.rotation, np.eye(3)),
+                robot,
+                f"ujoint_{n}_b must sit at ujoint_{n}_a (a true U joint)",
+            )
             fe = m.frames[robot.frame_id(f"leg_end_{n}")]
             fa = m.frames[robot.frame_id(f"anchor_{n}")]
-            _require(fe.parentJoint == jb and fa.parentJoint == pf, robot,
-                     f"leg_end_{n} must be on leg {n}, anchor_{n} on the platform")
+            _require(
+                fe.parentJoint == jb and fa.parentJoint == pf,
+                robot,
+                f"leg_end_{n} must be on leg {n}, anchor_{n} on the platform",
+            )
             length = float(-fe.placement.translation[2])
-            _require(length > 0 and np.allclose(fe.placement.translation[:2], 0.0), robot,
-                     f"leg_end_{n} must lie on the leg's -z axis")
+            _require(
+                length > 0 and np.allclose(fe.placement.translation[:2], 0.0),
+                robot,
+                f"leg_end_{n} must lie on the leg's -z axis",
+            )
             rows["o"].append(Mr.translation)
             rows["w"].append(Mr.rotation[:, 2])
             rows["c"].append(Mr.rotation @ Ma.translation)
@@ -128,11 +150,24 @@ class PlatformLegs:
             rows["ib"].append(m.joints[jb].idx_q)
         arr = {k: np.array(v, dtype=float) for k, v in rows.items()}
         anchor = arr["A"]
-        return cls(robot, arr["o"], arr["w"], arr["c"], arr["R"], anchor,
-                   m.jointPlacements[pf].homogeneous, arr["L"], arr["lr"], arr["la"], arr["lb"],
-                   arr["ir"].astype(int), arr["ia"].astype(int), arr["ib"].astype(int),
-                   int(m.joints[pf].idx_q),
-                   float(np.sqrt((anchor[:, :2] ** 2).sum(axis=1)).mean()))
+        return cls(
+            robot,
+            arr["o"],
+            arr["w"],
+            arr["c"],
+            arr["R"],
+            anchor,
+            m.jointPlacements[pf].homogeneous,
+            arr["L"],
+            arr["lr"],
+            arr["la"],
+            arr["lb"],
+            arr["ir"].astype(int),
+            arr["ia"].astype(int),
+            arr["ib"].astype(int),
+            int(m.joints[pf].idx_q),
+            float(np.sqrt((anchor[:, :2] ** 2).sum(axis=1)).mean()),
+        )
 
     def __post_init__(self) -> None:
         # Derived constants for the hot path (frozen dataclass: set via object.__setattr__).
@@ -142,10 +177,14 @@ class PlatformLegs:
         limits = np.stack((self.rail_limits_m, self.ua_limits_rad, self.ub_limits_rad))
         object.__setattr__(self, "_lower", limits[:, :, 0].copy())
         object.__setattr__(self, "_upper", limits[:, :, 1].copy())
-        object.__setattr__(self, "_column_scale",
-                           np.array([1.0, 1.0, 1.0, *([1.0 / self.anchor_radius_m] * 3)]))
-        object.__setattr__(self, "_joint_identity",
-                           bool(np.allclose(self.M_world_platformjoint, np.eye(4), atol=0.0)))
+        object.__setattr__(
+            self, "_column_scale", np.array([1.0, 1.0, 1.0, *([1.0 / self.anchor_radius_m] * 3)])
+        )
+        object.__setattr__(
+            self,
+            "_joint_identity",
+            bool(np.allclose(self.M_world_platformjoint, np.eye(4), atol=0.0)),
+        )
 
     def joint_pose(self, T_world_platform: np.ndarray) -> np.ndarray:
         """Configuration pose of the floating joint for a platform pose (4x4)."""
@@ -153,8 +192,13 @@ class PlatformLegs:
             return T_world_platform
         return np.linalg.solve(self.M_world_platformjoint, T_world_platform)
 
-    def ik(self, T_world_platform: np.ndarray, *, check: bool = True,
-           condition_limit: float = CONDITION_LIMIT) -> PlatformIkResult:
+    def ik(
+        self,
+        T_world_platform: np.ndarray,
+        *,
+        check: bool = True,
+        condition_limit: float = CONDITION_LIMIT,
+    ) -> PlatformIkResult:
         """Closed-form IK [m, rad]. With `check`, raises JointLimitExceeded (rails first, then
         U joints: the largest excess) or SingularConfiguration (condition number above
         `condition_limit`); always raises TargetOutOfWorkspace if a leg cannot reach."""
@@ -168,10 +212,13 @@ class PlatformLegs:
         if (disc < 0.0).any():
             i = int(np.argmin(disc))
             horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
-            raise TargetOutOfWorkspace("T_world_platform", p.round(6).tolist(),
-                                       f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
-                                       f"{horiz:.6g} m from its rail > leg length)",
-                                       horiz - float(self.leg_length_m[i]))
+            raise TargetOutOfWorkspace(
+                "T_world_platform",
+                p.round(6).tolist(),
+                f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
+                f"{horiz:.6g} m from its rail > leg length)",
+                horiz - float(self.leg_length_m[i]),
+            )
         rails = dw + np.sqrt(disc)
         leg = (d - rails[:, None] * w) * self._inv_leg_length[:, None]
         local = np.einsum("ikj,ik->ij", self.R_world_ua, leg)  # R^T leg, per leg
@@ -205,14 +252,15 @@ class PlatformLegs:
         excess = np.maximum(self._lower[kind] - values[kind], values[kind] - self._upper[kind])
         i = int(np.argmax(np.where(np.isnan(excess), np.inf, excess)))
         label = ("rail_{}", "ujoint_{}_a", "ujoint_{}_b")[kind].format(i + 1)
-        raise JointLimitExceeded(label, float(values[kind, i]), float(self._lower[kind, i]),
-                                 float(self._upper[kind, i]))
+        raise JointLimitExceeded(
+            label, float(values[kind, i]), float(self._lower[kind, i]), float(self._upper[kind, i])
+        )
 
-    def write_q(self, q: np.ndarray, T_world_platform: np.ndarray,
-                sol: PlatformIkResult) -> None:
+    def write_q(self, q: np.ndarray, T_world_platform: np.ndarray, sol: PlatformIkResult) -> None:
         """Write the platform pose and the leg joints of `sol` into q (in place)."""
         q[self.q_idx_platform : self.q_idx_platform + 7] = pose_to_xyzquat(
-            self.joint_pose(T_world_platform))
+            self.joint_pose(T_world_platform)
+        )
         q[self.q_idx_rail] = sol.rails_m
         q[self.q_idx_ua] = sol.ujoint_a_rad
         q[self.q_idx_ub] = sol.ujoint_b_rad
@@ -224,8 +272,7 @@ def pose_to_xyzquat(T: np.ndarray) -> np.ndarray:
     tr = R[0][0] + R[1][1] + R[2][2]
     if tr > 0.0:
         s = 2.0 * math.sqrt(tr + 1.0)
-        quat = [(R[2][1] - R[1][2]) / s, (R[0][2] - R[2][0]) / s, (R[1][0] - R[0][1]) / s,
-                0.25 * s]
+        quat = [(R[2][1] - R[1][2]) / s, (R[0][2] - R[2][0]) / s, (R[1][0] - R[0][1]) / s, 0.25 * s]
     else:
         k = max(range(3), key=lambda n: R[n][n])
         i, j = (k + 1) % 3, (k + 2) % 3
@@ -237,8 +284,14 @@ def pose_to_xyzquat(T: np.ndarray) -> np.ndarray:
     return np.array([T[0, 3], T[1, 3], T[2, 3], *quat])
 
 
-def platform_fk(legs: PlatformLegs, rails_m: np.ndarray, q_guess: np.ndarray | None = None, *,
-                tolerance_m: float = 1e-13, max_iterations: int = 30) -> PlatformFkResult:
+def platform_fk(
+    legs: PlatformLegs,
+    rails_m: np.ndarray,
+    q_guess: np.ndarray | None = None,
+    *,
+    tolerance_m: float = 1e-13,
+    max_iterations: int = 30,
+) -> PlatformFkResult:
     """Platform pose from the six rail positions [m]: Newton on the Pinocchio loop closures.
 
     The rails are held; the platform pose and the U angles are solved. The start is `q_guess`
@@ -258,8 +311,9 @@ def platform_fk(legs: PlatformLegs, rails_m: np.ndarray, q_guess: np.ndarray | N
     q = np.array(q_guess, dtype=float)
     q[legs.q_idx_rail] = rails
     fixed = tuple(f"rail_{n}" for n in range(1, LEG_COUNT + 1))
-    res = project_to_constraints(robot, q, tolerance_m=tolerance_m, max_iterations=max_iterations,
-                                 fixed_joints=fixed)
+    res = project_to_constraints(
+        robot, q, tolerance_m=tolerance_m, max_iterations=max_iterations, fixed_joints=fixed
+    )
     xyzquat = res.q[legs.q_idx_platform : legs.q_idx_platform + 7]
     T = legs.M_world_platformjoint @ pin.XYZQUATToSE3(xyzquat).homogeneous
     return PlatformFkResult(T, res.q, res.residual_m, res.iterations)

@@ -53,20 +53,24 @@ class Workspace:
         if any(not (math.isfinite(s) and s > 0) for s in self.box_size_m):
             raise InvalidGeometry("box_size_m", self.box_size_m, "each side finite and > 0")
         if not 0.0 <= self.view_cone_half_angle_rad < math.pi / 2:
-            raise InvalidGeometry("view_cone_half_angle_rad", self.view_cone_half_angle_rad,
-                                  "must be in [0, pi/2)")
+            raise InvalidGeometry(
+                "view_cone_half_angle_rad", self.view_cone_half_angle_rad, "must be in [0, pi/2)"
+            )
         if not all(math.isfinite(c) for c in self.site_centre_w_m):
             raise InvalidGeometry("site_centre_w_m", self.site_centre_w_m, "must be finite")
         if not 0.0 <= self.view_roll_max_rad <= math.pi:
-            raise InvalidGeometry("view_roll_max_rad", self.view_roll_max_rad,
-                                  "must be in [0, pi]")
+            raise InvalidGeometry("view_roll_max_rad", self.view_roll_max_rad, "must be in [0, pi]")
         if not 0.0 <= self.camera_depth_min_m <= self.camera_depth_max_m:
-            raise InvalidGeometry("camera_depth_min_m", self.camera_depth_min_m,
-                                  "need 0 <= camera_depth_min_m <= camera_depth_max_m")
+            raise InvalidGeometry(
+                "camera_depth_min_m",
+                self.camera_depth_min_m,
+                "need 0 <= camera_depth_min_m <= camera_depth_max_m",
+            )
         top = self.site_centre_w_m[2] + self.box_size_m[2] / 2
         if top >= -self.camera_depth_max_m:
-            raise InvalidGeometry("box_size_m", self.box_size_m,
-                                  "the box must lie below the deepest camera tip")
+            raise InvalidGeometry(
+                "box_size_m", self.box_size_m, "the box must lie below the deepest camera tip"
+            )
         if not (math.isfinite(self.port_radius_m) and self.port_radius_m > 0):
             raise InvalidGeometry("port_radius_m", self.port_radius_m, "must be > 0")
 
@@ -77,10 +81,12 @@ class Workspace:
         outside = np.abs(p - np.asarray(self.site_centre_w_m)) - half
         if (outside > 0).any():
             axis = int(np.argmax(outside))
-            raise TargetOutOfWorkspace(name, p.round(6).tolist(),
-                                       f"{'xyz'[axis]} outside the {self.box_size_m} m box "
-                                       f"around {self.site_centre_w_m}",
-                                       float(np.linalg.norm(np.maximum(outside, 0.0))))
+            raise TargetOutOfWorkspace(
+                name,
+                p.round(6).tolist(),
+                f"{'xyz'[axis]} outside the {self.box_size_m} m box around {self.site_centre_w_m}",
+                float(np.linalg.norm(np.maximum(outside, 0.0))),
+            )
 
     def sample(self, rng: np.random.Generator, n: int) -> WorkspaceSamples:
         """n requests: tips uniform in the box, view directions uniform in the cone."""

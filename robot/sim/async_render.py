@@ -31,8 +31,9 @@ class AsyncEndoscopeRenderer:
             raise InvalidSimOption("size_px", size_px, "an int in [16, 2048]")
         cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cid < 0:
-            raise InvalidSimOption("camera", camera, [model.camera(i).name
-                                                      for i in range(model.ncam)])
+            raise InvalidSimOption(
+                "camera", camera, [model.camera(i).name for i in range(model.ncam)]
+            )
         self.model, self.camera_id, self.size_px = model, cid, size_px
         self._pool: ThreadPoolExecutor | None = None
         self._renderer: mujoco.Renderer | None = None
@@ -46,8 +47,9 @@ class AsyncEndoscopeRenderer:
             m.vis.global_.offheight = max(m.vis.global_.offheight, self.size_px)
             self._pool = ThreadPoolExecutor(1, thread_name_prefix="endoscope-render")
             try:  # the context is created (and made current) on the worker thread
-                self._renderer = self._pool.submit(mujoco.Renderer, m, self.size_px,
-                                                   self.size_px).result()
+                self._renderer = self._pool.submit(
+                    mujoco.Renderer, m, self.size_px, self.size_px
+                ).result()
             except Exception as exc:
                 self.close()
                 raise RenderUnavailable(os.environ.get("MUJOCO_GL", "(unset)"), str(exc)) from exc

@@ -37,10 +37,10 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
-from robot.sim.randomize import DomainRandomizer, RandomizationConfig
-from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.contact import ContactForce, tip_contact_force
 from robot.sim.guards import check_force, check_punch_through, check_step
+from robot.sim.randomize import DomainRandomizer, RandomizationConfig
+from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.texture import mucosa_texture
 from robot.sim.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
 
@@ -106,13 +106,19 @@ class BenchConfig:
         need(self.force_gain_m_per_ns > 0, "force_gain_m_per_ns", "> 0")
         need(self.force_limit_n > 5.0, "force_limit_n", "> 5 N")
         need(self.punch_limit_m > 0, "punch_limit_m", "> 0")
-        need(isinstance(self.size_px, int) and 16 <= self.size_px <= 2048, "size_px",
-             "an int in [16, 2048]")
+        need(
+            isinstance(self.size_px, int) and 16 <= self.size_px <= 2048,
+            "size_px",
+            "an int in [16, 2048]",
+        )
         need(10.0 <= self.fovy_deg <= 120.0, "fovy_deg", "in [10, 120] deg")
         if self.msaa_samples not in (0, 2, 4, 8):
             raise InvalidSimOption("msaa_samples", self.msaa_samples, [0, 2, 4, 8])
-        need(0 < self.frame_rate_hz <= 1 / self.tissue.timestep_s, "frame_rate_hz",
-             f"in (0, {1 / self.tissue.timestep_s:g}] Hz")
+        need(
+            0 < self.frame_rate_hz <= 1 / self.tissue.timestep_s,
+            "frame_rate_hz",
+            f"in (0, {1 / self.tissue.timestep_s:g}] Hz",
+        )
 
 
 class BenchSample(NamedTuple):
@@ -164,8 +170,9 @@ class BenchScene:
 
     @staticmethod
     def _compile(cfg: BenchConfig) -> mujoco.MjModel:
-        spec = tissue_spec(cfg.tissue, texture_rgb=mucosa_texture(cfg.texture_seed),
-                           pos_m=cfg.tissue_pos_m)
+        spec = tissue_spec(
+            cfg.tissue, texture_rgb=mucosa_texture(cfg.texture_seed), pos_m=cfg.tissue_pos_m
+        )
         apply_physics_options(spec, cfg.tissue)
         spec.visual.headlight.ambient = [0.12, 0.12, 0.12]
         spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
@@ -176,53 +183,101 @@ class BenchScene:
         world = spec.worldbody
         centre = np.array(cfg.tissue_pos_m, dtype=float)
         bg = spec.add_material(name="bg", rgba=[0.35, 0.12, 0.12, 1.0])
-        world.add_geom(name="bg", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.2, 0.2, 0.01],
-                       pos=centre + np.array([0, 0, -0.04]), material=bg.name, contype=0,
-                       conaffinity=0)
+        world.add_geom(
+            name="bg",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0.2, 0.2, 0.01],
+            pos=centre + np.array([0, 0, -0.04]),
+            material=bg.name,
+            contype=0,
+            conaffinity=0,
+        )
         target = centre + np.array([0.0, 0.0, 0.002])
         for name, v in VIEWS.items():
-            eye = target + v.distance_m * np.array([
-                math.cos(v.elevation_rad) * math.cos(v.azimuth_rad),
-                math.cos(v.elevation_rad) * math.sin(v.azimuth_rad), math.sin(v.elevation_rad)])
+            eye = target + v.distance_m * np.array(
+                [
+                    math.cos(v.elevation_rad) * math.cos(v.azimuth_rad),
+                    math.cos(v.elevation_rad) * math.sin(v.azimuth_rad),
+                    math.sin(v.elevation_rad),
+                ]
+            )
             cam = world.add_camera(name=name, pos=eye, fovy=cfg.fovy_deg)
             cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
             cam.alt.xyaxes = _xyaxes(eye, target)
             # The endoscope's light sits beside its lens, looking where it looks.
             look = (target - eye) / np.linalg.norm(target - eye)
-            world.add_light(name=f"light_{name}", pos=eye + np.array([0.0, 0.0, 0.004]), dir=look,
-                            diffuse=list(cfg.light_diffuse), specular=[0.4, 0.4, 0.4],
-                            cutoff=60.0, exponent=2.0, castshadow=False, active=True)
+            world.add_light(
+                name=f"light_{name}",
+                pos=eye + np.array([0.0, 0.0, 0.004]),
+                dir=look,
+                diffuse=list(cfg.light_diffuse),
+                specular=[0.4, 0.4, 0.4],
+                cutoff=60.0,
+                exponent=2.0,
+                castshadow=False,
+                active=True,
+            )
         # Tool: world -> drag (tangential slide) -> press (slide along the tool axis).
         axis_up = np.array([math.sin(cfg.tool_tilt_rad), 0.0, math.cos(cfg.tool_tilt_rad)])
-        heading = np.array([math.cos(cfg.traction_heading_rad),
-                            math.sin(cfg.traction_heading_rad), 0.0])
+        heading = np.array(
+            [math.cos(cfg.traction_heading_rad), math.sin(cfg.traction_heading_rad), 0.0]
+        )
         drag = world.add_body(name="tool_base", pos=centre, gravcomp=1.0)
-        drag.add_joint(name="drag", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=heading, damping=5.0,
-                       armature=0.05)
-        drag.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.001, 0, 0], mass=0.05,
-                      contype=0, conaffinity=0, group=4)
+        drag.add_joint(
+            name="drag", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=heading, damping=5.0, armature=0.05
+        )
+        drag.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.001, 0, 0],
+            mass=0.05,
+            contype=0,
+            conaffinity=0,
+            group=4,
+        )
         tool = drag.add_body(name="tool", gravcomp=1.0)
-        tool.add_joint(name="press", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=-axis_up,
-                       damping=5.0, armature=0.05)
+        tool.add_joint(
+            name="press",
+            type=mujoco.mjtJoint.mjJNT_SLIDE,
+            axis=-axis_up,
+            damping=5.0,
+            armature=0.05,
+        )
         # At press = 0 the tip's lowest point touches the undeformed surface (flex radius up).
         tip_c = np.array([0.0, 0.0, cfg.tissue.radius_m + cfg.tool_radius_m])
-        steel = spec.add_material(name="steel", rgba=[0.75, 0.75, 0.78, 1.0], specular=0.9,
-                                  shininess=0.9)
-        sleeve = spec.add_material(name="sleeve", rgba=[0.12, 0.12, 0.13, 1.0], specular=0.3,
-                                   shininess=0.3)
-        tool.add_geom(name="tip", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-                      fromto=[*tip_c, *(tip_c + cfg.tool_length_m * axis_up)],
-                      size=[cfg.tool_radius_m, 0, 0], material=steel.name, mass=0.05,
-                      condim=3, friction=[cfg.tissue.friction, 0.005, 0.0001])
-        tool.add_geom(name="sleeve", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                      fromto=[*(tip_c + 0.3 * cfg.tool_length_m * axis_up),
-                              *(tip_c + cfg.tool_length_m * axis_up)],
-                      size=[cfg.tool_radius_m * 1.08, 0, 0], material=sleeve.name,
-                      contype=0, conaffinity=0, mass=0.0)
-        for name, lim in (("press", (-0.01, cfg.max_depth_m)),
-                          ("drag", (-cfg.max_traction_m, cfg.max_traction_m))):
-            act = spec.add_actuator(name=name, target=name,
-                                    trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        steel = spec.add_material(
+            name="steel", rgba=[0.75, 0.75, 0.78, 1.0], specular=0.9, shininess=0.9
+        )
+        sleeve = spec.add_material(
+            name="sleeve", rgba=[0.12, 0.12, 0.13, 1.0], specular=0.3, shininess=0.3
+        )
+        tool.add_geom(
+            name="tip",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[*tip_c, *(tip_c + cfg.tool_length_m * axis_up)],
+            size=[cfg.tool_radius_m, 0, 0],
+            material=steel.name,
+            mass=0.05,
+            condim=3,
+            friction=[cfg.tissue.friction, 0.005, 0.0001],
+        )
+        tool.add_geom(
+            name="sleeve",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            fromto=[
+                *(tip_c + 0.3 * cfg.tool_length_m * axis_up),
+                *(tip_c + cfg.tool_length_m * axis_up),
+            ],
+            size=[cfg.tool_radius_m * 1.08, 0, 0],
+            material=sleeve.name,
+            contype=0,
+            conaffinity=0,
+            mass=0.0,
+        )
+        for name, lim in (
+            ("press", (-0.01, cfg.max_depth_m)),
+            ("drag", (-cfg.max_traction_m, cfg.max_traction_m)),
+        ):
+            act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
             act.set_to_position(kp=cfg.kp_n_per_m, dampratio=1.0)
             act.ctrlrange = list(lim)
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -294,9 +349,17 @@ class BenchScene:
             self._last_force = force
             check_force(force.force_n, self.config.force_limit_n, self._t_state_s, "tip")
             self._check_punch()
-            out.append(BenchSample(self._t_state_s, float(self._cmd[0]), self.depth_m,
-                                   float(self._cmd[1]), self.traction_m, force.force_w_n,
-                                   force.force_n))
+            out.append(
+                BenchSample(
+                    self._t_state_s,
+                    float(self._cmd[0]),
+                    self.depth_m,
+                    float(self._cmd[1]),
+                    self.traction_m,
+                    force.force_w_n,
+                    force.force_n,
+                )
+            )
         return out
 
     def run_until_settled(self, tol_n: float = 0.02, max_s: float = 10.0) -> list[BenchSample]:
@@ -309,7 +372,9 @@ class BenchScene:
             out.append(s)
             done = bool(self._cmd[1] == self._goal[1]) and (
                 abs(s.force_n - self._force_target_n) < tol_n
-                if self._force_target_n is not None else bool(self._cmd[0] == self._goal[0]))
+                if self._force_target_n is not None
+                else bool(self._cmd[0] == self._goal[0])
+            )
             still = still + 1 if done else 0
             if still >= 20:
                 break
@@ -334,25 +399,38 @@ class BenchScene:
 
     def contact_force(self) -> ContactForce:
         """Force of the tissue on the tip (world frame) at `time_s`."""
-        return tip_contact_force(self.model, self.data, self._tip_geoms, self.tissue.flex_id,
-                                 self._normal_w)
+        return tip_contact_force(
+            self.model, self.data, self._tip_geoms, self.tissue.flex_id, self._normal_w
+        )
 
     def _check_punch(self) -> None:
         d, cfg = self.data, self.config
         # Lowest point of the capsule's lower cap (the tool body only slides, never turns).
         centre = d.xpos[self._tool_body] + d.xmat[self._tool_body].reshape(3, 3) @ self._tip_c
         low = centre - cfg.tool_radius_m * self._normal_w
-        check_punch_through("tip", low, self.tissue.vertices_w(d), self._normal_w,
-                            cfg.tissue.radius_m, cfg.punch_limit_m, self._t_state_s,
-                            reach_m=1.5 * cfg.tissue.fine_cell_m)
+        check_punch_through(
+            "tip",
+            low,
+            self.tissue.vertices_w(d),
+            self._normal_w,
+            cfg.tissue.radius_m,
+            cfg.punch_limit_m,
+            self._t_state_s,
+            reach_m=1.5 * cfg.tissue.fine_cell_m,
+        )
 
     # -- rendering --------------------------------------------------------------------------
 
     def randomizer(self, config: RandomizationConfig | None = None) -> DomainRandomizer:
         """Randomisation hooks over this scene's cameras, lights, tissue material and stiffness."""
-        return DomainRandomizer(self.model, cameras=list(VIEWS),
-                                lights=[f"light_{v}" for v in VIEWS], tissue_material="tissue",
-                                tissue=self.tissue, config=config)
+        return DomainRandomizer(
+            self.model,
+            cameras=list(VIEWS),
+            lights=[f"light_{v}" for v in VIEWS],
+            tissue_material="tissue",
+            tissue=self.tissue,
+            config=config,
+        )
 
     def render(self, view: str = "oblique") -> Frame:
         """Render one view of the current state, stamped with the state's time."""
@@ -362,8 +440,7 @@ class BenchScene:
         for v, lid in self._light_ids.items():
             active[lid] = v == view
         frame_k = self.pacer.frame_at_step(max(self._steps - 1, 0))
-        return self._renderer.render(self.data, view, t_exposure_s=self._t_state_s,
-                                     index=frame_k)
+        return self._renderer.render(self.data, view, t_exposure_s=self._t_state_s, index=frame_k)
 
     def frame_due(self) -> bool:
         """True when the latest step's state is one of the 60 FPS frames (frame k: k/60 s).

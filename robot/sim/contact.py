@@ -33,8 +33,14 @@ def geom_tool_table(ngeom: int, tools: list[np.ndarray]) -> np.ndarray:
     return table
 
 
-def tool_contact_forces(model: mujoco.MjModel, data: mujoco.MjData, table: np.ndarray,
-                        n_tools: int, flex_id: int, normal_w: np.ndarray) -> list[ContactForce]:
+def tool_contact_forces(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    table: np.ndarray,
+    n_tools: int,
+    flex_id: int,
+    normal_w: np.ndarray,
+) -> list[ContactForce]:
     """Sum, per tool, the contact forces between its geoms (`table`) and flex `flex_id`.
 
     mj_contactForce gives the force in the contact frame (rows of `frame`: normal first,
@@ -65,13 +71,25 @@ def tool_contact_forces(model: mujoco.MjModel, data: mujoco.MjData, table: np.nd
     for k in range(n_tools):
         total = totals[k]
         normal = float(total @ n)
-        out.append(ContactForce(total, float(np.sqrt(total @ total)), normal,
-                                float(np.linalg.norm(total - normal * n)), int(counts[k])))
+        out.append(
+            ContactForce(
+                total,
+                float(np.sqrt(total @ total)),
+                normal,
+                float(np.linalg.norm(total - normal * n)),
+                int(counts[k]),
+            )
+        )
     return out
 
 
-def tip_contact_force(model: mujoco.MjModel, data: mujoco.MjData, tip_geoms: np.ndarray,
-                      flex_id: int, normal_w: np.ndarray) -> ContactForce:
+def tip_contact_force(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    tip_geoms: np.ndarray,
+    flex_id: int,
+    normal_w: np.ndarray,
+) -> ContactForce:
     """The force of flex `flex_id` on the geoms `tip_geoms` (one tool)."""
     table = geom_tool_table(model.ngeom, [tip_geoms])
     return tool_contact_forces(model, data, table, 1, flex_id, normal_w)[0]

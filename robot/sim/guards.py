@@ -7,13 +7,20 @@ import numpy as np
 
 from robot.errors import MujocoWarning, SimulationDiverged, ToolPunchedThrough
 
-__all__ = ["check_finite", "check_force", "check_punch_through", "check_step", "check_warnings",
-           "warning_counts"]
+__all__ = [
+    "check_finite",
+    "check_force",
+    "check_punch_through",
+    "check_step",
+    "check_warnings",
+    "warning_counts",
+]
 
-_WARNING_NAMES = [name.removeprefix("mjWARN_").lower()
-                  for name, value in sorted(mujoco.mjtWarning.__members__.items(),
-                                            key=lambda kv: int(kv[1]))
-                  if name != "mjNWARNING"]
+_WARNING_NAMES = [
+    name.removeprefix("mjWARN_").lower()
+    for name, value in sorted(mujoco.mjtWarning.__members__.items(), key=lambda kv: int(kv[1]))
+    if name != "mjNWARNING"
+]
 
 
 def warning_counts(data: mujoco.MjData) -> dict[str, int]:
@@ -38,8 +45,9 @@ def check_warnings(data: mujoco.MjData, time_s: float | None = None) -> None:
     t = data.time if time_s is None else time_s
     bad = [w for w in _STATE_WARNINGS if w in counts]
     if bad:
-        raise SimulationDiverged(f"MuJoCo found a NaN/inf/huge {bad[0][3:]} ({bad[0]} warning) "
-                                 "and reset the state", t)
+        raise SimulationDiverged(
+            f"MuJoCo found a NaN/inf/huge {bad[0][3:]} ({bad[0]} warning) and reset the state", t
+        )
     raise MujocoWarning(counts, t)
 
 
@@ -61,13 +69,21 @@ def check_finite(data: mujoco.MjData) -> None:
 def check_force(force_n: float, limit_n: float, time_s: float, tool: str) -> None:
     """Raise SimulationDiverged when a contact force explodes past `limit_n` [N]."""
     if not np.isfinite(force_n) or force_n > limit_n:
-        raise SimulationDiverged(f"exploding contact force on {tool!r} "
-                                 f"(limit {limit_n:.3g} N)", time_s, float(force_n))
+        raise SimulationDiverged(
+            f"exploding contact force on {tool!r} (limit {limit_n:.3g} N)", time_s, float(force_n)
+        )
 
 
-def check_punch_through(tool: str, tip_low_w: np.ndarray, vertices_w: np.ndarray,
-                        normal_w: np.ndarray, surface_offset_m: float, limit_m: float,
-                        time_s: float, reach_m: float) -> None:
+def check_punch_through(
+    tool: str,
+    tip_low_w: np.ndarray,
+    vertices_w: np.ndarray,
+    normal_w: np.ndarray,
+    surface_offset_m: float,
+    limit_m: float,
+    time_s: float,
+    reach_m: float,
+) -> None:
     """Raise ToolPunchedThrough when the tip's lowest point lies below the shell under it.
 
     `h` is each vertex's height above the tip's lowest point along the undeformed normal. A

@@ -54,8 +54,7 @@ class RandomizationConfig:
         _check_range("tissue_specular_range", self.tissue_specular_range, 0.0, 1.0)
         _check_range("tissue_shininess_range", self.tissue_shininess_range, 0.0, 1.0)
         _check_range("young_range_pa", self.young_range_pa, *YOUNG_RANGE_PA)
-        _check_range("foundation_scale_range", self.foundation_scale_range,
-                     *FOUNDATION_SCALE_RANGE)
+        _check_range("foundation_scale_range", self.foundation_scale_range, *FOUNDATION_SCALE_RANGE)
 
 
 class RandomizationSample(NamedTuple):
@@ -79,10 +78,16 @@ class RandomizationSample(NamedTuple):
 class DomainRandomizer:
     """Draws and applies randomisations on a compiled model; seeded draws are reproducible."""
 
-    def __init__(self, model: mujoco.MjModel, *, cameras: Sequence[str], lights: Sequence[str],
-                 tissue_material: str | Sequence[str] = "tissue",
-                 tissue: TissueHandle | None = None,
-                 config: RandomizationConfig | None = None) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        *,
+        cameras: Sequence[str],
+        lights: Sequence[str],
+        tissue_material: str | Sequence[str] = "tissue",
+        tissue: TissueHandle | None = None,
+        config: RandomizationConfig | None = None,
+    ) -> None:
         self.model, self.config, self.tissue = model, config or RandomizationConfig(), tissue
 
         def ids(kind: mujoco.mjtObj, names: Sequence[str], what: str, count: int) -> np.ndarray:
@@ -111,8 +116,9 @@ class DomainRandomizer:
         }
         self._nominal_stiffness = (tissue.young_pa, tissue.foundation_scale) if tissue else None
 
-    def apply(self, seed: int | np.random.Generator, *,
-              stiffness: bool = True) -> RandomizationSample:
+    def apply(
+        self, seed: int | np.random.Generator, *, stiffness: bool = True
+    ) -> RandomizationSample:
         """Draw every randomised quantity from `seed` and write it into the model."""
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         cfg, m, nom = self.config, self.model, self._nominal

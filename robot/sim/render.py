@@ -90,15 +90,24 @@ class EndoscopeRenderer:
     def camera_id(self, camera: str | int) -> int:
         """The id of a camera given by name or id (raises with the valid names)."""
         m = self.model
-        cid = camera if isinstance(camera, int) else mujoco.mj_name2id(
-            m, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        cid = (
+            camera
+            if isinstance(camera, int)
+            else mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        )
         if not 0 <= cid < m.ncam:
             names = [m.camera(i).name for i in range(m.ncam)]
             raise InvalidSimOption("camera", camera, names or ["(model has no camera)"])
         return cid
 
-    def render(self, data: mujoco.MjData, camera: str | int, *, t_exposure_s: float | None = None,
-               index: int | None = None) -> Frame:
+    def render(
+        self,
+        data: mujoco.MjData,
+        camera: str | int,
+        *,
+        t_exposure_s: float | None = None,
+        index: int | None = None,
+    ) -> Frame:
         """Render `camera` for the current state; `t_exposure_s` defaults to `data.time`."""
         cid = self.camera_id(camera)
         renderer = self._open()

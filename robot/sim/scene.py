@@ -36,17 +36,37 @@ from robot.sim.tissue import (
     tissue_spec,
 )
 
-__all__ = ["SITE_FRAMES", "HomePose", "SceneConfig", "SceneModel", "build_scene",
-           "qpos_from_pinocchio"]
+__all__ = [
+    "SITE_FRAMES",
+    "HomePose",
+    "SceneConfig",
+    "SceneModel",
+    "build_scene",
+    "qpos_from_pinocchio",
+]
 
 SITE_FRAMES: tuple[str, ...] = (
-    "platform", "camera_shaft", "camera", *(f"{k}_{s}" for s in SIDES for k in (
-        "rcm", "yaw_link", "pitch_link", "insert_link", "shaft", "tip")),
-    *(f"jaw_{s}_{k}" for s in SIDES for k in (1, 2)))
+    "platform",
+    "camera_shaft",
+    "camera",
+    *(
+        f"{k}_{s}"
+        for s in SIDES
+        for k in ("rcm", "yaw_link", "pitch_link", "insert_link", "shaft", "tip")
+    ),
+    *(f"jaw_{s}_{k}" for s in SIDES for k in (1, 2)),
+)
 """Frames that get a MuJoCo site of the same name (for FK checks and readings)."""
 
-_ARMATURE = {"rail": 0.5, "camera_insertion": 0.05, "yaw": 0.005, "pitch": 0.005,
-             "insertion": 0.05, "roll": 0.0005, "jaw": 0.0005}
+_ARMATURE = {
+    "rail": 0.5,
+    "camera_insertion": 0.05,
+    "yaw": 0.005,
+    "pitch": 0.005,
+    "insertion": 0.05,
+    "roll": 0.0005,
+    "jaw": 0.0005,
+}
 """Reflected drive inertia [kg or kg m^2]: keeps the light links stable at dt = 5 ms."""
 
 
@@ -65,8 +85,7 @@ class SceneConfig:
 
     urdf_path: Path = DEFAULT_URDF
     closures_path: Path = DEFAULT_CLOSURES
-    tissue: TissueConfig = field(
-        default_factory=lambda: TissueConfig(texture_half_width_m=0.10))
+    tissue: TissueConfig = field(default_factory=lambda: TissueConfig(texture_half_width_m=0.10))
     """The graded shell; its texture spans the wall around it too (`wall_half_width_m`)."""
     wall_half_width_m: float = 0.10
     tissue_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
@@ -96,26 +115,39 @@ class SceneConfig:
         if not 0.001 <= self.tip_radius_m <= 0.004:
             raise InvalidSimOption("tip_radius_m", self.tip_radius_m, "in [1, 4] mm")
         if not -0.2 <= self.tissue_centre_w_m[2] <= -0.05:
-            raise InvalidSimOption("tissue_centre_w_m", self.tissue_centre_w_m,
-                                   "z in [-0.2, -0.05] m (below the incision)")
+            raise InvalidSimOption(
+                "tissue_centre_w_m",
+                self.tissue_centre_w_m,
+                "z in [-0.2, -0.05] m (below the incision)",
+            )
         if not 10.0 <= self.fovy_deg <= 120.0:
             raise InvalidSimOption("fovy_deg", self.fovy_deg, "in [10, 120] deg")
-        for name in ("kp_linear_n_per_m", "kp_angular_nm_per_rad", "kp_jaw_nm_per_rad",
-                     "port_radius_m"):
+        for name in (
+            "kp_linear_n_per_m",
+            "kp_angular_nm_per_rad",
+            "kp_jaw_nm_per_rad",
+            "port_radius_m",
+        ):
             if not getattr(self, name) > 0:
                 raise InvalidSimOption(name, getattr(self, name), "> 0")
         if self.msaa_samples not in (0, 2, 4, 8):
             raise InvalidSimOption("msaa_samples", self.msaa_samples, [0, 2, 4, 8])
         if not self.tissue.half_width_m < self.wall_half_width_m <= 0.5:
-            raise InvalidSimOption("wall_half_width_m", self.wall_half_width_m,
-                                   f"in ({self.tissue.half_width_m}, 0.5] m")
+            raise InvalidSimOption(
+                "wall_half_width_m",
+                self.wall_half_width_m,
+                f"in ({self.tissue.half_width_m}, 0.5] m",
+            )
         if self.tissue.texture_half_width_m not in (0.0, self.wall_half_width_m):
-            raise InvalidSimOption("tissue.texture_half_width_m",
-                                   self.tissue.texture_half_width_m,
-                                   f"0 or wall_half_width_m={self.wall_half_width_m} (seamless)")
+            raise InvalidSimOption(
+                "tissue.texture_half_width_m",
+                self.tissue.texture_half_width_m,
+                f"0 or wall_half_width_m={self.wall_half_width_m} (seamless)",
+            )
         if not self.equality_solref[0] > 0:
-            raise InvalidSimOption("equality_solref", self.equality_solref,
-                                   "(timeconst > 0 [s], dampratio)")
+            raise InvalidSimOption(
+                "equality_solref", self.equality_solref, "(timeconst > 0 [s], dampratio)"
+            )
 
 
 @dataclass(eq=False)
@@ -159,8 +191,8 @@ def qpos_from_pinocchio(model: mujoco.MjModel, pin_model: object, q: np.ndarray)
             raise InvalidSimOption("joint", name, "a joint of the MuJoCo model (URDF mismatch)")
         adr = model.jnt_qposadr[mj]
         if j.nq == 7:
-            x = q[j.idx_q:j.idx_q + 7]
-            qpos[adr:adr + 7] = [x[0], x[1], x[2], x[6], x[3], x[4], x[5]]
+            x = q[j.idx_q : j.idx_q + 7]
+            qpos[adr : adr + 7] = [x[0], x[1], x[2], x[6], x[3], x[4], x[5]]
         else:
             qpos[adr] = q[j.idx_q]
     return qpos
@@ -182,8 +214,10 @@ def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     faces = []
     for i in range(n - 1):
         for j in range(n - 1):
-            if (max(abs(axis[i]), abs(axis[i + 1])) <= a + 1e-12
-                    and max(abs(axis[j]), abs(axis[j + 1])) <= a + 1e-12):
+            if (
+                max(abs(axis[i]), abs(axis[i + 1])) <= a + 1e-12
+                and max(abs(axis[j]), abs(axis[j + 1])) <= a + 1e-12
+            ):
                 continue  # a cell the shell covers
             v00, v10, v11, v01 = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
             faces += [v00, v10, v11, v00, v11, v01]  # counter-clockwise: normal +z
@@ -191,15 +225,27 @@ def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     # Level with the shell's rendered top face (its vertices carry the flex radius).
     z = cfg.tissue.radius_m
     verts = np.column_stack([xy, np.full(len(xy), z)])
-    spec.add_mesh(name="wall", uservert=verts.ravel().tolist(), userface=faces,
-                  usertexcoord=uv.ravel().tolist(),
-                  inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL)
+    spec.add_mesh(
+        name="wall",
+        uservert=verts.ravel().tolist(),
+        userface=faces,
+        usertexcoord=uv.ravel().tolist(),
+        inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+    )
     wall = spec.add_material(name="wall", specular=0.6, shininess=0.85)
     wall.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "tissue_tissue"
-    spec.worldbody.add_geom(name="wall", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="wall",
-                            pos=list(cfg.tissue_centre_w_m),
-                            quat=list(cfg.tissue_quat_wxyz), material=wall.name, contype=0,
-                            conaffinity=0, group=1, mass=0.0)
+    spec.worldbody.add_geom(
+        name="wall",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="wall",
+        pos=list(cfg.tissue_centre_w_m),
+        quat=list(cfg.tissue_quat_wxyz),
+        material=wall.name,
+        contype=0,
+        conaffinity=0,
+        group=1,
+        mass=0.0,
+    )
 
 
 def build_scene(config: SceneConfig | None = None) -> SceneModel:
@@ -211,8 +257,12 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     robot = load_model(cfg.urdf_path, cfg.closures_path)
     ik = RcmIkSolver(robot)
     h = cfg.home
-    home = ik.solve(np.array(h.tip_left_w), np.array(h.tip_right_w), np.array(h.view_dir_w),
-                    camera_depth_m=h.camera_depth_m)
+    home = ik.solve(
+        np.array(h.tip_left_w),
+        np.array(h.tip_right_w),
+        np.array(h.view_dir_w),
+        camera_depth_m=h.camera_depth_m,
+    )
 
     spec = mujoco.MjSpec.from_file(str(cfg.urdf_path))
     apply_physics_options(spec, cfg.tissue)
@@ -243,13 +293,17 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     for a, b in closures:
         for frame in (a, b):
             if spec.body(frame) is None:
-                raise InvalidSimOption("loop-closure frame", frame,
-                                       [x.name for x in robot_bodies])
+                raise InvalidSimOption("loop-closure frame", frame, [x.name for x in robot_bodies])
             if spec.site(frame) is None:
                 spec.body(frame).add_site(name=frame, size=[0.002, 0, 0], group=5)
-        spec.add_equality(name=f"closure_{a}", type=mujoco.mjtEq.mjEQ_CONNECT,
-                          objtype=mujoco.mjtObj.mjOBJ_SITE, name1=a, name2=b,
-                          solref=list(cfg.equality_solref))
+        spec.add_equality(
+            name=f"closure_{a}",
+            type=mujoco.mjtEq.mjEQ_CONNECT,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            name1=a,
+            name2=b,
+            solref=list(cfg.equality_solref),
+        )
 
     for joint in ACTIVE_JOINTS:
         j = spec.joint(joint)
@@ -258,27 +312,49 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         kind = _kind(joint)
         j.armature = _ARMATURE[kind]
         linear = j.type == mujoco.mjtJoint.mjJNT_SLIDE
-        kp = (cfg.kp_linear_n_per_m if linear else
-              cfg.kp_jaw_nm_per_rad if kind == "jaw" else cfg.kp_angular_nm_per_rad)
+        kp = (
+            cfg.kp_linear_n_per_m
+            if linear
+            else cfg.kp_jaw_nm_per_rad
+            if kind == "jaw"
+            else cfg.kp_angular_nm_per_rad
+        )
         act = spec.add_actuator(name=joint, target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=kp, dampratio=1.0)
         act.ctrlrange = list(j.range)
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
-    steel = spec.add_material(name="tip_steel", rgba=[0.78, 0.78, 0.8, 1.0], specular=0.9,
-                              shininess=0.9)
+    steel = spec.add_material(
+        name="tip_steel", rgba=[0.78, 0.78, 0.8, 1.0], specular=0.9, shininess=0.9
+    )
     for side in SIDES:
         spec.body(f"tip_{side}").add_geom(
-            name=f"tip_{side}_contact", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[cfg.tip_radius_m, 0, 0], material=steel.name, contype=0, conaffinity=1,
-            condim=3, friction=[cfg.tissue.friction, 0.005, 0.0001], mass=0.0, group=1)
+            name=f"tip_{side}_contact",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[cfg.tip_radius_m, 0, 0],
+            material=steel.name,
+            contype=0,
+            conaffinity=1,
+            condim=3,
+            friction=[cfg.tissue.friction, 0.005, 0.0001],
+            mass=0.0,
+            group=1,
+        )
 
     camera = spec.body("camera")
     camera.add_camera(name="endoscope", fovy=cfg.fovy_deg)  # frame: optical axis -z, +y up
-    camera.add_light(name="endoscope_light", pos=[0.0, 0.0, -0.001], dir=[0.0, 0.0, -1.0],
-                     diffuse=list(cfg.light_diffuse), specular=[0.35, 0.35, 0.35],
-                     cutoff=70.0, exponent=1.5, castshadow=False,
-                     attenuation=[1.0, 0.0, 0.0], ambient=[0.12, 0.1, 0.1])
+    camera.add_light(
+        name="endoscope_light",
+        pos=[0.0, 0.0, -0.001],
+        dir=[0.0, 0.0, -1.0],
+        diffuse=list(cfg.light_diffuse),
+        specular=[0.35, 0.35, 0.35],
+        cutoff=70.0,
+        exponent=1.5,
+        castshadow=False,
+        attenuation=[1.0, 0.0, 0.0],
+        ambient=[0.12, 0.1, 0.1],
+    )
 
     # Port: a dark ring at the incision (visual), its centre a site.
     world = spec.worldbody
@@ -288,16 +364,32 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
     for k in range(16):
         a0, a1 = 2 * math.pi * k / 16, 2 * math.pi * (k + 1) / 16
         r = cfg.port_radius_m + 0.002
-        port.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.002, 0, 0],
-                      fromto=[r * math.cos(a0), r * math.sin(a0), 0.0,
-                              r * math.cos(a1), r * math.sin(a1), 0.0],
-                      material=ring.name, contype=0, conaffinity=0, group=1)
+        port.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[0.002, 0, 0],
+            fromto=[
+                r * math.cos(a0),
+                r * math.sin(a0),
+                0.0,
+                r * math.cos(a1),
+                r * math.sin(a1),
+                0.0,
+            ],
+            material=ring.name,
+            contype=0,
+            conaffinity=0,
+            group=1,
+        )
 
     # The bench scene's look over the texture's wider extent, at half its pixels per mm (still
     # ~4 px/mm, above what the 384 px view resolves): a ~2 MB texture stays in cache.
     extent = max(cfg.tissue.texture_half_width_m, cfg.tissue.half_width_m)
-    texture = mucosa_texture(cfg.texture_seed, MucosaTextureConfig().scaled(
-        extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale))
+    texture = mucosa_texture(
+        cfg.texture_seed,
+        MucosaTextureConfig().scaled(
+            extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale
+        ),
+    )
     tspec = tissue_spec(cfg.tissue, texture_rgb=texture, quat_wxyz=cfg.tissue_quat_wxyz)
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
@@ -315,8 +407,21 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         ids = [model.geom(f"tip_{side}_contact").id]
         for k in (1, 2):
             b = model.body(f"jaw_{side}_{k}").id
-            ids += [g for g in range(model.ngeom)
-                    if model.geom_bodyid[g] == b and model.geom_conaffinity[g]]
+            ids += [
+                g
+                for g in range(model.ngeom)
+                if model.geom_bodyid[g] == b and model.geom_conaffinity[g]
+            ]
         tip_geoms[side] = np.array(ids)
-    return SceneModel(model, cfg, tissue, home, qpos_home, ctrl_home, tuple(closures),
-                      tip_geoms, compile_s, time.perf_counter() - t0)
+    return SceneModel(
+        model,
+        cfg,
+        tissue,
+        home,
+        qpos_home,
+        ctrl_home,
+        tuple(closures),
+        tip_geoms,
+        compile_s,
+        time.perf_counter() - t0,
+    )

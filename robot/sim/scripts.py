@@ -39,17 +39,21 @@ class PressAndWobble:
         amplitude = self.press_depth_m + self.press_start_m
         peak_speed = math.pi * amplitude / self.press_period_s
         if not 0 < peak_speed <= 0.005:
-            raise InvalidSimOption("press_period_s", self.press_period_s,
-                                   f"long enough for a peak press speed <= 5 mm/s "
-                                   f"(now {peak_speed * 1e3:.2f} mm/s)")
+            raise InvalidSimOption(
+                "press_period_s",
+                self.press_period_s,
+                f"long enough for a peak press speed <= 5 mm/s (now {peak_speed * 1e3:.2f} mm/s)",
+            )
         if not 0 <= self.press_depth_m <= 0.010:
             raise InvalidSimOption("press_depth_m", self.press_depth_m, "in [0, 10] mm")
 
     def depth_m(self, t_s: float) -> float:
         """Right tip depth below the touching point at time t [m] (< 0: above the tissue)."""
         amplitude = self.press_depth_m + self.press_start_m
-        return -self.press_start_m + amplitude * (1 - math.cos(2 * math.pi * t_s
-                                                               / self.press_period_s)) / 2
+        return (
+            -self.press_start_m
+            + amplitude * (1 - math.cos(2 * math.pi * t_s / self.press_period_s)) / 2
+        )
 
     def targets(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(tip_left_w, tip_right_w, view_dir_w) at time t."""

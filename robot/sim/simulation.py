@@ -29,14 +29,14 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption, ToolPunchedThrough
-from robot.kinematics.frames import point_line_distance
 from robot.geometry import SIDES
-from robot.sim.randomize import DomainRandomizer, RandomizationConfig
+from robot.kinematics.frames import point_line_distance
 from robot.kinematics.rcm_ik import RcmSolution
-from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
-from robot.sim.scene import SceneConfig, SceneModel, build_scene
 from robot.sim.contact import ContactForce, geom_tool_table, tool_contact_forces
 from robot.sim.guards import check_force, check_punch_through, check_step
+from robot.sim.randomize import DomainRandomizer, RandomizationConfig
+from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
+from robot.sim.scene import SceneConfig, SceneModel, build_scene
 from robot.sim.tissue import graded_axis_m
 
 __all__ = ["ShaftReading", "SimConfig", "SimReading", "Simulation", "ToolReading"]
@@ -62,8 +62,13 @@ class SimConfig:
         dt = self.scene.tissue.timestep_s
         if not 0 < self.frame_rate_hz <= 1 / dt:
             raise InvalidSimOption("frame_rate_hz", self.frame_rate_hz, f"in (0, {1 / dt:g}] Hz")
-        for name in ("max_speed_m_per_s", "max_speed_rad_per_s", "punch_limit_m",
-                     "camera_shaft_radius_m", "instrument_shaft_radius_m"):
+        for name in (
+            "max_speed_m_per_s",
+            "max_speed_rad_per_s",
+            "punch_limit_m",
+            "camera_shaft_radius_m",
+            "instrument_shaft_radius_m",
+        ):
             if not getattr(self, name) > 0:
                 raise InvalidSimOption(name, getattr(self, name), "> 0")
         if not self.force_limit_n > 5.0:
@@ -110,14 +115,26 @@ class Simulation:
         self.renderer = EndoscopeRenderer(m, cfg.render_size_px)
         self.actuator_names = tuple(m.actuator(i).name for i in range(m.nu))
         self._act_index = {n: i for i, n in enumerate(self.actuator_names)}
-        linear = np.array([m.jnt_type[m.actuator_trnid[i, 0]] == mujoco.mjtJoint.mjJNT_SLIDE
-                           for i in range(m.nu)])
+        linear = np.array(
+            [m.jnt_type[m.actuator_trnid[i, 0]] == mujoco.mjtJoint.mjJNT_SLIDE for i in range(m.nu)]
+        )
         self._rate = np.where(linear, cfg.max_speed_m_per_s, cfg.max_speed_rad_per_s) * self.dt_s
         self._lo, self._hi = m.actuator_ctrlrange[:, 0].copy(), m.actuator_ctrlrange[:, 1].copy()
-        self._site = {n: m.site(n).id for n in ("tip_left", "tip_right", "shaft_left",
-                                                 "shaft_right", "camera_shaft", "camera", "port")}
-        self._closure_sites = np.array([[m.site(a).id, m.site(b).id]
-                                        for a, b in self.scene.closures])
+        self._site = {
+            n: m.site(n).id
+            for n in (
+                "tip_left",
+                "tip_right",
+                "shaft_left",
+                "shaft_right",
+                "camera_shaft",
+                "camera",
+                "port",
+            )
+        }
+        self._closure_sites = np.array(
+            [[m.site(a).id, m.site(b).id] for a, b in self.scene.closures]
+        )
         d0 = mujoco.MjData(m)
         mujoco.mj_kinematics(m, d0)
         self._normal_w = self.scene.tissue.normal_w(d0)  # the shell's body is static
@@ -186,8 +203,14 @@ class Simulation:
             self._check_tools()
 
     def _update_forces(self) -> None:
-        self._forces = tool_contact_forces(self.model, self.data, self._geom_tool, len(SIDES),
-                                           self.scene.tissue.flex_id, self._normal_w)
+        self._forces = tool_contact_forces(
+            self.model,
+            self.data,
+            self._geom_tool,
+            len(SIDES),
+            self.scene.tissue.flex_id,
+            self._normal_w,
+        )
 
     def _check_tools(self) -> None:
         d, cfg = self.data, self.config
@@ -204,14 +227,26 @@ class Simulation:
             if max(abs(local[0]), abs(local[1])) > self._shell_half_m:
                 # Over the wall (visual only, rigid in reality): below its plane is through it.
                 if -local[2] > cfg.punch_limit_m:
-                    raise ToolPunchedThrough(f"tip_{side}", self._t_state_s, float(-local[2]),
-                                             cfg.punch_limit_m, "the wall around the shell")
+                    raise ToolPunchedThrough(
+                        f"tip_{side}",
+                        self._t_state_s,
+                        float(-local[2]),
+                        cfg.punch_limit_m,
+                        "the wall around the shell",
+                    )
                 continue
             if verts is None:
                 verts = self.scene.tissue.vertices_w(d)
-            check_punch_through(f"tip_{side}", low, verts, self._normal_w,
-                                self.scene.config.tissue.radius_m, cfg.punch_limit_m,
-                                self._t_state_s, reach_m=self._reach_m)
+            check_punch_through(
+                f"tip_{side}",
+                low,
+                verts,
+                self._normal_w,
+                self.scene.config.tissue.radius_m,
+                cfg.punch_limit_m,
+                self._t_state_s,
+                reach_m=self._reach_m,
+            )
 
     @property
     def time_s(self) -> float:
@@ -242,33 +277,52 @@ class Simulation:
         p, u = T[:3, 3], -T[:3, 2]
         port = self.data.site_xpos[self._site["port"]]
         dist = point_line_distance(port, p, u)
-        return ShaftReading(point_line_distance(ref_w, p, u), dist,
-                            self.scene.config.port_radius_m - dist - radius_m)
+        return ShaftReading(
+            point_line_distance(ref_w, p, u),
+            dist,
+            self.scene.config.port_radius_m - dist - radius_m,
+        )
 
     def closure_residual_m(self) -> float:
         """Largest loop-closure distance (site to site) [m]."""
         x = self.data.site_xpos
-        return float(np.linalg.norm(x[self._closure_sites[:, 0]] - x[self._closure_sites[:, 1]],
-                                    axis=1).max())
+        return float(
+            np.linalg.norm(
+                x[self._closure_sites[:, 0]] - x[self._closure_sites[:, 1]], axis=1
+            ).max()
+        )
 
     def reading(self) -> SimReading:
         """Forces, tip poses, RCM errors and the closure residual at `time_s`."""
         cfg = self.config
-        tools = {side: ToolReading(self.contact_force(side), self._pose(f"tip_{side}"),
-                                   self._shaft(f"shaft_{side}", self._rcm_ref[side],
-                                               cfg.instrument_shaft_radius_m))
-                 for side in SIDES}
+        tools = {
+            side: ToolReading(
+                self.contact_force(side),
+                self._pose(f"tip_{side}"),
+                self._shaft(f"shaft_{side}", self._rcm_ref[side], cfg.instrument_shaft_radius_m),
+            )
+            for side in SIDES
+        }
         port = self.data.site_xpos[self._site["port"]].copy()
-        return SimReading(self._t_state_s, tools,
-                          self._shaft("camera_shaft", port, cfg.camera_shaft_radius_m),
-                          self._pose("camera"), self.closure_residual_m())
+        return SimReading(
+            self._t_state_s,
+            tools,
+            self._shaft("camera_shaft", port, cfg.camera_shaft_radius_m),
+            self._pose("camera"),
+            self.closure_residual_m(),
+        )
 
     def randomizer(self, config: RandomizationConfig | None = None) -> DomainRandomizer:
         """Randomisation hooks over the endoscope camera and light, the tissue and wall
         materials and the tissue stiffness (no recompiling; draw before contact)."""
-        return DomainRandomizer(self.model, cameras=["endoscope"], lights=["endoscope_light"],
-                                tissue_material=[self.scene.tissue.name, "wall"],
-                                tissue=self.scene.tissue, config=config)
+        return DomainRandomizer(
+            self.model,
+            cameras=["endoscope"],
+            lights=["endoscope_light"],
+            tissue_material=[self.scene.tissue.name, "wall"],
+            tissue=self.scene.tissue,
+            config=config,
+        )
 
     # -- rendering --------------------------------------------------------------------------
 
@@ -286,8 +340,12 @@ class Simulation:
 
     def render(self) -> Frame:
         """The endoscope view of the current state, stamped with its sim time."""
-        return self.renderer.render(self.data, "endoscope", t_exposure_s=self._t_state_s,
-                                    index=self.pacer.frame_at_step(self._state_index()))
+        return self.renderer.render(
+            self.data,
+            "endoscope",
+            t_exposure_s=self._t_state_s,
+            index=self.pacer.frame_at_step(self._state_index()),
+        )
 
     def close(self) -> None:
         self.renderer.close()

@@ -66,12 +66,14 @@ class MucosaTextureConfig:
         if not 0.25 <= px_scale <= 1.0:
             raise InvalidSimOption("px_scale", px_scale, "in [0.25, 1]")
         lo, hi = self.vessel_width_px
-        return replace(self, size_px=round(self.size_px * factor * px_scale),
-                       base_cells=max(1, round(self.base_cells * factor)),
-                       n_vessels=round(self.n_vessels * factor * factor),
-                       vessel_width_px=(max(1, round(lo * px_scale)),
-                                        max(1, round(hi * px_scale))),
-                       segment_px=self.segment_px * px_scale)
+        return replace(
+            self,
+            size_px=round(self.size_px * factor * px_scale),
+            base_cells=max(1, round(self.base_cells * factor)),
+            n_vessels=round(self.n_vessels * factor * factor),
+            vessel_width_px=(max(1, round(lo * px_scale)), max(1, round(hi * px_scale))),
+            segment_px=self.segment_px * px_scale,
+        )
 
 
 def _noise(rng: np.random.Generator, cfg: MucosaTextureConfig) -> np.ndarray:
@@ -111,8 +113,9 @@ def _vessels(rng: np.random.Generator, cfg: MucosaTextureConfig) -> np.ndarray:
             pts.append(p.copy())
             if depth < 2 and width > 1 and rng.random() < 0.08:
                 side = 1.0 if rng.random() < 0.5 else -1.0
-                stack.append((p.copy(), heading + side * float(rng.uniform(0.4, 1.0)),
-                              width - 1, depth + 1))
+                stack.append(
+                    (p.copy(), heading + side * float(rng.uniform(0.4, 1.0)), width - 1, depth + 1)
+                )
         poly = np.round(np.array(pts)).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(mask, [poly], False, 1.0, thickness=width, lineType=cv2.LINE_AA)
     return cv2.GaussianBlur(mask, (0, 0), sigmaX=0.8)
@@ -124,8 +127,11 @@ def mucosa_texture(seed: int, config: MucosaTextureConfig | None = None) -> np.n
     rng = np.random.default_rng(seed)
     base = _noise(rng, cfg)
     # Fine speckle (gland openings): a high-frequency octave, darker where it is low.
-    speckle = cv2.resize(rng.random((cfg.size_px // 4, cfg.size_px // 4)).astype(np.float32),
-                         (cfg.size_px, cfg.size_px), interpolation=cv2.INTER_LINEAR)
+    speckle = cv2.resize(
+        rng.random((cfg.size_px // 4, cfg.size_px // 4)).astype(np.float32),
+        (cfg.size_px, cfg.size_px),
+        interpolation=cv2.INTER_LINEAR,
+    )
     shade = 0.92 + 0.08 * speckle
     alpha = cfg.vessel_alpha * _vessels(rng, cfg)
     keep = 1.0 - alpha

@@ -74,13 +74,22 @@ class TissueConfig:
                 raise InvalidSimOption(name, getattr(self, name), valid)
 
         need(self.half_width_m > 0, "half_width_m", "> 0")
-        need(0 < self.fine_half_width_m < self.half_width_m, "fine_half_width_m",
-             f"in (0, half_width_m={self.half_width_m})")
-        need(self.texture_half_width_m == 0.0 or self.texture_half_width_m >= self.half_width_m,
-             "texture_half_width_m", f"0 (the shell's) or >= half_width_m={self.half_width_m}")
+        need(
+            0 < self.fine_half_width_m < self.half_width_m,
+            "fine_half_width_m",
+            f"in (0, half_width_m={self.half_width_m})",
+        )
+        need(
+            self.texture_half_width_m == 0.0 or self.texture_half_width_m >= self.half_width_m,
+            "texture_half_width_m",
+            f"0 (the shell's) or >= half_width_m={self.half_width_m}",
+        )
         ratio = 2 * self.fine_half_width_m / self.fine_cell_m if self.fine_cell_m > 0 else 0.5
-        need(self.fine_cell_m > 0 and abs(ratio - round(ratio)) < 1e-6, "fine_cell_m",
-             "> 0 and dividing 2 * fine_half_width_m into whole cells")
+        need(
+            self.fine_cell_m > 0 and abs(ratio - round(ratio)) < 1e-6,
+            "fine_cell_m",
+            "> 0 and dividing 2 * fine_half_width_m into whole cells",
+        )
         need(1 <= self.coarse_cells <= 10, "coarse_cells", "an int in [1, 10]")
         need(1.0 <= self.growth <= 3.0, "growth", "in [1, 3]")
         lo, hi = YOUNG_RANGE_PA
@@ -92,8 +101,11 @@ class TissueConfig:
         need(self.areal_density_kg_per_m2 > 0, "areal_density_kg_per_m2", "> 0")
         need(0 < self.radius_m <= 0.005, "radius_m", "in (0, 0.005] m")
         need(self.friction >= 0, "friction", ">= 0")
-        need(self.solref[0] < 0 and self.solref[1] < 0, "solref",
-             "direct (negative) stiffness and damping, e.g. (-1e6, -1e3)")
+        need(
+            self.solref[0] < 0 and self.solref[1] < 0,
+            "solref",
+            "direct (negative) stiffness and damping, e.g. (-1e6, -1e3)",
+        )
         # dt = 10 ms was measured to tunnel or jump to 11 N; < 50 iterations loses contact.
         need(0 < self.timestep_s <= 0.005, "timestep_s", "in (0, 0.005] s")
         need(self.iterations >= 50, "iterations", ">= 50")
@@ -161,11 +173,16 @@ def _shell_mjcf(cfg: TissueConfig, name: str, material: str) -> str:
 </mujoco>"""
 
 
-def tissue_spec(cfg: TissueConfig, *, texture_rgb: np.ndarray | None = None,
-                name: str = "tissue", specular: float = 0.6, shininess: float = 0.85,
-                pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
-                ) -> mujoco.MjSpec:
+def tissue_spec(
+    cfg: TissueConfig,
+    *,
+    texture_rgb: np.ndarray | None = None,
+    name: str = "tissue",
+    specular: float = 0.6,
+    shininess: float = 0.85,
+    pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+) -> mujoco.MjSpec:
     """A spec holding body `name` with the shell: the fine-zone centre at the body origin, the
     shell's outward normal its +z; the body sits at `pos_m` / `quat_wxyz` (in its parent).
 
@@ -186,8 +203,13 @@ def tissue_spec(cfg: TissueConfig, *, texture_rgb: np.ndarray | None = None,
         img = np.ascontiguousarray(texture_rgb, dtype=np.uint8)
         if img.ndim != 3 or img.shape[2] != 3:
             raise InvalidSimOption("texture_rgb.shape", img.shape, "(H, W, 3) uint8")
-        tex = spec.add_texture(name=name, type=mujoco.mjtTexture.mjTEXTURE_2D,
-                               width=img.shape[1], height=img.shape[0], nchannel=3)
+        tex = spec.add_texture(
+            name=name,
+            type=mujoco.mjtTexture.mjTEXTURE_2D,
+            width=img.shape[1],
+            height=img.shape[0],
+            nchannel=3,
+        )
         tex.data = img.tobytes()
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
     return spec
@@ -216,15 +238,16 @@ class TissueHandle:
     def __init__(self, model: mujoco.MjModel, cfg: TissueConfig, name: str = "tissue") -> None:
         flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, name)
         if flex_id < 0:
-            names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_FLEX, i)
-                     for i in range(model.nflex)]
+            names = [
+                mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_FLEX, i) for i in range(model.nflex)
+            ]
             raise InvalidSimOption("tissue name", name, names or ["(no flex in model)"])
         self.model, self.cfg, self.name, self.flex_id = model, cfg, name, flex_id
         x = graded_axis_m(cfg)
         n = len(x)
         length = _tributary_lengths_m(x)
         adr, num = model.flex_vertadr[flex_id], model.flex_vertnum[flex_id]
-        self.vert_body = np.array(model.flex_vertbodyid[adr:adr + num])
+        self.vert_body = np.array(model.flex_vertbodyid[adr : adr + num])
         body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         self.body_id = body_id
         joints, stiff = [], []
@@ -272,7 +295,7 @@ class TissueHandle:
     def vertices_w(self, data: mujoco.MjData) -> np.ndarray:
         """World positions of the shell's vertices [m], (n*n, 3)."""
         adr = self.model.flex_vertadr[self.flex_id]
-        return np.array(data.flexvert_xpos[adr:adr + len(self.vert_body)])
+        return np.array(data.flexvert_xpos[adr : adr + len(self.vert_body)])
 
     def rest_vertices_w(self, data: mujoco.MjData) -> np.ndarray:
         """Undeformed vertex positions in world [m] (from the shell body's pose)."""
@@ -285,4 +308,3 @@ class TissueHandle:
     def normal_w(self, data: mujoco.MjData) -> np.ndarray:
         """The undeformed shell's outward normal in world (the body's +z)."""
         return np.array(data.xmat[self.body_id].reshape(3, 3)[:, 2])
-

@@ -61,8 +61,9 @@ def test_cli_bad_preset_is_a_user_error(capsys):
     assert "available presets" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("bad", [["--noise-sigma-n", "-1"], ["--noise-sigma-n", "nan"],
-                                 ["--seed", "-1"]])
+@pytest.mark.parametrize(
+    "bad", [["--noise-sigma-n", "-1"], ["--noise-sigma-n", "nan"], ["--seed", "-1"]]
+)
 def test_cli_bad_noise_or_seed_is_a_user_error(capsys, bad):
     assert silsim(["bench", "haptics", *bad]) == 2
     err = capsys.readouterr().err

@@ -136,8 +136,11 @@ def test_load_from_path(tmp_path: Path):
 
 @pytest.mark.parametrize(
     ("text", "unknown"),
-    [("gane = 2.0\n", ["gane"]), ("[smoother]\nwindw = 5\n", ["windw"]),
-     ("[device]\nforce_max = 5\nrate = 1\n", ["force_max", "rate"])],
+    [
+        ("gane = 2.0\n", ["gane"]),
+        ("[smoother]\nwindw = 5\n", ["windw"]),
+        ("[device]\nforce_max = 5\nrate = 1\n", ["force_max", "rate"]),
+    ],
 )
 def test_unknown_keys_are_listed_with_valid_ones(tmp_path: Path, text, unknown):
     p = tmp_path / "bad.toml"

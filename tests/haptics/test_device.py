@@ -40,9 +40,16 @@ def test_is_a_haptic_device_and_constructor_opens_nothing():
 
 @pytest.mark.parametrize(
     "call",
-    [lambda d: d.read_state(), lambda d: d.read_pose(), lambda d: d.read_gripper_angle_rad(),
-     lambda d: d.read_buttons(), lambda d: d.send_force([0, 0, 1]), lambda d: d.vibrate(None),
-     lambda d: d.step(0.01), lambda d: d.advance_to(1.0)],
+    [
+        lambda d: d.read_state(),
+        lambda d: d.read_pose(),
+        lambda d: d.read_gripper_angle_rad(),
+        lambda d: d.read_buttons(),
+        lambda d: d.send_force([0, 0, 1]),
+        lambda d: d.vibrate(None),
+        lambda d: d.step(0.01),
+        lambda d: d.advance_to(1.0),
+    ],
 )
 def test_use_while_disconnected_raises(call):
     dev = VirtualOmega7()

@@ -37,15 +37,21 @@ def test_error_keeps_its_data(err, attrs):
 
 
 def test_every_error_class_is_covered():
-    classes = {c for c in vars(errors).values()
-               if isinstance(c, type) and issubclass(c, HapticsError) and c is not HapticsError}
+    classes = {
+        c
+        for c in vars(errors).values()
+        if isinstance(c, type) and issubclass(c, HapticsError) and c is not HapticsError
+    }
     assert classes == {type(e) for e, _ in CASES}
 
 
 def test_haptics_imports_no_other_project_package_nor_torch():
-    code = ("import sys, haptics, haptics.bench; "
-            "bad = [m for m in ('perception', 'robot', 'teleop', 'torch', 'meshcat', 'mujoco') "
-            "if m in sys.modules]; print(bad)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, timeout=60).stdout.strip()
+    code = (
+        "import sys, haptics, haptics.bench; "
+        "bad = [m for m in ('perception', 'robot', 'teleop', 'torch', 'meshcat', 'mujoco') "
+        "if m in sys.modules]; print(bad)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
+    ).stdout.strip()
     assert out == "[]"

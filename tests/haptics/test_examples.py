@@ -8,8 +8,13 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "haptic_warning_dem
 
 
 def test_haptic_warning_demo_runs():
-    run = subprocess.run([sys.executable, str(EXAMPLE), "--quiet"], capture_output=True,
-                         text=True, timeout=60, check=False)
+    run = subprocess.run(
+        [sys.executable, str(EXAMPLE), "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert run.returncode == 0, run.stderr
     summary = run.stdout.strip().splitlines()[-1]
     assert summary.startswith("48 estimates")

@@ -98,10 +98,16 @@ def test_sigma_gate_fires_strictly_above():
 
 @pytest.mark.parametrize(
     ("force_n", "sigma_n", "t_s", "band"),
-    [(math.nan, 0.1, 0.0, Band.UNKNOWN), (math.inf, 0.1, 0.0, Band.UNKNOWN),
-     (-math.inf, 0.1, 0.0, Band.UNKNOWN), (-1.0, 0.1, 0.0, Band.UNKNOWN),
-     (1.0, math.nan, 0.0, Band.GREEN), (1.0, -0.1, 0.0, Band.GREEN),
-     (1.0, math.inf, 0.0, Band.GREEN), (1.0, 0.1, math.nan, Band.GREEN)],
+    [
+        (math.nan, 0.1, 0.0, Band.UNKNOWN),
+        (math.inf, 0.1, 0.0, Band.UNKNOWN),
+        (-math.inf, 0.1, 0.0, Band.UNKNOWN),
+        (-1.0, 0.1, 0.0, Band.UNKNOWN),
+        (1.0, math.nan, 0.0, Band.GREEN),
+        (1.0, -0.1, 0.0, Band.GREEN),
+        (1.0, math.inf, 0.0, Band.GREEN),
+        (1.0, 0.1, math.nan, Band.GREEN),
+    ],
 )
 def test_invalid_inputs_gate(force_n, sigma_n, t_s, band):
     assert classify(force_n, sigma_n, CFG, t_s) == (band, Gate.INVALID)

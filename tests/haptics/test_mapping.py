@@ -43,8 +43,9 @@ def configs(draw, kinds=("mean", "kalman", "none")):
         green_max_n=green_max_n,
         red_min_n=green_max_n + draw(st.floats(0.1, 4.0)),
         update_rate_hz=draw(st.sampled_from([6.0, 4.0, 30.0])),
-        smoother=draw(st.sampled_from([SmootherConfig(kind=k, window=w)
-                                       for k in kinds for w in (1, 5, 12)])),
+        smoother=draw(
+            st.sampled_from([SmootherConfig(kind=k, window=w) for k in kinds for w in (1, 5, 12)])
+        ),
     )
 
 
@@ -87,14 +88,20 @@ def test_pure_map_is_bounded_from_any_state(s, state):
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.floats(0.0, 1.0, exclude_max=True), st.floats(0.0, 1.0, exclude_max=True),
-       st.floats(0.0, 3.0), configs())
+@given(
+    st.floats(0.0, 1.0, exclude_max=True),
+    st.floats(0.0, 1.0, exclude_max=True),
+    st.floats(0.0, 3.0),
+    configs(),
+)
 def test_monotone_in_force_within_green_and_yellow(p1, p2, sigma, cfg):
     cfg = cfg.replace(**FINITE_NUMERIC)
     # two forces anywhere in [force_min_valid_n, red_min_n): Green and Yellow
     span_n = cfg.red_min_n - cfg.force_min_valid_n
-    lo, hi = sorted(min(cfg.force_min_valid_n + p * span_n, math.nextafter(cfg.red_min_n, 0.0))
-                    for p in (p1, p2))
+    lo, hi = sorted(
+        min(cfg.force_min_valid_n + p * span_n, math.nextafter(cfg.red_min_n, 0.0))
+        for p in (p1, p2)
+    )
     u_lo = map_force(ForceSample(lo, sigma, 0.0), cfg).command
     u_hi = map_force(ForceSample(hi, sigma, 0.0), cfg).command
     assert u_lo.band in (Band.GREEN, Band.YELLOW) and u_hi.band in (Band.GREEN, Band.YELLOW)
@@ -167,8 +174,9 @@ def test_warning_fires_exactly_above_sigma_gate():
 
 def test_warning_lasts_while_the_smoothed_value_is_red():
     mapper = HapticMapper(load_preset("paper"))
-    modes = [mapper.update(ForceSample(f, 0.1, k / 6)).mode
-             for k, f in enumerate([5.0] * 6 + [4.0] * 6)]
+    modes = [
+        mapper.update(ForceSample(f, 0.1, k / 6)).mode for k, f in enumerate([5.0] * 6 + [4.0] * 6)
+    ]
     # raw 4 N is Yellow, but the mean of 5 is 4.8, 4.6, then 4.4 N: two more warnings
     assert modes[:8] == [Mode.WARNING] * 8
     assert modes[8:] == [Mode.NUMERIC] * 4
@@ -194,8 +202,9 @@ def test_one_newton_step_reaches_90_percent_within_documented_lag(preset, kind):
     for f0 in (0.0, 1.0, 2.0):  # 0->1, 1->2, 2->3 N
         mapper = HapticMapper(cfg)
         t = [k * dt_s for k in range(30)]
-        u = [mapper.update(ForceSample(f0 + (k >= 10), 0.1, tk)).amplitude
-             for k, tk in enumerate(t)]
+        u = [
+            mapper.update(ForceSample(f0 + (k >= 10), 0.1, tk)).amplitude for k, tk in enumerate(t)
+        ]
         u0, u1 = u[9], u[-1]
         assert u1 > u0
         reached = next(t[k] - t[10] for k in range(10, 30) if u[k] - u0 >= 0.9 * (u1 - u0))
@@ -221,8 +230,10 @@ def test_one_newton_step_within_documented_lag_for_any_config(cfg, p, q):
     for k in range(10):
         assert mapper.update(ForceSample(f0, sigma_n, k * dt_s)).amplitude == pytest.approx(u0)
     n_after = round(bound_s / dt_s) + 1  # the updates at t_step + 0 ... + bound
-    u = [mapper.update(ForceSample(f0 + 1.0, sigma_n, (10 + k) * dt_s)).amplitude
-         for k in range(n_after)]
+    u = [
+        mapper.update(ForceSample(f0 + 1.0, sigma_n, (10 + k) * dt_s)).amplitude
+        for k in range(n_after)
+    ]
     assert u[-1] - u0 >= 0.9 * (u1 - u0)
 
 
@@ -268,8 +279,9 @@ def test_command_contract_and_t_issued():
     assert not c.warning
     assert map_force(ForceSample(1.0, 0.1, math.nan), HapticConfig()).command.t_issued_s == 0.0
     for t_state_s in (math.nan, math.inf):  # no valid time anywhere: 0, never NaN/inf
-        step = map_force(ForceSample(1.0, 0.1, math.nan), HapticConfig(),
-                         FilterState(0.0, t_state_s))
+        step = map_force(
+            ForceSample(1.0, 0.1, math.nan), HapticConfig(), FilterState(0.0, t_state_s)
+        )
         assert step.command.t_issued_s == 0.0
 
 
@@ -282,6 +294,7 @@ def test_accepts_any_estimate_like_object():
 
     c = HapticMapper().update(Est())
     assert c.mode is Mode.NUMERIC and isinstance(c.amplitude, float)
+
     class Bad:
         force_n = "one"
         sigma_n = None
@@ -304,8 +317,9 @@ def test_upstream_withheld_flag_warns():
 
 
 @pytest.mark.parametrize("kind", ["mean", "kalman", "none"])
-@pytest.mark.parametrize(("force_n", "sigma_n"),
-                         [(-10.0, 0.1), (0.0, math.nan), (0.0, -0.1), (math.inf, 0.1)])
+@pytest.mark.parametrize(
+    ("force_n", "sigma_n"), [(-10.0, 0.1), (0.0, math.nan), (0.0, -0.1), (math.inf, 0.1)]
+)
 def test_invalid_estimate_is_a_missing_sample_for_the_smoother(kind, force_n, sigma_n):
     """An estimate gated INVALID warns, and does not drag the numbers shown after it."""
     m = HapticMapper(load_preset("paper").replace(smoother=SmootherConfig(kind=kind)))

@@ -100,9 +100,13 @@ def test_kalman_starts_at_first_valid_sample_and_ignores_stale():
 
 
 @settings(max_examples=100, deadline=None)
-@given(st.lists(st.tuples(st.floats(allow_nan=True), st.floats(allow_nan=True),
-                          st.floats(allow_nan=True)), max_size=20),
-       st.sampled_from(["mean", "kalman", "none"]))
+@given(
+    st.lists(
+        st.tuples(st.floats(allow_nan=True), st.floats(allow_nan=True), st.floats(allow_nan=True)),
+        max_size=20,
+    ),
+    st.sampled_from(["mean", "kalman", "none"]),
+)
 def test_smoothers_never_raise(seq, kind):
     """Any floats (huge ones too): NaN only until the first valid sample, then finite."""
     s = make_smoother(SmootherConfig(kind=kind))

@@ -19,6 +19,7 @@ def trained(tiny_dataset, tmp_path_factory):
     from perception.training.train import TrainConfig, train
 
     out = tmp_path_factory.mktemp("model") / "model.pt"
-    cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0,
-                      threads=1)  # 1 thread: 2 s; 2 threads on a loaded 2-core box: 30 s
+    cfg = TrainConfig(
+        input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0, threads=1
+    )  # 1 thread: 2 s; 2 threads on a loaded 2-core box: 30 s
     return train(tiny_dataset, out, cfg, progress=False)

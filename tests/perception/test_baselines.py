@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from perception.evaluation.baselines import fit_baseline, image_features
 from perception.errors import InvalidConfig
+from perception.evaluation.baselines import fit_baseline, image_features
 
 
 def test_features_by_hand():

@@ -6,8 +6,21 @@ from teleop.cli import main as silsim
 
 
 def test_bench_json(capsys):
-    rc = silsim(["bench", "perception", "--json", "--sizes", "64", "--repeats", "3",
-                 "--frame-px", "96", "--threads", "1"])
+    rc = silsim(
+        [
+            "bench",
+            "perception",
+            "--json",
+            "--sizes",
+            "64",
+            "--repeats",
+            "3",
+            "--frame-px",
+            "96",
+            "--threads",
+            "1",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     rows = out["results"]

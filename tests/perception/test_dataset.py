@@ -9,6 +9,7 @@ import pytest
 
 from perception.data.augment import AugmentConfig, augment
 from perception.data.dataset import COLUMNS, DatasetWriter, load_dataset, read_image
+from perception.data.splits import make_split, split_by_frame, split_by_sequence
 from perception.errors import (
     DatasetNotFound,
     DatasetWriteError,
@@ -20,7 +21,6 @@ from perception.errors import (
     PerceptionError,
     SplitError,
 )
-from perception.data.splits import make_split, split_by_frame, split_by_sequence
 from tests.perception.synthetic import disc_image
 
 
@@ -202,8 +202,9 @@ def test_augment_seeded_and_bounded():
         out = augment(marker, np.random.default_rng(s), AugmentConfig(20, 0, 0, 0, False, 0))
         ys, xs = np.nonzero(out[..., 0])
         w = out[ys, xs, 0].astype(float)
-        angles.append(np.degrees(np.arctan2(np.average(ys, weights=w) - 32,
-                                            np.average(xs, weights=w) - 32)))
+        angles.append(
+            np.degrees(np.arctan2(np.average(ys, weights=w) - 32, np.average(xs, weights=w) - 32))
+        )
         out = augment(marker, np.random.default_rng(s), AugmentConfig(0, 0.2, 0, 0, False, 0))
         ys, xs = np.nonzero(out[..., 0])
         shifts.append(max(abs(xs.mean() - 52), abs(ys.mean() - 32)))

@@ -93,9 +93,24 @@ def test_plan_draws_one_level_per_force_bin_and_cycles_views():
 
 def test_cli_prints_one_json_object(tmp_path):
     out = tmp_path / "cli"
-    res = subprocess.run([sys.executable, "-m", "teleop.cli", "dataset", "--out", str(out),
-                          "--sequences", "1", "--protocol", "tiny", "--json"],
-                         capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "teleop.cli",
+            "dataset",
+            "--out",
+            str(out),
+            "--sequences",
+            "1",
+            "--protocol",
+            "tiny",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     figures = json.loads(res.stdout)
     assert figures["frames"] == len(load_dataset(out)) and os.path.isfile(out / "labels.csv")

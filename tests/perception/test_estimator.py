@@ -6,8 +6,8 @@ import os
 import numpy as np
 import pytest
 
-from perception.model.checkpoint import load_checkpoint
 from perception.errors import ImageFormatError, InvalidConfig, NonFiniteFrame, UnknownChoice
+from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import Band, GuardrailConfig, apply_guardrails, band_of
 from tests.perception.synthetic import disc_image
@@ -15,14 +15,24 @@ from tests.perception.synthetic import disc_image
 
 def test_bands():
     assert [band_of(f) for f in (0.0, 2.99, 3.0, 4.5, 4.51)] == [
-        Band.GREEN, Band.GREEN, Band.YELLOW, Band.YELLOW, Band.RED]
+        Band.GREEN,
+        Band.GREEN,
+        Band.YELLOW,
+        Band.YELLOW,
+        Band.RED,
+    ]
 
 
 def test_guardrails_clip_and_gate():
     g = GuardrailConfig(sigma_gate_n=0.2)
     e = apply_guardrails(-0.3, 0.05, 1.5, g)
     assert (e.force_n, e.band, e.withheld, e.raw_force_n, e.t_exposure_s) == (
-        0.0, Band.GREEN, False, -0.3, 1.5)
+        0.0,
+        Band.GREEN,
+        False,
+        -0.3,
+        1.5,
+    )
     e = apply_guardrails(7.0, 0.05, 0.0, g)
     assert e.force_n == 5.0 and e.withheld and e.band == Band.HIGH_UNKNOWN
     assert apply_guardrails(4.5, 0.0, 0.0, g).withheld  # >= 4.5 N
@@ -109,11 +119,18 @@ def test_onnx_cache_name_is_stable_across_processes(tmp_path):
     import subprocess
     import sys
 
-    code = ("import os, perception.runtime.estimator as e; os.access = lambda *a, **k: False; "
-            f"print(e.onnx_path_for({str(tmp_path / 'ro' / 'model.pt')!r}))")
+    code = (
+        "import os, perception.runtime.estimator as e; os.access = lambda *a, **k: False; "
+        f"print(e.onnx_path_for({str(tmp_path / 'ro' / 'model.pt')!r}))"
+    )
     names = {
-        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                       env={**os.environ, "PYTHONHASHSEED": seed}).stdout.strip()
+        subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=True,
+            env={**os.environ, "PYTHONHASHSEED": seed},
+        ).stdout.strip()
         for seed in ("1", "2")
     }
     assert len(names) == 1  # a read-only checkpoint folder: one temp export, reused

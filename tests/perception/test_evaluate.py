@@ -13,9 +13,12 @@ from teleop.cli import main as silsim
 
 def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
     out = tmp_path / "eval"
-    rep = evaluate(tiny_dataset, trained.checkpoint_path, out,
-                   EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False,
-                                  threads=1))
+    rep = evaluate(
+        tiny_dataset,
+        trained.checkpoint_path,
+        out,
+        EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False, threads=1),
+    )
     m = json.loads((out / "metrics.json").read_text())
     assert m == rep.metrics
     assert m["split"]["matches_training_split"] is True
@@ -25,9 +28,20 @@ def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
     assert [r["model"] for r in m["table"]] == ["cnn", "linear", "polynomial2"]
     assert len(m["perturbations"]) == 15
     assert {r["kind"] for r in m["perturbations"]} == {
-        "smoke", "blood", "glare", "occlusion", "motion_blur"}
-    for name in ("pred_vs_true", "calibration", "bland_altman", "per_bin_error",
-                 "residual_time", "perturbations"):
+        "smoke",
+        "blood",
+        "glare",
+        "occlusion",
+        "motion_blur",
+    }
+    for name in (
+        "pred_vs_true",
+        "calibration",
+        "bland_altman",
+        "per_bin_error",
+        "residual_time",
+        "perturbations",
+    ):
         assert os.path.getsize(out / f"{name}.png") > 1000
     assert set(m["cnn"]["crossing_lag"]) == {"3.0", "4.5"}
 
@@ -44,14 +58,36 @@ def test_summarise_perfect_estimate():
 
 
 def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
-    rc = silsim(["evaluate", "--data", str(tiny_dataset), "--model", trained.checkpoint_path,
-                 "--out", str(tmp_path / "e"), "--json", "--quiet", "--no-baselines",
-                 "--threads", "1"])
+    rc = silsim(
+        [
+            "evaluate",
+            "--data",
+            str(tiny_dataset),
+            "--model",
+            trained.checkpoint_path,
+            "--out",
+            str(tmp_path / "e"),
+            "--json",
+            "--quiet",
+            "--no-baselines",
+            "--threads",
+            "1",
+        ]
+    )
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["table"][0]["model"] == "cnn"
     with pytest.raises(InvalidConfig):
         EvaluateConfig(part="holdout")
-    rc = silsim(["evaluate", "--data", str(tmp_path / "none"), "--model",
-                 trained.checkpoint_path, "--out", str(tmp_path / "e2")])
+    rc = silsim(
+        [
+            "evaluate",
+            "--data",
+            str(tmp_path / "none"),
+            "--model",
+            trained.checkpoint_path,
+            "--out",
+            str(tmp_path / "e2"),
+        ]
+    )
     assert rc == 2

@@ -9,8 +9,12 @@ EXAMPLES = Path(__file__).parents[2] / "examples"
 
 
 def test_stiffness_floor_example_reports_a_positive_floor():
-    res = subprocess.run([sys.executable, str(EXAMPLES / "stiffness_floor.py"), "--draws", "2",
-                          "--json"], capture_output=True, text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, str(EXAMPLES / "stiffness_floor.py"), "--draws", "2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert res.returncode == 0, res.stderr
     floor = json.loads(res.stdout)
     assert floor["draws"] == 2 and len(floor["force_at_6mm_n"]) == 2

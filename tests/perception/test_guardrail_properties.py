@@ -13,8 +13,10 @@ from perception.runtime.preprocess import preprocess_frame
 GATE = GuardrailConfig(sigma_gate_n=0.15)
 
 
-@given(st.floats(allow_nan=True, allow_infinity=True, width=32),
-       st.floats(min_value=0, allow_nan=False, allow_infinity=True, width=32) | st.just(math.nan))
+@given(
+    st.floats(allow_nan=True, allow_infinity=True, width=32),
+    st.floats(min_value=0, allow_nan=False, allow_infinity=True, width=32) | st.just(math.nan),
+)
 def test_guarded_force_always_in_range_and_gated(raw, sigma):
     e = apply_guardrails(raw, sigma, 0.0, GATE)
     assert 0.0 <= e.force_n <= 5.0
@@ -26,8 +28,10 @@ def test_guarded_force_always_in_range_and_gated(raw, sigma):
 
 
 @settings(max_examples=30, deadline=None)
-@given(arrays(np.uint8, st.tuples(st.integers(1, 40), st.integers(1, 40), st.just(3))),
-       st.sampled_from([16, 32]))
+@given(
+    arrays(np.uint8, st.tuples(st.integers(1, 40), st.integers(1, 40), st.just(3))),
+    st.sampled_from([16, 32]),
+)
 def test_preprocess_any_uint8_frame_in_unit_range(frame, size):
     x = preprocess_frame(frame, size)
     assert x.shape == (3, size, size) and x.dtype == np.float32

@@ -29,8 +29,12 @@ def test_regression_metrics_by_hand():
     assert m.rmse == pytest.approx(0.75)
     assert m.mdae == pytest.approx(0.75)  # median of 0, 0.5, 1, 1
     assert m.r2 == pytest.approx(1 - 2.25 / 5.0)
-    msle = ((math.log(2) - math.log(2.5)) ** 2 + 0 + (math.log(4) - math.log(3)) ** 2
-            + (math.log(5) - math.log(6)) ** 2) / 4
+    msle = (
+        (math.log(2) - math.log(2.5)) ** 2
+        + 0
+        + (math.log(4) - math.log(3)) ** 2
+        + (math.log(5) - math.log(6)) ** 2
+    ) / 4
     assert m.msle == pytest.approx(msle)
     assert math.isnan(regression_metrics([2, 2], [1, 3]).r2)
 
@@ -82,8 +86,9 @@ def test_bland_altman_by_hand():
     sd = math.sqrt(2.1875 / 3)
     assert ba.bias_n == pytest.approx(0.125)
     assert ba.sd_n == pytest.approx(sd)
-    assert (ba.loa_low_n, ba.loa_high_n) == pytest.approx((0.125 - 1.96 * sd, 0.125 + 1.96 * sd),
-                                                          abs=1e-4)
+    assert (ba.loa_low_n, ba.loa_high_n) == pytest.approx(
+        (0.125 - 1.96 * sd, 0.125 + 1.96 * sd), abs=1e-4
+    )
     y = np.linspace(0, 5, 30)
     prop = bland_altman(y, 1.1 * y)  # 10 % proportional error: d = 0.1 y, m = 1.05 y
     assert prop.prop_slope == pytest.approx(0.1 / 1.05)

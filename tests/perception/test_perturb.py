@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from perception.errors import InvalidConfig, UnknownChoice
 from perception.data.perturb import PERTURBATIONS, motion_blur_kernel, perturb
+from perception.errors import InvalidConfig, UnknownChoice
 from tests.perception.synthetic import disc_image
 
 SIZE = 128

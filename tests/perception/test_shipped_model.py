@@ -50,8 +50,13 @@ def test_model_card_is_exactly_what_the_measured_files_give():
     def read(name):
         return json.loads((MODELS_DIR / "eval" / name).read_text())
 
-    text = model_card(str(SHIPPED_CHECKPOINT), read("metrics.json"),
-                      read("transfer_final_code_metrics.json"), read("bench_perception.json"),
-                      read("stiffness_floor.json"), (MODELS_DIR / "reproduce.sh").read_text(),
-                      (MODELS_DIR / "NOTES.md").read_text())
+    text = model_card(
+        str(SHIPPED_CHECKPOINT),
+        read("metrics.json"),
+        read("transfer_final_code_metrics.json"),
+        read("bench_perception.json"),
+        read("stiffness_floor.json"),
+        (MODELS_DIR / "reproduce.sh").read_text(),
+        (MODELS_DIR / "NOTES.md").read_text(),
+    )
     assert text == MODEL_CARD.read_text()

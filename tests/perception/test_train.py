@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from perception.model.checkpoint import load_checkpoint, save_checkpoint
 from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig, TrainingDiverged
+from perception.model.checkpoint import load_checkpoint, save_checkpoint
 from perception.model.network import ARCHITECTURE_ID, ForceRegressor
 from perception.training.train import TrainConfig
 
@@ -89,8 +89,14 @@ def test_fp32_roundtrip_exact(tmp_path):
 
 @pytest.mark.parametrize(
     "field,value",
-    [("input_size_px", 40), ("lr", 0.0), ("split", "random"), ("batch_size", 1),
-     ("min_lr", 1.0), ("head_dropout_p", 1.0)],
+    [
+        ("input_size_px", 40),
+        ("lr", 0.0),
+        ("split", "random"),
+        ("batch_size", 1),
+        ("min_lr", 1.0),
+        ("head_dropout_p", 1.0),
+    ],
 )
 def test_bad_train_config(field, value):
     with pytest.raises(InvalidConfig, match=field):
@@ -102,8 +108,9 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     from perception.training.tune import SearchSpace, tune
 
     base = TrainConfig(input_size_px=32, augment=False, threads=1)
-    space = SearchSpace(batch_size=(8, 16), lr=(1e-4, 5e-4), early_stop_patience_epochs=(1, 2),
-                        epochs=(1, 1))
+    space = SearchSpace(
+        batch_size=(8, 16), lr=(1e-4, 5e-4), early_stop_patience_epochs=(1, 2), epochs=(1, 1)
+    )
     out = tmp_path / "best.pt"
     res = tune(tiny_dataset, out, 2, base=base, space=space, progress=False)
     assert res.storage.startswith("sqlite:///") and res.n_trials == 2
@@ -113,14 +120,12 @@ def test_optuna_search_sqlite(tiny_dataset, tmp_path):
     assert set(res.best_params) == {"batch_size", "lr", "early_stop_patience_epochs", "epochs"}
     # another machine joins the same study through its RDB URL (not the default beside --out)
     other = tmp_path / "elsewhere" / "best.pt"
-    res2 = tune(tiny_dataset, other, 1, storage=res.storage, base=base, space=space,
-                progress=False)
+    res2 = tune(tiny_dataset, other, 1, storage=res.storage, base=base, space=space, progress=False)
     assert res2.storage == res.storage and res2.n_trials == 3
     assert len(optuna.load_study(study_name=res.study_name, storage=res.storage).trials) == 3
     assert not os.path.exists(tmp_path / "elsewhere" / "best_optuna.db")
     with pytest.raises(InvalidConfig, match="optuna_storage"):
-        tune(tiny_dataset, out, 1, storage="nosuchdb://x", base=base, space=space,
-             progress=False)
+        tune(tiny_dataset, out, 1, storage="nosuchdb://x", base=base, space=space, progress=False)
 
 
 def test_training_leaves_denormals_enabled(trained):
@@ -132,13 +137,32 @@ def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys)
     import json
 
     from perception.data.dataset import load_dataset
-    from perception.evaluation.evaluate import EvaluateConfig, evaluate
     from perception.data.splits import split_by_frame
+    from perception.evaluation.evaluate import EvaluateConfig, evaluate
     from teleop.cli import main as silsim
 
-    rc = silsim(["train", "--data", str(tiny_dataset), "--out", str(tmp_path / "frame.pt"),
-                 "--size", "32", "--epochs", "1", "--batch-size", "8", "--no-augment",
-                 "--threads", "1", "--split", "frame", "--json", "--quiet"])
+    rc = silsim(
+        [
+            "train",
+            "--data",
+            str(tiny_dataset),
+            "--out",
+            str(tmp_path / "frame.pt"),
+            "--size",
+            "32",
+            "--epochs",
+            "1",
+            "--batch-size",
+            "8",
+            "--no-augment",
+            "--threads",
+            "1",
+            "--split",
+            "frame",
+            "--json",
+            "--quiet",
+        ]
+    )
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)  # one JSON object, nothing else on stdout
     assert summary["epochs_run"] == 1 and os.path.isfile(summary["curve_png"])
@@ -149,12 +173,15 @@ def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys)
     ds = load_dataset(tiny_dataset)
     trained_seqs = {ds.records[i].sequence_id for i in split_by_frame(ds.records, 0).train}
     assert set(ck.training["split"]["test_sequences"]) <= trained_seqs
-    rep = evaluate(tiny_dataset, summary["checkpoint"], tmp_path / "eval",
-                   EvaluateConfig(backend="torch", baselines=False, progress=False, threads=1))
+    rep = evaluate(
+        tiny_dataset,
+        summary["checkpoint"],
+        tmp_path / "eval",
+        EvaluateConfig(backend="torch", baselines=False, progress=False, threads=1),
+    )
     assert rep.metrics["split"]["kind"] == "frame" and rep.metrics["n_frames"] == 13
     # the same frames as training's test part (only the fp16 weight rounding differs)
-    assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(summary["test_mae_n"],
-                                                                    abs=1e-3)
+    assert rep.metrics["cnn"]["regression"]["mae"] == pytest.approx(summary["test_mae_n"], abs=1e-3)
     assert silsim(["train", "--data", str(tmp_path / "none"), "--out", "x.pt"]) == 2
 
 
@@ -190,8 +217,16 @@ def test_early_stopping_restores_best_and_plateau_halves_lr(tiny_dataset, tmp_pa
         return loss, loss
 
     monkeypatch.setattr(T, "_run_epoch", fake_val)
-    cfg = TrainConfig(input_size_px=32, epochs=6, batch_size=8, augment=False, threads=1,
-                      early_stop_patience_epochs=3, plateau_patience_epochs=1, fp16_weights=False)
+    cfg = TrainConfig(
+        input_size_px=32,
+        epochs=6,
+        batch_size=8,
+        augment=False,
+        threads=1,
+        early_stop_patience_epochs=3,
+        plateau_patience_epochs=1,
+        fp16_weights=False,
+    )
     res = T.train(tiny_dataset, tmp_path / "es.pt", cfg, progress=False)
     assert len(res.history) == 5 and res.stopped_early  # 3 epochs without improving on 0.5
     assert res.best_epoch == 2 and res.best_val_loss == 0.5

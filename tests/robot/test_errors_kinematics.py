@@ -21,8 +21,8 @@ from robot.errors import (
     SingularConfiguration,
     TargetOutOfWorkspace,
 )
-from robot.kinematics.frames import frame_jacobian, frame_pose
 from robot.geometry import ParaSilsrobGeometry
+from robot.kinematics.frames import frame_jacobian, frame_pose
 from robot.kinematics.loop_closure import project_to_constraints
 from robot.kinematics.model import DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.kinematics.platform import PlatformLegs, platform_fk
@@ -33,9 +33,18 @@ CENTRE = np.array([0.0, 0.0, -0.1])
 
 
 def test_every_error_is_a_robot_error():
-    for cls in (ConvergenceFailure, FrameNotFound, InvalidArgument, InvalidGeometry, InvalidShape,
-                JointLimitExceeded, MalformedUrdf, NonFiniteInput, SingularConfiguration,
-                TargetOutOfWorkspace):
+    for cls in (
+        ConvergenceFailure,
+        FrameNotFound,
+        InvalidArgument,
+        InvalidGeometry,
+        InvalidShape,
+        JointLimitExceeded,
+        MalformedUrdf,
+        NonFiniteInput,
+        SingularConfiguration,
+        TargetOutOfWorkspace,
+    ):
         assert issubclass(cls, RobotError)
 
 
@@ -108,9 +117,11 @@ def test_nan_and_shape_input(robot, solver):
     assert info.value.argument == "tip_left_w"
     with pytest.raises(NonFiniteInput):
         solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=math.inf)
-    for left, right, bad in (([0.0, 0.0], CENTRE, "tip_left_w"),  # ragged pair
-                             (CENTRE, [0.0, 0.0, -0.1, 1.0], "tip_right_w"),
-                             ([0.0, 0.0], [0.0, 0.0], "tip_left_w")):
+    for left, right, bad in (
+        ([0.0, 0.0], CENTRE, "tip_left_w"),  # ragged pair
+        (CENTRE, [0.0, 0.0, -0.1, 1.0], "tip_right_w"),
+        ([0.0, 0.0], [0.0, 0.0], "tip_left_w"),
+    ):
         with pytest.raises(InvalidShape) as info:
             solver.solve(left, right, [0, 0, -1])
         assert info.value.argument == bad and info.value.expected == (3,)
@@ -139,11 +150,14 @@ def test_target_outside_the_workspace(solver):
     assert info.value.excess > 0
 
 
-@pytest.mark.parametrize(("tip", "joint"), [
-    ([0.0, 0.0, -0.30], "insertion_left"),  # too deep: 300 mm > 200 mm + jaw
-    ([0.0, 0.0, 0.05], "yaw_left"),  # above the port: shaft would point up
-    ([-0.008, 0.12, -0.1], "pitch_left"),  # 50 deg sideways
-])
+@pytest.mark.parametrize(
+    ("tip", "joint"),
+    [
+        ([0.0, 0.0, -0.30], "insertion_left"),  # too deep: 300 mm > 200 mm + jaw
+        ([0.0, 0.0, 0.05], "yaw_left"),  # above the port: shaft would point up
+        ([-0.008, 0.12, -0.1], "pitch_left"),  # 50 deg sideways
+    ],
+)
 def test_instrument_joint_limits_name_the_joint_and_the_excess(solver, tip, joint):
     with pytest.raises(JointLimitExceeded) as info:
         solver.solve(tip, CENTRE, [0, 0, -1])
@@ -198,7 +212,12 @@ def test_invalid_configs():
 @pytest.mark.parametrize(("flag", "value"), [("--samples", "0"), ("--seed", "-1")])
 def test_cli_user_error_exits_2_with_one_line(flag, value):
     args = ["--samples", "2", flag, value] if flag != "--samples" else [flag, value]
-    out = subprocess.run([sys.executable, "-m", "teleop.cli", "rcm-check", *args],
-                         capture_output=True, text=True, timeout=60, check=False)
+    out = subprocess.run(
+        [sys.executable, "-m", "teleop.cli", "rcm-check", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
     assert out.returncode == 2
     assert len(out.stderr.strip().splitlines()) == 1 and flag in out.stderr

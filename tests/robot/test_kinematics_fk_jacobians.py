@@ -6,8 +6,17 @@ import pytest
 
 from robot.kinematics.frames import KEY_FRAMES, frame_jacobian, frame_pose, frame_poses
 
-TREE_FRAMES = (*KEY_FRAMES, "platform", "shaft_left", "jaw_right_2", "camera_shaft",
-               "leg_end_1", "leg_end_4", "anchor_3", "ucross_5")
+TREE_FRAMES = (
+    *KEY_FRAMES,
+    "platform",
+    "shaft_left",
+    "jaw_right_2",
+    "camera_shaft",
+    "leg_end_1",
+    "leg_end_4",
+    "anchor_3",
+    "ucross_5",
+)
 
 
 def random_q(robot, rng, identity_base=False):
@@ -74,5 +83,6 @@ def test_frame_jacobian_matches_finite_differences(robot, name):
     np.testing.assert_allclose(T[:3, :3] @ J_local[:3], J[:3], atol=1e-12)
     np.testing.assert_allclose(T[:3, :3] @ J_local[3:], J[3:], atol=1e-12)
     J_world = frame_jacobian(robot, q, name, "world")
-    np.testing.assert_allclose(J_world[:3] - np.cross(T[:3, 3], J_world[3:], axis=0), J[:3],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        J_world[:3] - np.cross(T[:3, 3], J_world[3:], axis=0), J[:3], atol=1e-12
+    )

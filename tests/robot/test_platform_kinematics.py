@@ -35,8 +35,10 @@ def test_nominal_pose_is_well_conditioned_and_mid_travel(legs):
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.lists(st.floats(-0.25, 0.25), min_size=3, max_size=3),
-       st.lists(st.floats(-0.03, 0.03), min_size=3, max_size=3))
+@given(
+    st.lists(st.floats(-0.25, 0.25), min_size=3, max_size=3),
+    st.lists(st.floats(-0.03, 0.03), min_size=3, max_size=3),
+)
 def test_closed_form_ik_closes_the_pinocchio_loops_and_round_trips(robot, legs, rv, dp):
     T = pose(rv, dp)
     sol = legs.ik(T)
@@ -45,8 +47,9 @@ def test_closed_form_ik_closes_the_pinocchio_loops_and_round_trips(robot, legs, 
     assert closure_residual(robot, q).max_m <= 1e-12
     fk = platform_fk(legs, sol.rails_m)
     assert fk.residual_m <= 1e-12
-    err = np.sqrt(((anchors_w(legs, fk.T_world_platform) - anchors_w(legs, T)) ** 2)
-                  .sum(axis=1)).max()
+    err = np.sqrt(
+        ((anchors_w(legs, fk.T_world_platform) - anchors_w(legs, T)) ** 2).sum(axis=1)
+    ).max()
     assert err <= 1e-9
     # The U angles Newton found are the closed-form ones.
     np.testing.assert_allclose(fk.q[legs.q_idx_ua], sol.ujoint_a_rad, atol=1e-9)
@@ -88,8 +91,7 @@ def test_projection_brings_a_perturbed_configuration_onto_the_manifold(robot, le
 def test_xyzquat_matches_pinocchio(legs):
     for rv in ([0, 0, 0], [3.1, 0, 0], [0, 3.0, 0.1], [0.2, -0.3, 2.9], [1, 1, 1]):
         T = pose(rv, [0.01, 0.02, 0.03])
-        np.testing.assert_allclose(pin.XYZQUATToSE3(pose_to_xyzquat(T)).homogeneous, T,
-                                   atol=1e-12)
+        np.testing.assert_allclose(pin.XYZQUATToSE3(pose_to_xyzquat(T)).homogeneous, T, atol=1e-12)
 
 
 def test_constraint_models_agree_with_the_frame_pairs(robot, legs):
@@ -109,9 +111,10 @@ def test_constraint_models_agree_with_the_frame_pairs(robot, legs):
         assert cm.residualSize() == 3
         cm.calc(m, d, cd)
         assert np.linalg.norm(cd.c1Mc2.translation) == pytest.approx(
-            np.linalg.norm(res.per_closure_m[k]), abs=1e-15)
+            np.linalg.norm(res.per_closure_m[k]), abs=1e-15
+        )
         fa, fb = robot.closure_frame_ids[k]
-        mine = (pin.getFrameJacobian(m, d, fb, lwa)[:3] - pin.getFrameJacobian(m, d, fa, lwa)[:3])
+        mine = pin.getFrameJacobian(m, d, fb, lwa)[:3] - pin.getFrameJacobian(m, d, fa, lwa)[:3]
         theirs = pin.getConstraintJacobian(m, d, cm, cd)
         A, *_ = np.linalg.lstsq(mine.T, theirs.T, rcond=None)  # theirs = A^T mine
         np.testing.assert_allclose(A.T @ mine, theirs, atol=1e-9)

@@ -19,8 +19,9 @@ def test_segment_distance_matches_brute_force():
     rng = np.random.default_rng(5)
     for _ in range(20):
         p1, q1, p2, q2 = rng.normal(size=(4, 3))
-        assert segment_distance(p1, q1, p2, q2) == pytest.approx(brute_force(p1, q1, p2, q2),
-                                                                 abs=2e-3)
+        assert segment_distance(p1, q1, p2, q2) == pytest.approx(
+            brute_force(p1, q1, p2, q2), abs=2e-3
+        )
     p, q = np.zeros(3), np.array([1.0, 0, 0])
     assert segment_distance(p, q, np.array([0.5, 1, 0]), np.array([0.5, 2, 0])) == 1.0
     assert segment_distance(p, p, np.array([0, 2.0, 0]), np.array([0, 2.0, 0])) == 2.0
@@ -35,8 +36,13 @@ def test_collision_free_workspace_keeps_every_shaft_apart(robot):
     assert (req.tip_right_w[:, 0] >= ws.site_centre_w_m[0]).all()
     solver = RcmIkSolver(robot)
     for k in range(len(req.camera_depth_m)):
-        sol = solver.solve(req.tip_left_w[k], req.tip_right_w[k], req.view_dir_w[k],
-                           req.camera_depth_m[k], req.view_roll_rad[k])
+        sol = solver.solve(
+            req.tip_left_w[k],
+            req.tip_right_w[k],
+            req.view_dir_w[k],
+            req.camera_depth_m[k],
+            req.view_roll_rad[k],
+        )
         assert shaft_clearance(robot, sol.q).min_m >= 0.0
 
 

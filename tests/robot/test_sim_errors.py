@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from robot.sim.bench_scene import BenchConfig, BenchScene
 from robot.errors import (
     InvalidSimOption,
     MujocoWarning,
@@ -15,6 +14,7 @@ from robot.errors import (
     SimulationDiverged,
     ToolPunchedThrough,
 )
+from robot.sim.bench_scene import BenchConfig, BenchScene
 
 
 @pytest.fixture(scope="module")
@@ -23,14 +23,26 @@ def scene() -> BenchScene:
 
 
 def test_hierarchy() -> None:
-    for cls in (InvalidSimOption, MujocoWarning, RenderUnavailable, SimulationDiverged,
-                ToolPunchedThrough):
+    for cls in (
+        InvalidSimOption,
+        MujocoWarning,
+        RenderUnavailable,
+        SimulationDiverged,
+        ToolPunchedThrough,
+    ):
         assert issubclass(cls, SimError) and issubclass(cls, RobotError)
 
 
-@pytest.mark.parametrize("field, value", [("max_speed_m_per_s", 0.05), ("tool_tilt_rad", 2.0),
-                                          ("size_px", 4), ("force_limit_n", 3.0),
-                                          ("max_traction_m", 0.05)])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("max_speed_m_per_s", 0.05),
+        ("tool_tilt_rad", 2.0),
+        ("size_px", 4),
+        ("force_limit_n", 3.0),
+        ("max_traction_m", 0.05),
+    ],
+)
 def test_invalid_bench_option(field: str, value: object) -> None:
     with pytest.raises(InvalidSimOption) as err:
         BenchConfig(**{field: value})

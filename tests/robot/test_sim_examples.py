@@ -12,9 +12,20 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_bench_indent_example(tmp_path: Path) -> None:
     png = tmp_path / "frame.png"
-    out = subprocess.run([sys.executable, str(ROOT / "examples" / "bench_indent.py"),
-                          "--depth-mm", "6", "--png", str(png)], capture_output=True, text=True,
-                         timeout=120, cwd=ROOT)
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "bench_indent.py"),
+            "--depth-mm",
+            "6",
+            "--png",
+            str(png),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     force = float(re.search(r"force=([0-9.]+) N", out.stdout).group(1))
     assert 1.0 < force < 4.0
@@ -23,9 +34,22 @@ def test_bench_indent_example(tmp_path: Path) -> None:
 
 def test_endoscope_view_example(tmp_path: Path) -> None:
     png = tmp_path / "view.png"
-    out = subprocess.run([sys.executable, str(ROOT / "examples" / "endoscope_view.py"),
-                          "--t", "0.1", "--size", "64", "--out", str(png)], capture_output=True,
-                         text=True, timeout=120, cwd=ROOT)
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "endoscope_view.py"),
+            "--t",
+            "0.1",
+            "--size",
+            "64",
+            "--out",
+            str(png),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "right tip force" in out.stdout and png.stat().st_size > 500
 
@@ -33,9 +57,24 @@ def test_endoscope_view_example(tmp_path: Path) -> None:
 def test_bench_sim_cli_json() -> None:
     import json
 
-    out = subprocess.run([sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0.5",
-                          "--size", "64", "--json"], capture_output=True, text=True, timeout=180,
-                         cwd=ROOT)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "teleop.cli",
+            "bench",
+            "sim",
+            "--seconds",
+            "0.5",
+            "--size",
+            "64",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads(out.stdout)
     for key in ("physics_steps_per_s", "real_time_factor", "render_ms", "model_compile_s"):
@@ -49,14 +88,23 @@ def test_bench_sim_cli_json() -> None:
 
 
 def test_bench_sim_bad_input() -> None:
-    out = subprocess.run([sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0"],
-                         capture_output=True, text=True, timeout=60, cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, "-m", "teleop.cli", "bench", "sim", "--seconds", "0"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
     assert out.returncode == 2 and "seconds" in out.stderr and "Traceback" not in out.stderr
 
 
 def test_bench_indent_sweep_example() -> None:
-    out = subprocess.run([sys.executable, str(ROOT / "examples" / "bench_indent.py"), "--sweep",
-                          "--depth-mm", "4"], capture_output=True, text=True, timeout=120,
-                         cwd=ROOT)
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "bench_indent.py"), "--sweep", "--depth-mm", "4"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=ROOT,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "load_n  unload_n" in out.stdout and "MuJoCo warnings none" in out.stdout

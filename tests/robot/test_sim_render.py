@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from robot.sim.bench_scene import VIEWS, BenchConfig, BenchScene
 from robot.errors import InvalidSimOption
+from robot.sim.bench_scene import VIEWS, BenchConfig, BenchScene
 from robot.sim.randomize import RandomizationConfig
 from robot.sim.render import EndoscopeRenderer, FramePacer
 
@@ -57,7 +57,8 @@ def test_randomisation_changes_the_image_without_recompiling(scene: BenchScene) 
     for k, lid in enumerate(rnd.light_ids):
         nominal_sum = rnd._nominal["light_diffuse"][k].sum()
         assert scene.model.light_diffuse[lid].sum() == pytest.approx(
-            sample.light_intensity * nominal_sum, rel=1e-12)
+            sample.light_intensity * nominal_sum, rel=1e-12
+        )
     assert np.ptp(sample.light_rgb) > 0  # a tint was drawn
     assert 2.0e5 <= sample.young_pa <= 4.0e5 and 0.75 <= sample.foundation_scale <= 1.25
     assert scene.tissue.young_pa == sample.young_pa
@@ -73,11 +74,20 @@ def test_randomisation_changes_the_image_without_recompiling(scene: BenchScene) 
 def test_each_hook_alone_changes_the_image(scene: BenchScene) -> None:
     scene.reset()
     nominal = scene.render("oblique").image
-    off = dict(cam_pos_jitter_m=0.0, cam_rot_jitter_rad=0.0, light_intensity_range=(1.0, 1.0),
-               light_tint=0.0, tissue_rgb_scale_range=(1.0, 1.0),
-               tissue_specular_range=(0.6, 0.6), tissue_shininess_range=(0.85, 0.85))
-    for hook, value in [("cam_pos_jitter_m", 0.003), ("light_intensity_range", (0.4, 0.5)),
-                        ("tissue_rgb_scale_range", (0.6, 0.7))]:
+    off = dict(
+        cam_pos_jitter_m=0.0,
+        cam_rot_jitter_rad=0.0,
+        light_intensity_range=(1.0, 1.0),
+        light_tint=0.0,
+        tissue_rgb_scale_range=(1.0, 1.0),
+        tissue_specular_range=(0.6, 0.6),
+        tissue_shininess_range=(0.85, 0.85),
+    )
+    for hook, value in [
+        ("cam_pos_jitter_m", 0.003),
+        ("light_intensity_range", (0.4, 0.5)),
+        ("tissue_rgb_scale_range", (0.6, 0.7)),
+    ]:
         rnd = scene.randomizer(RandomizationConfig(**{**off, hook: value}))
         rnd.apply(0, stiffness=False)
         assert _diff(nominal, scene.render("oblique").image) > 0.5, hook
@@ -108,15 +118,19 @@ def test_render_errors(scene: BenchScene) -> None:
         RandomizationConfig(light_intensity_range=(0.2, 1.0))
     with pytest.raises(InvalidSimOption, match="camera"):
         from robot.sim.randomize import DomainRandomizer
+
         DomainRandomizer(scene.model, cameras=["nope"], lights=[])
 
 
 def test_render_unavailable_is_typed() -> None:
     # An EGL device that does not exist: context creation fails; the renderer says so, typed.
-    code = ("from robot.sim.bench_scene import BenchScene\nfrom robot.errors import RenderUnavailable\n"
-            "s = BenchScene()\ntry:\n    s.render('frontal')\nexcept RenderUnavailable as e:\n"
-            "    print('TYPED', e.backend)\n")
+    code = (
+        "from robot.sim.bench_scene import BenchScene\nfrom robot.errors import RenderUnavailable\n"
+        "s = BenchScene()\ntry:\n    s.render('frontal')\nexcept RenderUnavailable as e:\n"
+        "    print('TYPED', e.backend)\n"
+    )
     env = {**os.environ, "MUJOCO_GL": "egl", "MUJOCO_EGL_DEVICE_ID": "99"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                         timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     assert "TYPED egl" in out.stdout, out.stderr[-2000:]

@@ -34,8 +34,9 @@ def test_pinocchio_fk_equals_mujoco_sites(scene, robot) -> None:
         d.qpos[:] = qpos_from_pinocchio(m, pm, q)
         mujoco.mj_kinematics(m, d)
         pin.framesForwardKinematics(pm, robot.data, q)
-        for name in SITE_FRAMES + tuple(a for a, _ in scene.closures) + tuple(
-                b for _, b in scene.closures):
+        for name in (
+            SITE_FRAMES + tuple(a for a, _ in scene.closures) + tuple(b for _, b in scene.closures)
+        ):
             M = robot.data.oMf[robot.frame_id(name)]
             s = m.site(name).id
             worst_p = max(worst_p, float(np.linalg.norm(d.site_xpos[s] - M.translation)))
@@ -53,8 +54,7 @@ def test_home_is_assembled_and_actuated(scene) -> None:
     assert m.neq == 6 and all(m.eq_type[i] == mujoco.mjtEq.mjEQ_CONNECT for i in range(6))
     assert {m.actuator(i).name for i in range(m.nu)} == set(ACTIVE_JOINTS)
     assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE
-    np.testing.assert_allclose(d.site("tip_right").xpos, scene.config.home.tip_right_w,
-                               atol=1e-9)
+    np.testing.assert_allclose(d.site("tip_right").xpos, scene.config.home.tip_right_w, atol=1e-9)
     cam = m.camera("endoscope")
     assert m.body(cam.bodyid[0]).name == "camera"
     assert m.light("endoscope_light").bodyid[0] == cam.bodyid[0]
@@ -67,9 +67,16 @@ def test_robot_touches_only_the_tissue(scene) -> None:
     assert m.flex_contype[scene.tissue.flex_id] & 1
 
 
-@pytest.mark.parametrize("field, value", [("tip_radius_m", 0.01), ("fovy_deg", 200.0),
-                                          ("urdf_path", "nope.urdf"), ("msaa_samples", 3),
-                                          ("tissue_centre_w_m", (0.0, 0.0, 0.05))])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("tip_radius_m", 0.01),
+        ("fovy_deg", 200.0),
+        ("urdf_path", "nope.urdf"),
+        ("msaa_samples", 3),
+        ("tissue_centre_w_m", (0.0, 0.0, 0.05)),
+    ],
+)
 def test_invalid_scene_option(field: str, value: object) -> None:
     with pytest.raises(InvalidSimOption) as err:
         SceneConfig(**{field: value})

@@ -8,10 +8,10 @@ import pytest
 from robot.errors import InvalidSimOption, SimulationDiverged, ToolPunchedThrough
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
-from robot.sim.scene import build_scene
-from robot.sim.simulation import SimConfig, Simulation
 from robot.sim.guards import warning_counts
+from robot.sim.scene import build_scene
 from robot.sim.scripts import PressAndWobble
+from robot.sim.simulation import SimConfig, Simulation
 
 
 @pytest.fixture(scope="module")
@@ -32,11 +32,19 @@ def _run(sim: Simulation, ik: RcmIkSolver, seconds: float, render_every: int = 0
         sim.set_solution(script.solve(ik, k * sim.dt_s))
         sim.step()
         r = sim.reading()
-        rows.append([r.t_s, r.tools["right"].contact.force_n, r.tools["left"].contact.force_n,
-                     r.tools["right"].shaft.rcm_error_m, r.tools["left"].shaft.rcm_error_m,
-                     r.camera_shaft.rcm_error_m, r.closure_residual_m,
-                     min(r.tools[s].shaft.port_clearance_m for s in ("left", "right")),
-                     *r.tools["right"].T_world_tip[:3, 3]])
+        rows.append(
+            [
+                r.t_s,
+                r.tools["right"].contact.force_n,
+                r.tools["left"].contact.force_n,
+                r.tools["right"].shaft.rcm_error_m,
+                r.tools["left"].shaft.rcm_error_m,
+                r.camera_shaft.rcm_error_m,
+                r.closure_residual_m,
+                min(r.tools[s].shaft.port_clearance_m for s in ("left", "right")),
+                *r.tools["right"].T_world_tip[:3, 3],
+            ]
+        )
         if render_every and sim.frame_due():
             frames.append(sim.render())
     return {"trace": np.array(rows), "frames": frames}
@@ -190,7 +198,10 @@ def test_tool_through_the_wall_is_detected(scene, ik) -> None:
     with pytest.raises(ToolPunchedThrough, match="wall around the shell") as err:
         for k in range(400):
             z = -0.085 - 0.04 * min(k / 200, 1.0)
-            sim.set_solution(ik.solve([-0.04, 0.0, z], [0.003, -0.003, -0.0945], [0, 0, -1.0],
-                                      camera_depth_m=0.03))
+            sim.set_solution(
+                ik.solve(
+                    [-0.04, 0.0, z], [0.003, -0.003, -0.0945], [0, 0, -1.0], camera_depth_m=0.03
+                )
+            )
             sim.step()
     assert err.value.below_m > sim.config.punch_limit_m and err.value.time_s > 0.3

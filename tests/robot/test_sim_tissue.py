@@ -46,7 +46,8 @@ def test_compile_options_and_foundation_springs() -> None:
     x = graded_axis_m(cfg)
     inner = (x[-2] + (x[-1] - x[-2]) / 2) * 2
     assert m.jnt_stiffness[h.joint_ids].sum() / 3 == pytest.approx(
-        cfg.foundation_n_per_m3 * inner**2, rel=1e-9)
+        cfg.foundation_n_per_m3 * inner**2, rel=1e-9
+    )
 
 
 def test_compile_and_step_without_warnings() -> None:
@@ -79,9 +80,16 @@ def test_stiffness_out_of_range(young: float, scale: float) -> None:
         h.set_stiffness(young, scale)
 
 
-@pytest.mark.parametrize("field, value", [("young_pa", 1e6), ("timestep_s", 0.01),
-                                          ("iterations", 20), ("fine_cell_m", 0.003),
-                                          ("solref", (0.02, 1.0))])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("young_pa", 1e6),
+        ("timestep_s", 0.01),
+        ("iterations", 20),
+        ("fine_cell_m", 0.003),
+        ("solref", (0.02, 1.0)),
+    ],
+)
 def test_invalid_tissue_config(field: str, value: object) -> None:
     with pytest.raises(InvalidSimOption) as err:
         TissueConfig(**{field: value})
@@ -119,7 +127,8 @@ def test_placed_at_a_pose() -> None:
     d = mujoco.MjData(m)
     mujoco.mj_kinematics(m, d)
     np.testing.assert_allclose(h.normal_w(d), [0.0, -np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
-    np.testing.assert_allclose(h.rest_vertices_w(d)[h.centre_vertex], [0.01, 0.02, -0.1],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        h.rest_vertices_w(d)[h.centre_vertex], [0.01, 0.02, -0.1], atol=1e-12
+    )
     with pytest.raises(InvalidSimOption, match="quat_wxyz"):
         tissue_spec(cfg, quat_wxyz=(1.0, 1.0, 0.0, 0.0))

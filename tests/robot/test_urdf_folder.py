@@ -33,17 +33,24 @@ def test_every_link_has_positive_mass_and_definite_inertia():
         assert inertial is not None, link.get("name")
         assert float(inertial.find("mass").get("value")) > 0.0
         i = inertial.find("inertia").attrib
-        inertia = np.array([[float(i["ixx"]), float(i["ixy"]), float(i["ixz"])],
-                            [float(i["ixy"]), float(i["iyy"]), float(i["iyz"])],
-                            [float(i["ixz"]), float(i["iyz"]), float(i["izz"])]])
+        inertia = np.array(
+            [
+                [float(i["ixx"]), float(i["ixy"]), float(i["ixz"])],
+                [float(i["ixy"]), float(i["iyy"]), float(i["iyz"])],
+                [float(i["ixz"]), float(i["iyz"]), float(i["izz"])],
+            ]
+        )
         assert np.linalg.eigvalsh(inertia).min() > 0.0, link.get("name")
 
 
 def test_mujoco_extension_keeps_fixed_frames():
     root = ET.parse(URDF).getroot()
     compiler = root.find("mujoco/compiler")
-    assert compiler.attrib == {"discardvisual": "false", "fusestatic": "false",
-                               "strippath": "false"}
+    assert compiler.attrib == {
+        "discardvisual": "false",
+        "fusestatic": "false",
+        "strippath": "false",
+    }
 
 
 def test_loop_closures_are_six_point_pairs_of_existing_links():
@@ -62,13 +69,30 @@ def test_readme_names_every_movable_joint_and_key_frame():
     for joint in root.findall("joint"):
         name = joint.get("name")
         # legs and sides are documented as patterns (rail_1 ... rail_6, yaw_left / yaw_right)
-        generic = (name.replace("_right", "_left").replace("_2", "_1").replace("_3", "_1")
-                   .replace("_4", "_1").replace("_5", "_1").replace("_6", "_1"))
-        pattern = generic.replace("_1", "_i") if generic.startswith(("ujoint", "leg_end",
-                                                                   "anchor")) else generic
+        generic = (
+            name.replace("_right", "_left")
+            .replace("_2", "_1")
+            .replace("_3", "_1")
+            .replace("_4", "_1")
+            .replace("_5", "_1")
+            .replace("_6", "_1")
+        )
+        pattern = (
+            generic.replace("_1", "_i")
+            if generic.startswith(("ujoint", "leg_end", "anchor"))
+            else generic
+        )
         assert name in text or generic in text or pattern in text, name
-    for frame in ("camera", "rcm_left", "rcm_right", "tip_left", "tip_right", "platform",
-                  "leg_end_i", "anchor_i"):
+    for frame in (
+        "camera",
+        "rcm_left",
+        "rcm_right",
+        "tip_left",
+        "tip_right",
+        "platform",
+        "leg_end_i",
+        "anchor_i",
+    ):
         assert f"`{frame}`" in text, frame
 
 
@@ -89,8 +113,15 @@ def test_urdf_loads(loader):
 
         model = mujoco.MjModel.from_xml_path(str(URDF))
         names = {model.body(i).name for i in range(model.nbody)}
-        assert {"camera", "tip_left", "tip_right", "rcm_left", "rcm_right", "anchor_1",
-                "leg_end_6"} <= names
+        assert {
+            "camera",
+            "tip_left",
+            "tip_right",
+            "rcm_left",
+            "rcm_right",
+            "anchor_1",
+            "leg_end_6",
+        } <= names
         assert model.nq == 38 and model.nv == 37
         # Every moving body has mass (MuJoCo refuses massless moving bodies).
         assert (model.body_mass[1:] > 0).all()
