@@ -15,7 +15,8 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import mujoco
 
 from robot.errors import InvalidSimOption, RenderUnavailable
-from robot.sim.render import Frame
+from robot.sim.optics import EndoscopeOptics, OpticsConfig
+from robot.sim.render import Frame, endoscope_scene_option
 
 __all__ = ["AsyncEndoscopeRenderer"]
 
@@ -24,9 +25,16 @@ class AsyncEndoscopeRenderer:
     """`submit` a frame (captured now, drawn in the background); `result` gives it back.
 
     One frame in flight: `submit` first waits for the previous one. Use `close()` or `with`.
+    The lens (`optics`, robot.sim.optics) applies on the worker thread too.
     """
 
-    def __init__(self, model: mujoco.MjModel, camera: str, size_px: int = 384) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera: str,
+        size_px: int = 384,
+        optics: OpticsConfig | None = None,
+    ) -> None:
         if not isinstance(size_px, int) or not 16 <= size_px <= 2048:
             raise InvalidSimOption("size_px", size_px, "an int in [16, 2048]")
         cid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
@@ -35,6 +43,12 @@ class AsyncEndoscopeRenderer:
                 "camera", camera, [model.camera(i).name for i in range(model.ncam)]
             )
         self.model, self.camera_id, self.size_px = model, cid, size_px
+        self._option = endoscope_scene_option()
+        self._lens = (
+            None
+            if optics is None or optics.identity
+            else EndoscopeOptics(optics, size_px, float(model.cam_fovy[cid]))
+        )
         self._pool: ThreadPoolExecutor | None = None
         self._renderer: mujoco.Renderer | None = None
         self._pending: Future | None = None
@@ -63,8 +77,13 @@ class AsyncEndoscopeRenderer:
         renderer, pool = self._open()
         previous = self.result()
         mujoco.mj_camlight(self.model, data)
-        renderer.update_scene(data, camera=self.camera_id)  # CPU only: safe on this thread
-        self._pending = pool.submit(renderer.render)
+        # CPU only: safe on this thread.
+        renderer.update_scene(data, camera=self.camera_id, scene_option=self._option)
+        lens = self._lens
+        if lens is None:
+            self._pending = pool.submit(renderer.render)
+        else:
+            self._pending = pool.submit(lambda: lens.apply(renderer.render(), int(index)))
         self._meta = (float(t_exposure_s), int(index))
         return previous
 

@@ -39,6 +39,8 @@ import numpy as np
 from robot.errors import InvalidSimOption
 from robot.sim.contact import ContactForce, tip_contact_force
 from robot.sim.guards import check_force, check_punch_through, check_step
+from robot.sim.look import TissueLook, light_attenuation, load_look
+from robot.sim.optics import OpticsConfig
 from robot.sim.randomize import DomainRandomizer, RandomizationConfig
 from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.texture import mucosa_texture
@@ -87,6 +89,10 @@ class BenchConfig:
     """Offscreen multisampling; 0 like the robot scene (robot.sim.scene), so images match."""
     light_diffuse: tuple[float, float, float] = (1.0, 0.95, 0.9)
     frame_rate_hz: float = 60.0
+    look: TissueLook = field(default_factory=lambda: load_look("endoscope"))
+    """How the tissue and the lights are drawn (robot.sim.look; visual only)."""
+    optics: OpticsConfig | None = None
+    """The endoscope's lens and sensor on every frame (None: the pinhole render)."""
 
     def __post_init__(self) -> None:
         def need(ok: bool, name: str, valid: str) -> None:
@@ -161,7 +167,7 @@ class BenchScene:
         d0 = mujoco.MjData(m)
         mujoco.mj_kinematics(m, d0)
         self._normal_w = self.tissue.normal_w(d0)  # +z: the bench shell lies flat
-        self._renderer = EndoscopeRenderer(m, cfg.size_px)
+        self._renderer = EndoscopeRenderer(m, cfg.size_px, optics=cfg.optics)
         self.pacer = FramePacer(m.opt.timestep, cfg.frame_rate_hz)
         self._light_ids = {v: m.light(f"light_{v}").id for v in VIEWS}
         self.reset()
@@ -171,11 +177,14 @@ class BenchScene:
     @staticmethod
     def _compile(cfg: BenchConfig) -> mujoco.MjModel:
         spec = tissue_spec(
-            cfg.tissue, texture_rgb=mucosa_texture(cfg.texture_seed), pos_m=cfg.tissue_pos_m
+            cfg.tissue,
+            texture_rgb=mucosa_texture(cfg.texture_seed),
+            pos_m=cfg.tissue_pos_m,
+            look=cfg.look,
         )
         apply_physics_options(spec, cfg.tissue)
         spec.visual.headlight.ambient = [0.12, 0.12, 0.12]
-        spec.visual.headlight.diffuse = [0.15, 0.15, 0.15]
+        spec.visual.headlight.diffuse = [0.15 * cfg.look.light_diffuse_scale] * 3
         spec.visual.headlight.specular = [0.0, 0.0, 0.0]
         spec.visual.map.znear = 0.01
         spec.visual.quality.offsamples = cfg.msaa_samples
@@ -206,16 +215,21 @@ class BenchScene:
             cam.alt.xyaxes = _xyaxes(eye, target)
             # The endoscope's light sits beside its lens, looking where it looks.
             look = (target - eye) / np.linalg.norm(target - eye)
+            specular = 0.4 if cfg.look.light_specular is None else cfg.look.light_specular
+            # Exposure: the view's light scaled so the tissue at the target is as bright as
+            # seen head-on (an endoscope's auto-exposure), within the look's cap.
+            gain = min(cfg.look.exposure_max, 1.0 / max(math.sin(v.elevation_rad), 1e-3))
             world.add_light(
                 name=f"light_{name}",
                 pos=eye + np.array([0.0, 0.0, 0.004]),
                 dir=look,
-                diffuse=list(cfg.light_diffuse),
-                specular=[0.4, 0.4, 0.4],
+                diffuse=[c * cfg.look.light_diffuse_scale * gain for c in cfg.light_diffuse],
+                specular=[specular * gain] * 3,
                 cutoff=60.0,
                 exponent=2.0,
                 castshadow=False,
                 active=True,
+                attenuation=list(light_attenuation(cfg.look, v.distance_m)),
             )
         # Tool: world -> drag (tangential slide) -> press (slide along the tool axis).
         axis_up = np.array([math.sin(cfg.tool_tilt_rad), 0.0, math.cos(cfg.tool_tilt_rad)])
@@ -430,6 +444,7 @@ class BenchScene:
             tissue_material="tissue",
             tissue=self.tissue,
             config=config,
+            renderer=self._renderer,
         )
 
     def render(self, view: str = "oblique") -> Frame:

@@ -3,9 +3,15 @@
 Hooks: camera pose jitter (`cam_pos`/`cam_quat`), light intensity (40-150 % of nominal) and
 colour (`light_diffuse`/`light_specular`), tissue colour and specularity (`mat_rgba`,
 `mat_specular`, `mat_shininess`), tissue stiffness (`TissueHandle.set_stiffness`, within
-`YOUNG_RANGE_PA` / `FOUNDATION_SCALE_RANGE`). Every draw starts from the nominal values, so
-draws do not accumulate; `restore()` puts the nominal model back. Stiffness changes physics:
-draw it between episodes (before the tool touches the tissue), not mid-contact.
+`YOUNG_RANGE_PA` / `FOUNDATION_SCALE_RANGE`), and, when `RandomizationConfig.optics` is set,
+the endoscope's lens and sensor (barrel distortion, vignetting, white balance, sensor noise:
+robot.sim.optics) on the renderer passed in. Every draw starts from the nominal values, so
+draws do not accumulate; `restore()` puts the nominal model (and lens) back. Stiffness
+changes physics: draw it between episodes (before the tool touches the tissue), not
+mid-contact.
+
+Optics are off in `RandomizationConfig()` (the images tests compare stay as they were) and
+on in `DATASET_RANDOMIZATION`, the configuration data sets use.
 """
 
 from __future__ import annotations
@@ -18,14 +24,63 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
+from robot.sim.optics import OpticsConfig
+from robot.sim.render import EndoscopeRenderer
 from robot.sim.tissue import FOUNDATION_SCALE_RANGE, YOUNG_RANGE_PA, TissueHandle
 
-__all__ = ["DomainRandomizer", "RandomizationConfig", "RandomizationSample"]
+__all__ = [
+    "DATASET_RANDOMIZATION",
+    "DomainRandomizer",
+    "OpticsRanges",
+    "RandomizationConfig",
+    "RandomizationSample",
+]
 
 
 def _check_range(name: str, rng: tuple[float, float], lo: float, hi: float) -> None:
     if not (lo <= rng[0] <= rng[1] <= hi):
         raise InvalidSimOption(name, rng, f"(low, high) with {lo} <= low <= high <= {hi}")
+
+
+@dataclass(frozen=True)
+class OpticsRanges:
+    """Ranges of the lens and sensor draws (uniform; robot.sim.optics.OpticsConfig fields).
+
+    k1 (OpenCV radial, barrel) -0.25 ... -0.05 magnifies the centre 1.05-1.32x at a 70 deg
+    field; vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
+    (green fixed); read noise 0.5-3 DN and shot noise 1-6 DN at full scale (of 255).
+    """
+
+    k1_range: tuple[float, float] = (-0.25, -0.05)
+    vignetting_range: tuple[float, float] = (0.1, 0.5)
+    vignetting_power_range: tuple[float, float] = (1.5, 3.0)
+    white_balance_spread: float = 0.08
+    noise_read_range_dn: tuple[float, float] = (0.5, 3.0)
+    noise_shot_range_dn: tuple[float, float] = (1.0, 6.0)
+
+    def __post_init__(self) -> None:
+        _check_range("optics.k1_range", self.k1_range, -0.3, 0.0)
+        _check_range("optics.vignetting_range", self.vignetting_range, 0.0, 0.9)
+        _check_range("optics.vignetting_power_range", self.vignetting_power_range, 0.5, 8.0)
+        if not 0 <= self.white_balance_spread <= 0.3:
+            raise InvalidSimOption(
+                "optics.white_balance_spread", self.white_balance_spread, "in [0, 0.3]"
+            )
+        _check_range("optics.noise_read_range_dn", self.noise_read_range_dn, 0.0, 50.0)
+        _check_range("optics.noise_shot_range_dn", self.noise_shot_range_dn, 0.0, 50.0)
+
+    def draw(self, rng: np.random.Generator) -> OpticsConfig:
+        wb = 1.0 + rng.uniform(-1, 1, 3) * self.white_balance_spread
+        wb[1] = 1.0
+        return OpticsConfig(
+            distortion_k=(float(rng.uniform(*self.k1_range)), 0.0, 0.0),
+            vignetting=float(rng.uniform(*self.vignetting_range)),
+            vignetting_power=float(rng.uniform(*self.vignetting_power_range)),
+            white_balance_rgb=tuple(float(g) for g in wb),  # type: ignore[arg-type]
+            noise_read_dn=float(rng.uniform(*self.noise_read_range_dn)),
+            noise_shot_dn=float(rng.uniform(*self.noise_shot_range_dn)),
+            seed=int(rng.integers(2**31)),
+        )
 
 
 @dataclass(frozen=True)
@@ -41,6 +96,8 @@ class RandomizationConfig:
     tissue_shininess_range: tuple[float, float] = (0.5, 0.95)
     young_range_pa: tuple[float, float] = YOUNG_RANGE_PA
     foundation_scale_range: tuple[float, float] = FOUNDATION_SCALE_RANGE
+    optics: OpticsRanges | None = None
+    """Lens and sensor draws (None: the renderer's lens is left alone)."""
 
     def __post_init__(self) -> None:
         if not 0 <= self.cam_pos_jitter_m <= 0.01:
@@ -55,6 +112,12 @@ class RandomizationConfig:
         _check_range("tissue_shininess_range", self.tissue_shininess_range, 0.0, 1.0)
         _check_range("young_range_pa", self.young_range_pa, *YOUNG_RANGE_PA)
         _check_range("foundation_scale_range", self.foundation_scale_range, *FOUNDATION_SCALE_RANGE)
+        if self.optics is not None and not isinstance(self.optics, OpticsRanges):
+            raise InvalidSimOption("optics", self.optics, "an OpticsRanges or None")
+
+
+DATASET_RANDOMIZATION = RandomizationConfig(optics=OpticsRanges())
+"""What data sets draw: every hook of `RandomizationConfig()` plus the endoscope's optics."""
 
 
 class RandomizationSample(NamedTuple):
@@ -73,6 +136,8 @@ class RandomizationSample(NamedTuple):
     tissue_shininess: float
     young_pa: float | None
     foundation_scale: float | None
+    optics: OpticsConfig | None = None
+    """The lens drawn (None: optics not randomised)."""
 
 
 class DomainRandomizer:
@@ -87,8 +152,13 @@ class DomainRandomizer:
         tissue_material: str | Sequence[str] = "tissue",
         tissue: TissueHandle | None = None,
         config: RandomizationConfig | None = None,
+        renderer: EndoscopeRenderer | None = None,
     ) -> None:
         self.model, self.config, self.tissue = model, config or RandomizationConfig(), tissue
+        self.renderer = renderer
+        if self.config.optics is not None and renderer is None:
+            raise InvalidSimOption("renderer", None, "the EndoscopeRenderer whose lens to draw")
+        self._nominal_optics = renderer.optics if renderer is not None else None
 
         def ids(kind: mujoco.mjtObj, names: Sequence[str], what: str, count: int) -> np.ndarray:
             out = []
@@ -155,7 +225,13 @@ class DomainRandomizer:
         if stiffness and self.tissue is not None:
             young, found = y_draw, f_draw
             self.tissue.set_stiffness(young, found)
-        return RandomizationSample(offset, rotvec, intensity, tint, rgb, spec, shin, young, found)
+        optics = None
+        if cfg.optics is not None and self.renderer is not None:  # drawn last: others unchanged
+            optics = cfg.optics.draw(rng)
+            self.renderer.set_optics(optics)
+        return RandomizationSample(
+            offset, rotvec, intensity, tint, rgb, spec, shin, young, found, optics
+        )
 
     def restore(self) -> None:
         """Put every randomised field back to its nominal value."""
@@ -169,3 +245,5 @@ class DomainRandomizer:
         m.mat_shininess[self.mat_id] = nom["mat_shininess"]
         if self.tissue is not None and self._nominal_stiffness is not None:
             self.tissue.set_stiffness(*self._nominal_stiffness)
+        if self.config.optics is not None and self.renderer is not None:
+            self.renderer.set_optics(self._nominal_optics)

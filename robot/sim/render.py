@@ -1,7 +1,10 @@
 """Offscreen endoscope rendering (headless EGL by default) and 60 FPS sim-time frame pacing.
 
 Rendering reads the model/data and writes only camera/light poses (`mj_camlight`), which
-physics never reads, so rendering does not change a simulated trace.
+physics never reads, so rendering does not change a simulated trace. The endoscope's lens
+and sensor (barrel distortion, vignetting, white balance, noise: robot.sim.optics) apply to
+every frame when an `OpticsConfig` is given; segmentation maps move through the same lens.
+Geoms in `ENDOSCOPE_HIDDEN_GROUP` (parts the lens can never see) are not drawn.
 """
 
 from __future__ import annotations
@@ -14,8 +17,25 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption, RenderUnavailable
+from robot.sim.optics import EndoscopeOptics, OpticsConfig
 
-__all__ = ["EndoscopeRenderer", "Frame", "FramePacer"]
+__all__ = [
+    "ENDOSCOPE_HIDDEN_GROUP",
+    "EndoscopeRenderer",
+    "Frame",
+    "FramePacer",
+    "endoscope_scene_option",
+]
+
+ENDOSCOPE_HIDDEN_GROUP = 2
+"""Geom group the endoscope renderer skips (MuJoCo's viewers still draw it)."""
+
+
+def endoscope_scene_option() -> mujoco.MjvOption:
+    """The default visual options minus `ENDOSCOPE_HIDDEN_GROUP`."""
+    opt = mujoco.MjvOption()
+    opt.geomgroup[ENDOSCOPE_HIDDEN_GROUP] = 0
+    return opt
 
 
 class Frame(NamedTuple):
@@ -63,17 +83,45 @@ class FramePacer:
 
 
 class EndoscopeRenderer:
-    """Renders a model's cameras offscreen at `size_px` x `size_px` (384 default, as the paper).
+    """Renders a model's cameras offscreen at `size_px` x `size_px` (384 default, as the paper),
+    through the endoscope's `optics` (None: the pinhole render as it is).
 
     Opens no GL context until the first `render`; use `close()` or a `with` block.
     """
 
-    def __init__(self, model: mujoco.MjModel, size_px: int = 384) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, size_px: int = 384, optics: OpticsConfig | None = None
+    ) -> None:
         if not isinstance(size_px, int) or not 16 <= size_px <= 2048:
             raise InvalidSimOption("size_px", size_px, "an int in [16, 2048]")
         self.model, self.size_px = model, size_px
         self._renderer: mujoco.Renderer | None = None
         self._count = 0
+        self._option = endoscope_scene_option()
+        self._optics: OpticsConfig | None = None
+        self._lenses: dict[float, EndoscopeOptics] = {}
+        self.set_optics(optics)
+
+    @property
+    def optics(self) -> OpticsConfig | None:
+        """The lens and sensor effects applied to every frame (None: none)."""
+        return self._optics
+
+    def set_optics(self, optics: OpticsConfig | None) -> None:
+        """Change the lens (e.g. per randomised sequence); maps are rebuilt on the next frame."""
+        if optics is not None and not isinstance(optics, OpticsConfig):
+            raise InvalidSimOption("optics", optics, "an OpticsConfig or None")
+        self._optics = None if optics is None or optics.identity else optics
+        self._lenses.clear()
+
+    def lens(self, camera: str | int) -> EndoscopeOptics | None:
+        """The lens of `camera` (its fovy) at this size, or None without optics."""
+        if self._optics is None:
+            return None
+        fovy = float(self.model.cam_fovy[self.camera_id(camera)])
+        if fovy not in self._lenses:
+            self._lenses[fovy] = EndoscopeOptics(self._optics, self.size_px, fovy)
+        return self._lenses[fovy]
 
     def _open(self) -> mujoco.Renderer:
         if self._renderer is None:
@@ -113,11 +161,53 @@ class EndoscopeRenderer:
         renderer = self._open()
         # Camera/light poses follow in-place edits of cam_pos/cam_quat/light_* (randomisation).
         mujoco.mj_camlight(self.model, data)
-        renderer.update_scene(data, camera=cid)
+        renderer.update_scene(data, camera=cid, scene_option=self._option)
         image = renderer.render()  # a new array per call
         k = self._count if index is None else index
         self._count = k + 1
+        lens = self.lens(cid)
+        if lens is not None:
+            image = lens.apply(image, k)
         return Frame(image, float(data.time if t_exposure_s is None else t_exposure_s), k)
+
+    def render_segmentation(self, data: mujoco.MjData, camera: str | int) -> np.ndarray:
+        """Per pixel (object id, mjtObj type) of what `camera` sees, int32 (H, W, 2), through
+        the same lens as `render`; (-1, -1) where nothing is drawn (the background)."""
+        cid = self.camera_id(camera)
+        renderer = self._open()
+        mujoco.mj_camlight(self.model, data)
+        renderer.enable_segmentation_rendering()
+        try:
+            renderer.update_scene(data, camera=cid, scene_option=self._option)
+            seg = renderer.render()
+        finally:
+            renderer.disable_segmentation_rendering()
+        lens = self.lens(cid)
+        return seg if lens is None else lens.warp_labels(seg)
+
+    def render_depth(self, data: mujoco.MjData, camera: str | int) -> np.ndarray:
+        """Per pixel depth along the optical axis [m], float32 (H, W), through the same lens."""
+        cid = self.camera_id(camera)
+        renderer = self._open()
+        mujoco.mj_camlight(self.model, data)
+        renderer.enable_depth_rendering()
+        try:
+            renderer.update_scene(data, camera=cid, scene_option=self._option)
+            depth = renderer.render()
+        finally:
+            renderer.disable_depth_rendering()
+        lens = self.lens(cid)
+        return depth if lens is None else lens.warp_labels(depth)
+
+    def T_world_camera(self, data: mujoco.MjData, camera: str | int) -> np.ndarray:
+        """Pose of `camera` in world (4x4; it looks along its -z, +y up) for `data`'s state,
+        including in-place edits of cam_pos/cam_quat (randomisation)."""
+        cid = self.camera_id(camera)
+        mujoco.mj_camlight(self.model, data)
+        T = np.eye(4)
+        T[:3, :3] = data.cam_xmat[cid].reshape(3, 3)
+        T[:3, 3] = data.cam_xpos[cid]
+        return T
 
     def close(self) -> None:
         """Release the GL context."""

@@ -27,6 +27,8 @@ from robot.errors import InvalidSimOption
 from robot.geometry import SIDES
 from robot.kinematics.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
+from robot.sim.look import TissueLook, light_attenuation, load_look
+from robot.sim.render import ENDOSCOPE_HIDDEN_GROUP
 from robot.sim.texture import MucosaTextureConfig, mucosa_texture
 from robot.sim.tissue import (
     TissueConfig,
@@ -106,6 +108,8 @@ class SceneConfig:
     texture_px_scale: float = 0.5
     """Texture pixels per mm relative to the bench scene's (mucosa_texture `px_scale`)."""
     home: HomePose = field(default_factory=HomePose)
+    look: TissueLook = field(default_factory=lambda: load_look("endoscope"))
+    """How the tissue and the lens light are drawn (robot.sim.look; visual only)."""
 
     def __post_init__(self) -> None:
         for name in ("urdf_path", "closures_path"):
@@ -158,6 +162,8 @@ class SceneModel:
     config: SceneConfig
     tissue: TissueHandle
     home: RcmSolution
+    tissue_materials: tuple[str, ...]
+    """Materials of the tissue surface (shell, and the wall where it is a separate mesh)."""
     qpos_home: np.ndarray
     ctrl_home: np.ndarray
     """Actuator targets of the home configuration, in actuator order."""
@@ -246,6 +252,37 @@ def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         group=1,
         mass=0.0,
     )
+
+
+def _working_distance_m(cfg: SceneConfig) -> float:
+    """Lens to tissue surface at the home pose [m] (where the lens light has brightness 1)."""
+    h = cfg.home
+    view = np.asarray(h.view_dir_w, dtype=float)
+    lens_z = h.camera_depth_m * view[2] / np.linalg.norm(view)  # the camera hangs from the port
+    top_z = cfg.tissue_centre_w_m[2] + cfg.tissue.radius_m
+    return float(min(max(lens_z - top_z, 0.005), 1.0))
+
+
+_ABOVE_LENS_Z_M = -0.010
+"""Visual geoms whose bounding sphere stays above this height at home never reach the
+endoscope's view: the lens is >= 20 mm below the incision looking <= 15 deg off straight
+down with a 70 deg field, so nothing above its own height is in view."""
+
+
+def _hide_above_lens(model: mujoco.MjModel, qpos: np.ndarray) -> None:
+    """Move the visual geoms the endoscope can never see (the platform, legs, rails, port
+    ring, module links above the port, and the endoscope's own shaft, which the lens looks
+    out of) to `ENDOSCOPE_HIDDEN_GROUP`: drawing them cost ~20 % of a frame for no pixel."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    camera_shaft = model.body("camera_shaft").id
+    for g in range(model.ngeom):
+        if model.geom_group[g] > 2 or model.geom_bodyid[g] == 0:
+            continue
+        low = data.geom_xpos[g][2] - model.geom_rbound[g]
+        if model.geom_bodyid[g] == camera_shaft or low > _ABOVE_LENS_Z_M:
+            model.geom_group[g] = ENDOSCOPE_HIDDEN_GROUP
 
 
 def build_scene(config: SceneConfig | None = None) -> SceneModel:
@@ -343,16 +380,18 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
 
     camera = spec.body("camera")
     camera.add_camera(name="endoscope", fovy=cfg.fovy_deg)  # frame: optical axis -z, +y up
+    look = cfg.look
+    light_specular = 0.35 if look.light_specular is None else look.light_specular
     camera.add_light(
         name="endoscope_light",
         pos=[0.0, 0.0, -0.001],
         dir=[0.0, 0.0, -1.0],
-        diffuse=list(cfg.light_diffuse),
-        specular=[0.35, 0.35, 0.35],
+        diffuse=[c * look.light_diffuse_scale for c in cfg.light_diffuse],
+        specular=[light_specular] * 3,
         cutoff=70.0,
         exponent=1.5,
         castshadow=False,
-        attenuation=[1.0, 0.0, 0.0],
+        attenuation=list(light_attenuation(look, _working_distance_m(cfg))),
         ambient=[0.12, 0.1, 0.1],
     )
 
@@ -390,17 +429,28 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
             extent / cfg.tissue.half_width_m, px_scale=cfg.texture_px_scale
         ),
     )
-    tspec = tissue_spec(cfg.tissue, texture_rgb=texture, quat_wxyz=cfg.tissue_quat_wxyz)
+    skin = cfg.look.surface == "skin"
+    tspec = tissue_spec(
+        cfg.tissue,
+        texture_rgb=texture,
+        quat_wxyz=cfg.tissue_quat_wxyz,
+        look=cfg.look,
+        surround_half_width_m=cfg.wall_half_width_m if skin else 0.0,
+    )
     frame = world.add_frame(pos=list(cfg.tissue_centre_w_m))
     spec.attach(tspec, frame=frame, prefix="tissue_")
-    _add_wall(spec, cfg)
+    if not skin:  # the skin spans the wall too (one watertight surface)
+        _add_wall(spec, cfg)
     t_compile = time.perf_counter()
     model = spec.compile()
     compile_s = time.perf_counter() - t_compile
     tissue = TissueHandle(model, cfg.tissue, name="tissue_tissue")
+    materials = (tissue.name,) if skin else (tissue.name, "wall")
     # Near clip is a fraction of the model extent (~1 m here): 2 mm keeps close tools visible.
     model.vis.map.znear = 0.002 / model.stat.extent
     qpos_home = qpos_from_pinocchio(model, robot.model, home.q)
+    if cfg.look.cull_above_lens:
+        _hide_above_lens(model, qpos_home)
     ctrl_home = np.array([home.joint_targets[model.actuator(i).name] for i in range(model.nu)])
     tip_geoms = {}
     for side in SIDES:
@@ -418,6 +468,7 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         cfg,
         tissue,
         home,
+        materials,
         qpos_home,
         ctrl_home,
         tuple(closures),

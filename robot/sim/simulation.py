@@ -319,9 +319,10 @@ class Simulation:
             self.model,
             cameras=["endoscope"],
             lights=["endoscope_light"],
-            tissue_material=[self.scene.tissue.name, "wall"],
+            tissue_material=list(self.scene.tissue_materials),
             tissue=self.scene.tissue,
             config=config,
+            renderer=self.renderer,
         )
 
     # -- rendering --------------------------------------------------------------------------

@@ -22,9 +22,11 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
+from robot.sim.look import TissueLook, split_texture_colour
 
 __all__ = [
     "FOUNDATION_SCALE_RANGE",
+    "HIDDEN_FLEX_GROUP",
     "YOUNG_RANGE_PA",
     "TissueConfig",
     "TissueHandle",
@@ -38,6 +40,8 @@ YOUNG_RANGE_PA: tuple[float, float] = (2.0e5, 4.0e5)
 """Young's modulus range [Pa] that keeps force-depth sound (0-5 N within ~6-12 mm)."""
 FOUNDATION_SCALE_RANGE: tuple[float, float] = (0.75, 1.25)
 """Foundation-spring scale range (x nominal) for stiffness randomisation."""
+HIDDEN_FLEX_GROUP = 3
+"""Group of a flex whose faces a skin draws instead (MuJoCo's viewers draw groups 0-2)."""
 
 
 @dataclass(frozen=True)
@@ -182,6 +186,8 @@ def tissue_spec(
     shininess: float = 0.85,
     pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
     quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0),
+    look: TissueLook | None = None,
+    surround_half_width_m: float = 0.0,
 ) -> mujoco.MjSpec:
     """A spec holding body `name` with the shell: the fine-zone centre at the body origin, the
     shell's outward normal its +z; the body sits at `pos_m` / `quat_wxyz` (in its parent).
@@ -189,6 +195,9 @@ def tissue_spec(
     Attach it where the tissue goes (`parent.attach(spec, frame=...)`) or use it as the scene's
     root. `texture_rgb` (uint8 HxWx3) becomes material `name` (else a plain pink material).
     Physics options are not part of an attached spec: call `apply_physics_options` on the root.
+    `look` (visual only; None keeps `specular`/`shininess` and the flex's own faces): with a
+    "skin" surface the shell (and, if `surround_half_width_m` > 0, the wall out to it) renders
+    as one watertight skin and the flex's faces are hidden (group 3, robot.sim.tissue_skin).
     """
     spec = mujoco.MjSpec.from_string(_shell_mjcf(cfg, name, name))
     q = np.asarray(quat_wxyz, dtype=float)
@@ -196,6 +205,8 @@ def tissue_spec(
         raise InvalidSimOption("quat_wxyz", quat_wxyz, "a unit quaternion (w, x, y, z)")
     body = spec.body(name)
     body.pos, body.quat = list(map(float, pos_m)), list(q)
+    if look is not None:
+        specular, shininess = look.tissue_specular, look.tissue_shininess
     mat = spec.add_material(name=name, specular=specular, shininess=shininess, reflectance=0.0)
     if texture_rgb is None:
         mat.rgba = [0.85, 0.5, 0.5, 1.0]
@@ -203,6 +214,9 @@ def tissue_spec(
         img = np.ascontiguousarray(texture_rgb, dtype=np.uint8)
         if img.ndim != 3 or img.shape[2] != 3:
             raise InvalidSimOption("texture_rgb.shape", img.shape, "(H, W, 3) uint8")
+        if look is not None and look.colour_in_material:
+            img, colour = split_texture_colour(img)
+            mat.rgba = [*colour, 1.0]
         tex = spec.add_texture(
             name=name,
             type=mujoco.mjtTexture.mjTEXTURE_2D,
@@ -212,6 +226,18 @@ def tissue_spec(
         )
         tex.data = img.tobytes()
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = name
+    if look is not None and look.surface == "skin":
+        from robot.sim.tissue_skin import add_tissue_skin  # it builds on this module
+
+        add_tissue_skin(
+            spec,
+            cfg,
+            look,
+            name=name,
+            material=name,
+            surround_half_width_m=surround_half_width_m,
+        )
+        spec.flex(name).group = HIDDEN_FLEX_GROUP
     return spec
 
 

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+"""This checkout's packages first (an installed copy elsewhere must not stand in for them)."""
 
 
 def test_bench_indent_example(tmp_path: Path) -> None:
@@ -25,6 +28,7 @@ def test_bench_indent_example(tmp_path: Path) -> None:
         text=True,
         timeout=120,
         cwd=ROOT,
+        env=ENV,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     force = float(re.search(r"force=([0-9.]+) N", out.stdout).group(1))
@@ -49,6 +53,7 @@ def test_endoscope_view_example(tmp_path: Path) -> None:
         text=True,
         timeout=120,
         cwd=ROOT,
+        env=ENV,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "right tip force" in out.stdout and png.stat().st_size > 500
@@ -74,6 +79,7 @@ def test_bench_sim_cli_json() -> None:
         text=True,
         timeout=180,
         cwd=ROOT,
+        env=ENV,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads(out.stdout)
@@ -94,6 +100,7 @@ def test_bench_sim_bad_input() -> None:
         text=True,
         timeout=60,
         cwd=ROOT,
+        env=ENV,
     )
     assert out.returncode == 2 and "seconds" in out.stderr and "Traceback" not in out.stderr
 
@@ -105,6 +112,7 @@ def test_bench_indent_sweep_example() -> None:
         text=True,
         timeout=120,
         cwd=ROOT,
+        env=ENV,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "load_n  unload_n" in out.stdout and "MuJoCo warnings none" in out.stdout

@@ -57,7 +57,8 @@ def test_randomisation_changes_the_image_without_recompiling(scene: BenchScene) 
     for k, lid in enumerate(rnd.light_ids):
         nominal_sum = rnd._nominal["light_diffuse"][k].sum()
         assert scene.model.light_diffuse[lid].sum() == pytest.approx(
-            sample.light_intensity * nominal_sum, rel=1e-12
+            sample.light_intensity * nominal_sum,
+            rel=1e-6,  # float32 model fields
         )
     assert np.ptp(sample.light_rgb) > 0  # a tint was drawn
     assert 2.0e5 <= sample.young_pa <= 4.0e5 and 0.75 <= sample.foundation_scale <= 1.25

@@ -170,8 +170,10 @@ def test_randomisation_in_the_robot_scene(scene) -> None:
     rnd = sim.randomizer()
     sample = rnd.apply(5)
     m = sim.model
-    shell, wall = m.material(sim.scene.tissue.name).id, m.material("wall").id
-    assert np.array_equal(m.mat_rgba[shell], m.mat_rgba[wall])  # no seam at the shell's border
+    # One skin spans shell and wall; where they are separate materials, both get the same draw.
+    mats = [m.material(name).id for name in sim.scene.tissue_materials]
+    assert mats[0] == m.material(sim.scene.tissue.name).id
+    assert all(np.array_equal(m.mat_rgba[mats[0]], m.mat_rgba[i]) for i in mats)  # no seam
     assert sim.scene.tissue.young_pa == sample.young_pa
     assert np.abs(sim.render().image.astype(float) - nominal).mean() > 1.0
     rnd.restore()

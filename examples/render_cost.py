@@ -1,0 +1,107 @@
+"""Render cost of the endoscope view per look, measured side by side (interleaved frames).
+
+The robot scene's state at `--t` seconds of the scripted press-and-wobble motion is rendered
+by one EndoscopeRenderer per configuration, round-robin, `--frames` times each:
+"reference" (the renderer before the skin), "endoscope" (the default look, no lens) and
+"endoscope+optics" (the default look through a data-set lens draw: distortion, vignetting,
+white balance, noise). The time is `EndoscopeRenderer.render` (scene update, skin, GL draw,
+read-back, lens). Ratios are against "reference" at the same size.
+
+python examples/render_cost.py --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", default="128,384", help="image sizes [px], comma separated")
+    parser.add_argument("--frames", type=int, default=200, help="frames per configuration")
+    parser.add_argument("--t", type=float, default=3.0, help="sim time of the state [s]")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    try:
+        sizes = [int(x) for x in args.sizes.split(",") if x.strip()]
+    except ValueError:
+        print(f"--sizes: comma-separated ints, got {args.sizes!r}", file=sys.stderr)
+        return 2
+    if not sizes or not all(16 <= s <= 1024 for s in sizes) or not 1 <= args.frames <= 10000:
+        print("--sizes: each in [16, 1024]; --frames in [1, 10000]", file=sys.stderr)
+        return 2
+
+    import mujoco
+
+    from robot.kinematics.model import load_model
+    from robot.kinematics.rcm_ik import RcmIkSolver
+    from robot.sim.look import load_look
+    from robot.sim.randomize import DATASET_RANDOMIZATION
+    from robot.sim.render import EndoscopeRenderer
+    from robot.sim.scene import SceneConfig, build_scene
+    from robot.sim.scripts import PressAndWobble
+    from robot.sim.simulation import SimConfig, Simulation
+
+    ik = RcmIkSolver(load_model())
+    script = PressAndWobble()
+    with Simulation(SimConfig(render_size_px=64)) as sim:
+        for k in range(max(1, round(args.t / sim.dt_s))):
+            sim.set_solution(script.solve(ik, k * sim.dt_s))
+            sim.step()
+        qpos = sim.data.qpos.copy()
+    optics = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(0))
+    configs = {
+        "reference": (load_look("reference"), None),
+        "endoscope": (load_look("endoscope"), None),
+        "endoscope+optics": (load_look("endoscope"), optics),
+    }
+    scenes = {}
+    for name, (look, _) in configs.items():
+        scene = build_scene(SceneConfig(look=look))
+        data = mujoco.MjData(scene.model)
+        data.qpos[:] = qpos
+        mujoco.mj_forward(scene.model, data)
+        scenes[name] = (scene.model, data)
+    out: dict = {"t_s": args.t, "frames": args.frames, "median_ms": {}, "p95_ms": {}, "ratio": {}}
+    for size in sizes:
+        renderers = {
+            name: EndoscopeRenderer(scenes[name][0], size, optics=configs[name][1])
+            for name in configs
+        }
+        times: dict[str, list[float]] = {name: [] for name in configs}
+        try:
+            for name, r in renderers.items():  # warm up: contexts, textures, lens maps
+                for _ in range(3):
+                    r.render(scenes[name][1], "endoscope")
+            for _ in range(args.frames):
+                for name, r in renderers.items():
+                    t0 = time.perf_counter()
+                    r.render(scenes[name][1], "endoscope")
+                    times[name].append(time.perf_counter() - t0)
+        finally:
+            for r in renderers.values():
+                r.close()
+        med = {n: float(np.median(t)) * 1e3 for n, t in times.items()}
+        out["median_ms"][str(size)] = {n: round(v, 3) for n, v in med.items()}
+        out["p95_ms"][str(size)] = {
+            n: round(float(np.percentile(t, 95)) * 1e3, 3) for n, t in times.items()
+        }
+        out["ratio"][str(size)] = {n: round(v / med["reference"], 3) for n, v in med.items()}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for key in ("median_ms", "ratio"):
+            for size, row in out[key].items():
+                print(f"{key} {size} px: {row}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

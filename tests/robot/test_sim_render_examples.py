@@ -1,0 +1,70 @@
+"""The rendering examples run headless and print what they promise; the deformation signal
+bound (3 N: at least 2x the reference renderer's) holds."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(script: str, *args: str, timeout: int = 300) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    return subprocess.run(
+        [sys.executable, str(ROOT / "examples" / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+        env=env,
+    )
+
+
+def test_deformation_signal_example_small(tmp_path: Path) -> None:
+    png = tmp_path / "strip.png"
+    out = _run(
+        "deformation_signal.py", "--json", "--size", "96", "--levels", "1.5", "--strip", str(png)
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["force_n"][0] == pytest.approx(1.5, abs=0.1)
+    assert res["signal_endoscope_dn"][0] >= 2.0 * res["signal_reference_dn"][0]
+    assert png.stat().st_size > 2000
+
+
+@pytest.mark.slow
+def test_deformation_signal_bound_at_3n() -> None:
+    out = _run("deformation_signal.py", "--json", "--size", "384", "--levels", "1,2,3,4")
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    k = res["force_n"].index(min(res["force_n"], key=lambda f: abs(f - 3.0)))
+    assert res["force_n"][k] == pytest.approx(3.0, abs=0.1)
+    assert res["signal_endoscope_dn"][k] >= 2.0 * res["signal_reference_dn"][k]
+
+
+def test_deformation_signal_rejects_bad_levels() -> None:
+    out = _run("deformation_signal.py", "--levels", "9")
+    assert out.returncode == 2 and "levels" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_render_cost_example() -> None:
+    out = _run("render_cost.py", "--json", "--sizes", "64", "--frames", "3", "--t", "0.05")
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert set(res["ratio"]["64"]) >= {"reference", "endoscope", "endoscope+optics"}
+    assert res["ratio"]["64"]["reference"] == 1.0
+
+
+def test_endoscope_view_example_with_optics(tmp_path: Path) -> None:
+    png = tmp_path / "view.png"
+    out = _run(
+        "endoscope_view.py", "--t", "0.05", "--size", "64", "--optics", "dataset", "--out", str(png)
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "right tip force" in out.stdout and png.stat().st_size > 500

@@ -1,0 +1,188 @@
+"""The tissue renders watertight (no background through it) at every size and pose, through
+one skin that follows the flex."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from robot.kinematics.workspace import Workspace
+from robot.sim.look import TissueLook, load_look
+from robot.sim.render import ENDOSCOPE_HIDDEN_GROUP, EndoscopeRenderer
+from robot.sim.scene import SceneConfig, SceneModel, build_scene, qpos_from_pinocchio
+from robot.sim.tissue import TissueConfig, graded_axis_m
+from robot.sim.tissue_skin import skin_layout
+from robot.sim.visual_metrics import crack_count
+
+SIZES = (128, 384, 640)
+
+
+@pytest.fixture(scope="module")
+def scene() -> SceneModel:
+    return build_scene()
+
+
+@pytest.fixture(scope="module")
+def reference() -> SceneModel:
+    return build_scene(SceneConfig(look=load_look("reference")))
+
+
+def _poses(robot, solver, n: int) -> list[np.ndarray]:
+    """Pinocchio configurations over the workspace: tips above the tissue (they would be
+    inside it below), every view direction, camera depth and roll."""
+    ws = Workspace(box_size_m=(0.08, 0.08, 0.025), site_centre_w_m=(0.0, 0.0, -0.0825))
+    s = ws.sample(np.random.default_rng(1), n)
+    out = []
+    for k in range(n):
+        sol = solver.solve(
+            s.tip_left_w[k],
+            s.tip_right_w[k],
+            s.view_dir_w[k],
+            camera_depth_m=float(s.camera_depth_m[k]),
+            view_roll_rad=float(s.view_roll_rad[k]),
+        )
+        out.append(sol.q)
+    return out
+
+
+def _dent(scene: SceneModel, data: mujoco.MjData, depth_m: float, sigma_m: float = 0.004):
+    """Push the shell's free vertices down in a Gaussian dent at the press site (no physics)."""
+    m, t = scene.model, scene.tissue
+    rest = t.rest_vertices_w(data)
+    centre = rest[t.centre_vertex] + np.array([0.003, -0.003, 0.0])
+    for jid in t.joint_ids:
+        if abs(m.jnt_axis[jid][2]) < 0.9:
+            continue  # only the slide along the shell's normal
+        v = int(np.flatnonzero(t.vert_body == m.jnt_bodyid[jid])[0])
+        r2 = float(np.sum((rest[v, :2] - centre[:2]) ** 2))
+        data.qpos[m.jnt_qposadr[jid]] = -depth_m * np.exp(-r2 / (2 * sigma_m**2))
+    mujoco.mj_forward(m, data)
+
+
+def _cracks(scene: SceneModel, renderer: EndoscopeRenderer, data: mujoco.MjData):
+    cfg = scene.config
+    return crack_count(
+        renderer,
+        data,
+        "endoscope",
+        scene.tissue.body_id,
+        cfg.wall_half_width_m,
+        cfg.tissue.radius_m,
+    )
+
+
+def test_skin_is_watertight_at_every_size_and_pose(scene, robot, solver) -> None:
+    m = scene.model
+    d = mujoco.MjData(m)
+    poses = _poses(robot, solver, 5)
+    for size in SIZES:
+        with EndoscopeRenderer(m, size) as r:
+            for k, q in enumerate(poses):
+                d.qpos[:] = qpos_from_pinocchio(m, robot.model, q)
+                mujoco.mj_forward(m, d)
+                if k % 2:
+                    _dent(scene, d, 0.007)  # deformed as by a 4-5 N press
+                c = _cracks(scene, r, d)
+                assert c.outline_px > 0.5 * size * size, (size, k)
+                assert c.cracks == 0, (size, k, c)
+
+
+def test_the_crack_count_finds_the_old_renderers_seam(reference, robot, solver) -> None:
+    # The flex's faces met the wall mesh with other vertex spacings: background showed through.
+    m = reference.model
+    d = mujoco.MjData(m)
+    found = 0
+    with EndoscopeRenderer(m, 384) as r:
+        for q in _poses(robot, solver, 12):
+            d.qpos[:] = qpos_from_pinocchio(m, robot.model, q)
+            mujoco.mj_forward(m, d)
+            found += _cracks(reference, r, d).cracks
+    assert found > 0
+
+
+def test_skin_vertices_follow_the_flex(scene) -> None:
+    m = scene.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = scene.qpos_home
+    mujoco.mj_forward(m, d)
+    _dent(scene, d, 0.006)
+    scn = mujoco.MjvScene(m, 2000)
+    mujoco.mjv_updateScene(
+        m, d, mujoco.MjvOption(), None, mujoco.MjvCamera(), mujoco.mjtCatBit.mjCAT_ALL, scn
+    )
+    cfg = scene.config.tissue
+    adr, num = m.skin_vertadr[0], m.skin_vertnum[0]
+    skin = scn.skinvert.reshape(-1, 3)[adr : adr + num].astype(float)
+    normal = scn.skinnormal.reshape(-1, 3)[adr : adr + num].astype(float)
+    layout = skin_layout(cfg, scene.config.look, lambda v: True, scene.config.wall_half_width_m)
+    x = graded_axis_m(cfg)
+    n = len(x)
+    flex = scene.tissue.vertices_w(d)
+    checked = 0
+    for v in range(n * n):  # skin vertices on a shell node: the flex vertex, inflated by r
+        i, j = divmod(v, n)
+        hit = np.flatnonzero(np.all(np.abs(layout.vertices_m[:, :2] - [x[i], x[j]]) < 1e-9, axis=1))
+        assert len(hit) == 1
+        expect = flex[v] + cfg.radius_m * normal[hit[0]]
+        assert np.linalg.norm(skin[hit[0]] - expect) < 2e-6  # float32 skin buffers
+        checked += 1
+    assert checked == n * n
+    moved = np.linalg.norm(flex - scene.tissue.rest_vertices_w(d), axis=1).max()
+    assert moved > 0.005  # the dent was there
+
+
+def test_skin_layout_is_one_consistent_surface() -> None:
+    cfg = TissueConfig(texture_half_width_m=0.10)
+    look = load_look("endoscope")
+    lay = skin_layout(cfg, look, lambda v: True, 0.10)
+    p = lay.vertices_m[lay.faces]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2]
+    assert (cross > 0).all()  # every face counter-clockwise from +z (towards the lens)
+    area = 0.5 * cross.sum()
+    assert area == pytest.approx(0.2**2, rel=1e-9)  # the whole 200 mm square, no hole/overlap
+    # Every edge is shared by two faces, except the outer square's.
+    edges: dict[tuple[int, int], int] = {}
+    for f in lay.faces:
+        for a, b in ((f[0], f[1]), (f[1], f[2]), (f[2], f[0])):
+            key = (min(a, b), max(a, b))
+            edges[key] = edges.get(key, 0) + 1
+    border = [k for k, c in edges.items() if c == 1]
+    assert max(edges.values()) == 2
+    xy = lay.vertices_m[np.array(border)][:, :, :2]
+    assert np.all(np.isclose(np.abs(xy), 0.10).any(axis=2))  # only the outer edge is open
+    assert len(np.unique(lay.faces)) == len(lay.vertices_m)  # no stray vertex
+    weights = np.zeros(len(lay.vertices_m))
+    for bone in lay.bones:
+        np.add.at(weights, bone.vertex_ids, bone.weights)
+    assert np.allclose(weights, 1.0)
+
+
+def test_hiding_what_the_lens_cannot_see_changes_no_pixel(robot) -> None:
+    from dataclasses import replace
+
+    look = load_look("endoscope")
+    culled = build_scene(SceneConfig(look=look))
+    full = build_scene(SceneConfig(look=replace(look, cull_above_lens=False)))
+    assert (culled.model.geom_group == ENDOSCOPE_HIDDEN_GROUP).sum() > 20
+    images = []
+    for sc in (culled, full):
+        d = mujoco.MjData(sc.model)
+        d.qpos[:] = sc.qpos_home
+        mujoco.mj_forward(sc.model, d)
+        with EndoscopeRenderer(sc.model, 128) as r:
+            images.append(r.render(d, "endoscope").image)
+    assert np.array_equal(images[0], images[1])
+
+
+def test_look_errors() -> None:
+    from robot.errors import InvalidSimOption
+
+    with pytest.raises(InvalidSimOption, match="endoscope"):
+        load_look("nope")
+    with pytest.raises(InvalidSimOption, match="surface"):
+        TissueLook(surface="mesh")
+    with pytest.raises(InvalidSimOption, match="fine_subdivisions"):
+        TissueLook(fine_subdivisions=0)
+    with pytest.raises(InvalidSimOption, match="surround_half_width_m"):
+        skin_layout(TissueConfig(), TissueLook(), lambda v: True, 0.031)
