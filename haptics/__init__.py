@@ -1,6 +1,17 @@
 """Force-to-haptic-command mapping, band gating, warnings and the virtual Omega 7."""
 
-from haptics.bands import Band, Gate, Gating, classify
+from haptics.bands import (
+    BAND_NAMES,
+    FORCE_RANGE_MAX_N,
+    GREEN_MAX_N,
+    RED_MIN_N,
+    Band,
+    Gate,
+    Gating,
+    band_indices,
+    band_of,
+    classify,
+)
 from haptics.command import ForceEstimateLike, ForceSample, HapticCommand, Mode
 from haptics.config import (
     HapticConfig,
@@ -27,6 +38,10 @@ from haptics.smoothers import KalmanSmoother, MeanSmoother, PassThrough, Smoothe
 from haptics.warning import PulseTrain
 
 __all__ = [
+    "BAND_NAMES",
+    "FORCE_RANGE_MAX_N",
+    "GREEN_MAX_N",
+    "RED_MIN_N",
     "Band",
     "ConfigError",
     "DeviceAlreadyConnected",
@@ -58,6 +73,8 @@ __all__ = [
     "SmootherConfig",
     "VirtualOmega7",
     "available_presets",
+    "band_indices",
+    "band_of",
     "classify",
     "load_preset",
     "make_smoother",

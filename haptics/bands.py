@@ -1,9 +1,22 @@
-"""Band classification and gating of an estimate.
+"""The force bands, defined once for the whole project, and the gating of an estimate.
 
-Bands (configurable in HapticConfig): Green F < green_max_n (3 N), Yellow green_max_n <= F <
-red_min_n (4.5 N), Red F >= red_min_n; UNKNOWN for a NaN/inf force or one below
-force_min_valid_n (out of the trained range). The numeric value is withheld and the warning
-(visual flag + vibrotactile pulse train) takes over when any gate fires, checked in this order:
+The bands (the reference study's Green / Yellow / Red, with Red starting at the same edge as
+perception's High/Unknown guardrail, so the warning and the band always agree):
+
+- Green  f < GREEN_MAX_N (3.0 N)
+- Yellow GREEN_MAX_N <= f < RED_MIN_N (4.5 N)
+- Red    f >= RED_MIN_N
+- UNKNOWN for a NaN/inf force.
+
+`band_of` (one force) and `band_indices` (an array, 0/1/2) are the only implementations;
+perception's guardrails, metrics and plots use them, and HapticConfig's green_max_n /
+red_min_n default to these edges. FORCE_RANGE_MAX_N (5.0 N) is the top of the estimator's
+trained range: the guardrail's clip and the haptic scaling's full scale.
+
+`classify` gates an estimate with the edges of a HapticConfig (the defaults above unless a
+config moves them); UNKNOWN also for a force below force_min_valid_n (out of the trained
+range). The numeric value is withheld and the warning (visual flag + vibrotactile pulse train)
+takes over when any gate fires, checked in this order:
 
 - INVALID: force, sigma or time stamp NaN/inf, sigma negative, or force out of range;
 - RED: force >= red_min_n (the warning fires exactly at the threshold);
@@ -19,11 +32,35 @@ from __future__ import annotations
 
 import math
 from enum import Enum
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-from haptics.config import HapticConfig
+import numpy as np
 
-__all__ = ["Band", "Gate", "Gating", "classify"]
+if TYPE_CHECKING:  # haptics.config reads the edges below: no import at run time
+    from haptics.config import HapticConfig
+
+__all__ = [
+    "BAND_NAMES",
+    "FORCE_RANGE_MAX_N",
+    "GREEN_MAX_N",
+    "RED_MIN_N",
+    "Band",
+    "Gate",
+    "Gating",
+    "band_indices",
+    "band_of",
+    "classify",
+]
+
+GREEN_MAX_N = 3.0
+"""Green below, Yellow from here [N]."""
+RED_MIN_N = 4.5
+"""Red from here on (the High/Unknown guardrail's edge) [N]."""
+FORCE_RANGE_MAX_N = 5.0
+"""Top of the estimator's trained range (0-5 N): the guardrail's clip, the haptic full scale
+[N]."""
+BAND_NAMES = ("green", "yellow", "red")
+"""The numeric bands in order: band_indices gives their index."""
 
 
 class Band(Enum):
@@ -31,6 +68,29 @@ class Band(Enum):
     YELLOW = "yellow"
     RED = "red"
     UNKNOWN = "unknown"
+
+
+def band_of(force_n: float) -> Band:
+    """Band of a force [N]: Green < 3.0 <= Yellow < 4.5 <= Red; UNKNOWN when NaN/inf."""
+    f = float(force_n)
+    if not math.isfinite(f):
+        return Band.UNKNOWN
+    if f < GREEN_MAX_N:
+        return Band.GREEN
+    return Band.YELLOW if f < RED_MIN_N else Band.RED
+
+
+def band_indices(force_n: object) -> np.ndarray:
+    """Band index of each force [N] (0 Green, 1 Yellow, 2 Red, as BAND_NAMES), same edges as
+    band_of. A NaN/inf force has no numeric band: ValueError naming how many there are."""
+    f = np.asarray(force_n, np.float64)
+    bad = ~np.isfinite(f)
+    if bad.any():
+        raise ValueError(
+            f"{int(bad.sum())} force(s) are NaN/inf: no band (valid: finite forces [N])"
+        )
+    edges = np.array([GREEN_MAX_N, RED_MIN_N])
+    return np.searchsorted(edges, f, side="right").astype(np.int64)
 
 
 class Gate(Enum):
@@ -49,7 +109,8 @@ class Gating(NamedTuple):
 
 
 def classify(force_n: float, sigma_n: float, config: HapticConfig, t_s: float = 0.0) -> Gating:
-    """Band and gate of an estimate force_n [N] with uncertainty sigma_n [N] at time t_s [s]."""
+    """Band and gate of an estimate force_n [N] with uncertainty sigma_n [N] at time t_s [s],
+    with the config's band edges (GREEN_MAX_N / RED_MIN_N unless the config moves them)."""
     if not math.isfinite(force_n) or force_n < config.force_min_valid_n:
         return Gating(Band.UNKNOWN, Gate.INVALID)
     if force_n >= config.red_min_n:

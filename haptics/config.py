@@ -18,6 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from haptics.bands import FORCE_RANGE_MAX_N, GREEN_MAX_N, RED_MIN_N
 from haptics.errors import ConfigError, PresetFormatError, PresetNotFound
 from haptics.validation import number as _number
 from haptics.warning import PulseTrain
@@ -142,11 +143,12 @@ class HapticConfig:
     sigma_gate_n: sigma above which the numeric cue is withheld [N] (the 95th percentile of
         sigma on validation, passed in; inf = no sigma gate).
     force_min_valid_n: estimates below this [N] are out of range (UNKNOWN, warning).
-    green_max_n, red_min_n: band edges [N]: Green < green_max_n <= Yellow < red_min_n <= Red.
+    green_max_n, red_min_n: band edges [N]: Green < green_max_n <= Yellow < red_min_n <= Red;
+        the project's definition (haptics.bands: 3.0 / 4.5 N) unless moved here.
     update_rate_hz: nominal estimate cadence [Hz] (60 FPS / 10 = 6 Hz), used for lag figures.
     """
 
-    force_max_pred_n: float = 5.0
+    force_max_pred_n: float = FORCE_RANGE_MAX_N
     device_force_max_n: float = 12.0
     gain: float = 1.0
     deadband: float = 0.02
@@ -156,8 +158,8 @@ class HapticConfig:
     sigma_gate_n: float = math.inf
     clip_min_n: float = 0.0
     force_min_valid_n: float = -0.5
-    green_max_n: float = 3.0
-    red_min_n: float = 4.5
+    green_max_n: float = GREEN_MAX_N
+    red_min_n: float = RED_MIN_N
     update_rate_hz: float = 6.0
     warning: PulseTrain = field(default_factory=PulseTrain)
     smoother: SmootherConfig = field(default_factory=SmootherConfig)

@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 from tqdm import tqdm
 
+from haptics.bands import FORCE_RANGE_MAX_N
 from perception.data.dataset import DatasetWriter, load_dataset
 from perception.errors import DatasetWriteError
 
@@ -56,7 +57,7 @@ class Protocol:
             "traction_s": self.traction_s >= 0,
             "traction_m": 0 <= self.traction_m <= 0.005,
             "unload_s": self.unload_s > 0,
-            "force_max_n": 0 < self.force_max_n <= 5.0,
+            "force_max_n": 0 < self.force_max_n <= FORCE_RANGE_MAX_N,
             "levels": 1 <= self.levels <= 10,
             "record_rate_hz": 0 < self.record_rate_hz <= 60.0,
             "size_px": 16 <= self.size_px <= 1024,

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from haptics.bands import FORCE_RANGE_MAX_N, GREEN_MAX_N, RED_MIN_N
 from perception.data.dataset import ForceDataset, load_dataset
 from perception.data.perturb import PERTURBATIONS, perturb
 from perception.data.splits import make_split
@@ -27,7 +28,7 @@ from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
-from perception.runtime.guardrails import GREEN_MAX_N, RED_MIN_N, apply_guardrails
+from perception.runtime.guardrails import apply_guardrails
 from perception.runtime.preprocess import preprocess_frame
 
 __all__ = ["PARTS", "EvaluateConfig", "EvaluationReport", "evaluate", "summarise", "to_jsonable"]
@@ -216,7 +217,7 @@ def evaluate(
         out["baselines"] = {}
         for name, degree in BASELINES.items():
             model = fit_baseline(f_train, y_train, degree)
-            pb = np.clip(model.predict(f_eval), 0.0, 5.0)
+            pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
             out["baselines"][name] = summarise(t, y, pb, seq)
     figs = [
         plots.plot_pred_vs_true(y, p, os.path.join(out_dir, "pred_vs_true.png")),

@@ -1,9 +1,10 @@
 """Evaluation metrics (the paper's sections 3 and 3.1), pure numpy.
 
-Regression: MSE, MAE, RMSE, MdAE, MSLE, R2. Bands Green [0, 3) / Yellow [3, 4.5] / Red > 4.5 N:
-confusion matrix, Miss-Red (true Red, predicted not Red) and False-Red (predicted Red, true
-not Red) rates with Wilson score 95 % intervals. Threshold-crossing lag at 3.0 / 4.5 N per
-sequence (positive = estimate late). Calibration by prediction deciles (slope, intercept of
+Regression: MSE, MAE, RMSE, MdAE, MSLE, R2. Bands (haptics.bands, the project's one
+definition: Green f < 3.0 N, Yellow 3.0 <= f < 4.5 N, Red f >= 4.5 N): confusion matrix,
+Miss-Red (true Red, predicted not Red) and False-Red (predicted Red, true not Red) rates with
+Wilson score 95 % intervals. Threshold-crossing lag at the two band edges per sequence
+(positive = estimate late). Calibration by prediction deciles (slope, intercept of
 mean true vs mean predicted). Bland-Altman bias, 95 % limits of agreement and the
 proportional-bias slope (difference vs mean; 95 % CI by the normal approximation). Cross-
 correlation peak and lag per sequence (positive = estimate delayed). Per-bin MAE/RMSE.
@@ -18,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from perception.runtime.guardrails import GREEN_MAX_N, RED_MIN_N  # one definition of the bands
+from haptics.bands import BAND_NAMES
+from haptics.bands import band_indices as _band_indices
 
 __all__ = [
     "BAND_NAMES",
@@ -42,7 +44,6 @@ __all__ = [
     "wilson_interval",
 ]
 
-BAND_NAMES = ("green", "yellow", "red")
 _Z95 = 1.959963984540054
 
 
@@ -89,9 +90,9 @@ def regression_metrics(y_true, y_pred) -> RegressionMetrics:
 
 
 def band_indices(force_n) -> np.ndarray:
-    """0 Green (< 3 N), 1 Yellow (3..4.5 N), 2 Red (> 4.5 N)."""
-    f = np.asarray(force_n, np.float64)
-    return np.where(f < GREEN_MAX_N, 0, np.where(f <= RED_MIN_N, 1, 2))
+    """0 Green (< 3.0 N), 1 Yellow (3.0 <= f < 4.5 N), 2 Red (>= 4.5 N): haptics.bands.
+    A NaN/inf force has no band (ValueError)."""
+    return _band_indices(force_n)
 
 
 class Proportion(NamedTuple):

@@ -12,6 +12,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from haptics.bands import FORCE_RANGE_MAX_N, RED_MIN_N
+
 __all__ = ["main", "model_card"]
 
 TARGETS = {
@@ -182,8 +184,9 @@ def model_card(
         "Dense(1024, ReLU) + Dense(1)), 7,171,473 trainable parameters, trained here from "
         f"scratch (no ImageNet weights can be had), {ck['weights_dtype']} weights, input "
         f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]; MC-dropout on the head "
-        f"({ck['mc_samples']} samples) gives sigma; guardrails clip to [0, 5] N and withhold "
-        f"the value (High/Unknown) at >= 4.5 N or sigma > {ck['sigma_p95_n']:.3f} N (the "
+        f"({ck['mc_samples']} samples) gives sigma; guardrails clip to "
+        f"[0, {FORCE_RANGE_MAX_N:g}] N and withhold the value (High/Unknown) at "
+        f">= {RED_MIN_N:g} N or sigma > {ck['sigma_p95_n']:.3f} N (the "
         "validation 95th percentile).",
         "",
         "Every figure below is read from a measured file by "

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from perception.runtime.guardrails import GREEN_MAX_N, RED_MIN_N
+from haptics.bands import GREEN_MAX_N, RED_MIN_N
 
 __all__ = [
     "plot_bland_altman",

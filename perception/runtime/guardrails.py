@@ -1,10 +1,14 @@
 """Guardrails on a raw estimate (the paper's section 2.2): clip, bands, High/Unknown gate.
 
-(i) Numbers are clipped to [0, 5] N, the trained range. (ii) At >= 4.5 N, or when the
-MC-dropout sigma exceeds the validation 95th percentile stored with the checkpoint, the value
-is withheld: band `high_unknown`, `withheld=True` (the interface shows "High/Unknown" and the
-haptic side warns). `force_n` still holds the clipped number for logging; consumers must not
-display or render it as a force while `withheld` is set.
+(i) Numbers are clipped to [0, 5] N, the trained range. (ii) At >= 4.5 N (the edge of the Red
+band), or when the MC-dropout sigma exceeds the validation 95th percentile stored with the
+checkpoint, the value is withheld: band `high_unknown`, `withheld=True` (the interface shows
+"High/Unknown" and the haptic side warns). `force_n` still holds the clipped number for
+logging; consumers must not display or render it as a force while `withheld` is set.
+
+The band edges and the trained range are the project's one definition, haptics.bands (Green
+f < 3.0 N, Yellow 3.0 <= f < 4.5 N, Red f >= 4.5 N); GREEN_MAX_N and RED_MIN_N are re-exported
+here for old imports.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import NamedTuple
 
+from haptics.bands import FORCE_RANGE_MAX_N, GREEN_MAX_N, RED_MIN_N
+from haptics.bands import Band as _HapticBand
+from haptics.bands import band_of as _band_of
 from perception.errors import InvalidConfig
 
 __all__ = [
@@ -26,9 +33,6 @@ __all__ = [
     "band_of",
 ]
 
-GREEN_MAX_N = 3.0  # Green [0, 3) N
-RED_MIN_N = 4.5  # Yellow [3, 4.5] N, Red > 4.5 N
-
 
 class Band(StrEnum):
     """Force band of an estimate; HIGH_UNKNOWN when the value is withheld."""
@@ -40,10 +44,10 @@ class Band(StrEnum):
 
 
 def band_of(force_n: float) -> Band:
-    """Numeric band of a force [N]: Green < 3, Yellow 3..4.5, Red > 4.5."""
-    if force_n < GREEN_MAX_N:
-        return Band.GREEN
-    return Band.YELLOW if force_n <= RED_MIN_N else Band.RED
+    """Numeric band of a force [N] (haptics.bands.band_of): Green < 3.0 <= Yellow < 4.5 <= Red;
+    HIGH_UNKNOWN for a NaN/inf force."""
+    band = _band_of(force_n)
+    return Band.HIGH_UNKNOWN if band is _HapticBand.UNKNOWN else Band(band.value)
 
 
 class ForceEstimate(NamedTuple):
@@ -63,8 +67,8 @@ class GuardrailConfig:
     """Clip range [N], High/Unknown threshold [N] and the sigma gate [N]."""
 
     min_force_n: float = 0.0
-    max_force_n: float = 5.0
-    high_force_n: float = 4.5
+    max_force_n: float = FORCE_RANGE_MAX_N
+    high_force_n: float = RED_MIN_N
     sigma_gate_n: float = math.inf
 
     def __post_init__(self) -> None:

@@ -14,12 +14,13 @@ from tests.perception.synthetic import disc_image
 
 
 def test_bands():
-    assert [band_of(f) for f in (0.0, 2.99, 3.0, 4.5, 4.51)] == [
+    assert [band_of(f) for f in (0.0, 2.99, 3.0, 4.49, 4.5, math.nan)] == [
         Band.GREEN,
         Band.GREEN,
         Band.YELLOW,
         Band.YELLOW,
         Band.RED,
+        Band.HIGH_UNKNOWN,
     ]
 
 

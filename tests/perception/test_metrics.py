@@ -57,8 +57,10 @@ def test_band_confusion_and_red_rates():
     assert (b.false_red.k, b.false_red.n) == (1, 3)
     assert b.false_red.rate == pytest.approx(1 / 3)
     assert b.accuracy == pytest.approx(2 / 5)
-    edge = band_metrics([3.0, 4.5, 4.50001], [2.999, 4.5, 4.6])  # 3.0 yellow, 4.5 yellow
-    assert edge.confusion == [[0, 0, 0], [1, 1, 0], [0, 0, 1]]
+    edge = band_metrics([3.0, 4.5, 4.50001], [2.999, 4.5, 4.6])  # 3.0 yellow, 4.5 red
+    assert edge.confusion == [[0, 0, 0], [1, 0, 0], [0, 0, 2]]
+    with pytest.raises(ValueError, match="NaN/inf"):
+        band_metrics([1.0], [math.nan])
 
 
 def test_crossing_lags_per_sequence():
