@@ -91,6 +91,17 @@ class NonFiniteFrame(PerceptionError):
         super().__init__(f"{source}: frame holds {n_bad} NaN/inf value(s); refusing to estimate")
 
 
+class InvalidTimestamp(PerceptionError):
+    """A frame's exposure time stamp is not a finite number of seconds."""
+
+    def __init__(self, source: str, value: object) -> None:
+        self.source, self.value = source, value
+        super().__init__(
+            f"{source}: t_exposure_s={value!r} is not a finite time; valid: the frame's "
+            "mid-exposure time [s] (simulated or wall clock), e.g. Frame.t_exposure_s"
+        )
+
+
 class SplitError(PerceptionError):
     """A split cannot be made (too few sequences/frames, unknown split kind)."""
 

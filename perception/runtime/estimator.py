@@ -17,7 +17,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from perception.errors import InvalidConfig, UnknownChoice
+from perception.errors import InvalidConfig, InvalidTimestamp, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.runtime.guardrails import ForceEstimate, GuardrailConfig, apply_guardrails
 from perception.runtime.preprocess import preprocess_frame
@@ -118,25 +118,41 @@ class ForceEstimator:
             x = torch.from_numpy(np.ascontiguousarray(batch, np.float32))
             return self.model.embed(x.contiguous(memory_format=torch.channels_last)).numpy()
 
-    def estimate(self, frame: np.ndarray, t_exposure_s: float = 0.0) -> ForceEstimate:
-        """One frame (RGB uint8, or float in [0, 1], (H, W, 3)) -> guarded estimate."""
+    def estimate(self, frame: np.ndarray, t_exposure_s: float) -> ForceEstimate:
+        """One frame (RGB uint8, or float in [0, 1], (H, W, 3)) and its mid-exposure time [s]
+        -> guarded estimate stamped with that time.
+
+        The time stamp is required: the haptic side orders estimates by it (an estimate not
+        later than the last one is stale and ignored) and latency = issue - exposure. Pass the
+        rendered frame's `t_exposure_s`; a NaN/inf one raises InvalidTimestamp.
+        """
         return self.estimate_batch([frame], [t_exposure_s])[0]
 
     def estimate_batch(
         self, frames: Sequence[np.ndarray], t_exposure_s: Sequence[float]
     ) -> list[ForceEstimate]:
-        """Frames -> guarded estimates; every frame is checked before any is estimated."""
+        """Frames and their mid-exposure times [s] -> guarded estimates; every frame and time
+        stamp is checked before any is estimated (InvalidTimestamp for a NaN/inf time)."""
         if len(frames) != len(t_exposure_s):
             raise InvalidConfig("t_exposure_s", len(t_exposure_s), f"{len(frames)} times")
         if not frames:
             return []
+        times = []
+        for i, t in enumerate(t_exposure_s):
+            try:
+                ok = math.isfinite(float(t))
+            except (TypeError, ValueError, OverflowError):
+                ok = False
+            if not ok:
+                raise InvalidTimestamp(f"frame {i}", t)
+            times.append(float(t))
         batch = np.stack(
             [preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)]
         )
         res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
         return [
             apply_guardrails(f, s, t, self.guardrails)
-            for f, s, t in zip(res.force_n, res.sigma_n, t_exposure_s, strict=True)
+            for f, s, t in zip(res.force_n, res.sigma_n, times, strict=True)
         ]
 
     def raw(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -88,11 +88,11 @@ def test_bad_frames_never_estimated(trained):
     nan = np.full((48, 48, 3), 0.5, np.float32)
     nan[0, 0, 0] = np.nan
     with pytest.raises(NonFiniteFrame, match="frame 0"):
-        est.estimate(nan)
+        est.estimate(nan, 0.0)
     with pytest.raises(ImageFormatError):
-        est.estimate(np.zeros((48, 48), np.uint8))
+        est.estimate(np.zeros((48, 48), np.uint8), 0.0)
     with pytest.raises(ImageFormatError, match="int32"):
-        est.estimate(np.zeros((48, 48, 3), np.int32))
+        est.estimate(np.zeros((48, 48, 3), np.int32), 0.0)
     with pytest.raises(UnknownChoice, match="auto, onnx, torch"):
         ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="tensorrt")
 
