@@ -6,9 +6,14 @@ Usage::
 
     sim = Simulation(SimConfig())            # builds the scene from the URDF (~0.2 s)
     sim.set_solution(ik.solve(tip_l, tip_r, view_dir))   # or sim.set_targets({"rail_1": ...})
-    sim.step(10)                              # 10 x 5 ms; raises a SimError on trouble
+    frames = sim.step(10, render=True)        # 10 x 5 ms; every 60 FPS frame that fell due
     r = sim.reading()                         # SimReading: per tool force, tip pose, RCM error
-    if sim.frame_due(): frame = sim.render()  # 60 FPS of sim time, Frame(image, t, index)
+    sim.step(10, render=lambda k: k % 10 == 0)   # render only the frames you consume
+
+`step(n)` returns the frames (Frame(image, t_exposure_s, index)) that fell due during its n
+steps, rendered as each one fell due; without `render` it renders none (and returns []), so
+a caller pays only for the frames it consumes. `frame_due()` / `render()` describe the
+latest step only: after `step(10)` they miss the frames of the nine before it.
 
 Targets are slew-limited (`max_speed_m_per_s`, `max_speed_rad_per_s`) before they reach the
 position actuators, so a jump in the request is ramped, never stepped into the tissue.
@@ -21,7 +26,7 @@ shaft line's distance from the port centre minus the shaft radius (> 0: inside t
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -191,9 +196,23 @@ class Simulation:
 
     # -- stepping ---------------------------------------------------------------------------
 
-    def step(self, n: int = 1) -> None:
-        """Advance n physics steps (checks each one; raises a SimError naming the sim time)."""
+    def step(self, n: int = 1, render: bool | Callable[[int], bool] = False) -> list[Frame]:
+        """Advance n physics steps (checks each one; raises a SimError naming the sim time)
+        and return the frames that fell due during them, in order.
+
+        Frame k (of `frame_rate_hz`, sim time) shows the first state at or after k / rate
+        [s]; it is rendered right after the step that solved that state, so no frame is lost
+        whatever n is. render: False (default) renders none and returns [] (no render cost);
+        True renders every due frame; a predicate on the frame number k renders those it
+        accepts (it is called once for every frame that falls due, rendered or not), e.g.
+        `lambda k: k % 10 == 0` for an estimator that reads every 10th frame.
+        """
+        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
+            raise InvalidSimOption("n", n, "an int >= 0 (physics steps)")
+        if not (isinstance(render, bool) or callable(render)):
+            raise InvalidSimOption("render", render, "True, False or a predicate on the frame")
         m, d = self.model, self.data
+        frames: list[Frame] = []
         for _ in range(n):
             d.ctrl[:] += np.clip(self._target - d.ctrl, -self._rate, self._rate)
             self._t_state_s = d.time
@@ -201,6 +220,11 @@ class Simulation:
             self._steps += 1
             check_step(d, self._t_state_s)
             self._check_tools()
+            if render is not False:
+                k = self.pacer.frame_at_step(self._steps - 1)
+                if k is not None and (render is True or render(k)):
+                    frames.append(self.render())
+        return frames
 
     def _update_forces(self) -> None:
         self._forces = tool_contact_forces(
@@ -331,7 +355,10 @@ class Simulation:
         return max(self._steps - 1, 0)
 
     def frame_due(self) -> bool:
-        """True when the latest step's state is one of the 60 FPS frames (frame k: k/60 s)."""
+        """True when the latest step's state is one of the 60 FPS frames (frame k: k/60 s).
+
+        The latest step only: to get every frame of a multi-step call use step(n, render=...).
+        """
         return self.frame_index() is not None
 
     def frame_index(self) -> int | None:
