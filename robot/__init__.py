@@ -12,9 +12,9 @@ from robot.errors import RobotError
 
 # Kinematics exports, imported lazily (Pinocchio loads only when one is used): name -> module.
 _KINEMATICS = {
-    "ACTIVE_JOINTS": "robot.model",
-    "RobotModel": "robot.model",
-    "load_model": "robot.model",
+    "ACTIVE_JOINTS": "robot.kinematics.model",
+    "RobotModel": "robot.kinematics.model",
+    "load_model": "robot.kinematics.model",
     "ParaSilsrobGeometry": "robot.geometry",
     "project_to_constraints": "robot.kinematics.loop_closure",
     "closure_residual": "robot.kinematics.loop_closure",
