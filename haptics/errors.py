@@ -10,13 +10,15 @@ class HapticsError(Exception):
 
 
 class ConfigError(HapticsError):
-    """A configuration field holds a value outside its valid range."""
+    """A configuration field holds an invalid value: `field`, `value`, and `valid` (the valid
+    range as text, or the list of valid choices), as in every silsim package."""
 
-    def __init__(self, field: str, value: object, valid: str) -> None:
-        self.field = field
-        self.value = value
-        self.valid = valid
-        super().__init__(f"{field}={value!r} is invalid: valid is {valid}")
+    def __init__(self, field: str, value: object, valid: object) -> None:
+        if isinstance(valid, (set, frozenset, list, tuple)):
+            valid = list(valid)
+        self.field, self.value, self.valid = field, value, valid
+        shown = ", ".join(map(str, valid)) if isinstance(valid, list) else valid
+        super().__init__(f"{field}={value!r} is invalid; valid: {shown}")
 
 
 class PresetNotFound(HapticsError):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from perception.errors import PerceptionError
+from perception.errors import ConfigError, PerceptionError
 
 _LAZY = {
     "Band": "perception.runtime.guardrails",
@@ -33,7 +33,7 @@ _LAZY = {
     "perturb": "perception.data.perturb",
 }
 
-__all__ = ["PerceptionError", *_LAZY]
+__all__ = ["ConfigError", "PerceptionError", *_LAZY]
 
 
 def __getattr__(name: str) -> Any:

@@ -15,12 +15,20 @@ def _first(items: Sequence[object], n: int = 6) -> str:
     return shown + (f", ... (+{more} more)" if more > 0 else "")
 
 
-class InvalidConfig(PerceptionError):
-    """A configuration field is out of its valid range."""
+class ConfigError(PerceptionError):
+    """A configuration field or argument holds an invalid value: `field`, `value`, and `valid`
+    (the valid range as text, or the list of valid choices), as in every silsim package."""
 
-    def __init__(self, field: str, value: object, valid: str) -> None:
+    def __init__(self, field: str, value: object, valid: object) -> None:
+        if isinstance(valid, (set, frozenset, list, tuple)):
+            valid = list(valid)
         self.field, self.value, self.valid = field, value, valid
-        super().__init__(f"invalid {field}={value!r}: must be {valid}")
+        shown = ", ".join(map(str, valid)) if isinstance(valid, list) else valid
+        super().__init__(f"{field}={value!r} is invalid; valid: {shown}")
+
+
+InvalidConfig = ConfigError
+"""The earlier name of ConfigError (the same class)."""
 
 
 class DatasetNotFound(PerceptionError):
@@ -175,9 +183,10 @@ class PretrainedWeightsMismatch(PerceptionError):
         )
 
 
-class UnknownChoice(PerceptionError):
-    """A named option (perturbation kind, backend, split) is not one of the valid ones."""
+class UnknownChoice(ConfigError):
+    """A named option (perturbation kind, backend, split) is not one of the valid ones; a
+    ConfigError whose field is `what` and whose valid choices are `choices`."""
 
     def __init__(self, what: str, value: object, choices: Sequence[str]) -> None:
-        self.what, self.value, self.choices = what, value, list(choices)
-        super().__init__(f"unknown {what} {value!r}; valid choices: {', '.join(self.choices)}")
+        super().__init__(what, value, list(choices))
+        self.what, self.choices = what, list(choices)

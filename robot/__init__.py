@@ -8,7 +8,7 @@ if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
 
 import importlib as _importlib
 
-from robot.errors import RobotError
+from robot.errors import ConfigError, RobotError
 
 # Kinematics exports, imported lazily (Pinocchio loads only when one is used): name -> module.
 _KINEMATICS = {
@@ -56,4 +56,4 @@ def __getattr__(name: str) -> object:
     raise AttributeError(f"module 'robot' has no attribute {name!r}")
 
 
-__all__ = ["RobotError", *_KINEMATICS, *_SIMULATION]
+__all__ = ["ConfigError", "RobotError", *_KINEMATICS, *_SIMULATION]

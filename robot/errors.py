@@ -1,4 +1,10 @@
-"""Errors of the robot package: one root, specific subclasses that keep the offending data."""
+"""Errors of the robot package: one root, specific subclasses that keep the offending data.
+
+Configuration errors: `ConfigError(field, value, valid)` (valid: the valid range as text, or
+the valid choices), as in every silsim package. InvalidGeometry, InvalidArgument and
+InvalidSimOption are its subclasses (kept so `except InvalidSimOption` still works); catch
+ConfigError for all three.
+"""
 
 from __future__ import annotations
 
@@ -9,23 +15,35 @@ class RobotError(Exception):
     """Root of every error the robot package raises for bad input or an impossible request."""
 
 
+class ConfigError(RobotError):
+    """A configuration field, option or argument holds an invalid value: `field`, `value`, and
+    `valid` (the valid range as text, or the list of valid choices)."""
+
+    def __init__(self, field: str, value: object, valid: object) -> None:
+        if isinstance(valid, (set, frozenset, list, tuple)):
+            valid = list(valid)
+        self.field, self.value, self.valid = field, value, valid
+        shown = ", ".join(map(str, valid)) if isinstance(valid, list) else valid
+        super().__init__(f"{field}={value!r} is invalid; valid: {shown}")
+
+
 # --- kinematics (model, loop closures, IK) -------------------------------------------------
 
 
-class InvalidGeometry(RobotError):
-    """A geometry or config field is out of range."""
+class InvalidGeometry(ConfigError):
+    """A geometry or config field is out of range (`reason`: what is valid)."""
 
     def __init__(self, field: str, value: object, reason: str) -> None:
-        self.field, self.value, self.reason = field, value, reason
-        super().__init__(f"{field}={value!r}: {reason}")
+        super().__init__(field, value, reason)
+        self.reason = reason
 
 
-class InvalidArgument(RobotError):
-    """A command-line or call argument is out of range."""
+class InvalidArgument(ConfigError):
+    """A command-line or call argument is out of range (`argument` is the field)."""
 
     def __init__(self, argument: str, value: object, reason: str) -> None:
-        self.argument, self.value, self.reason = argument, value, reason
-        super().__init__(f"{argument}={value!r}: {reason}")
+        super().__init__(argument, value, reason)
+        self.argument, self.reason = argument, reason
 
 
 class MalformedUrdf(RobotError):
@@ -124,14 +142,15 @@ class SimError(RobotError):
     """Root of the errors of the MuJoCo simulation, its scenes and its renderer."""
 
 
-class InvalidSimOption(SimError):
-    """A scene, tissue, render or randomisation option is invalid; `valid` says what is."""
+class InvalidSimOption(SimError, ConfigError):
+    """A scene, tissue, render or randomisation option is invalid (`option` is the field);
+    `valid` says what is."""
 
     def __init__(self, option: str, value: object, valid: object) -> None:
-        self.option, self.value = option, value
-        self.valid = sorted(valid) if isinstance(valid, (set, frozenset, list, tuple)) else valid
-        shown = ", ".join(map(str, self.valid)) if isinstance(self.valid, list) else self.valid
-        super().__init__(f"invalid option {option}={value!r}; valid: {shown}")
+        if isinstance(valid, (set, frozenset, list, tuple)):
+            valid = sorted(valid)  # choices listed in order, as before
+        ConfigError.__init__(self, option, value, valid)
+        self.option = option
 
 
 class SimulationDiverged(SimError):
