@@ -8,13 +8,13 @@ if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
 
 import importlib as _importlib
 
-from robot.errors import RobotError
+from robot.errors import RobotError, ShaftCollision
 
 # Kinematics exports, imported lazily (Pinocchio loads only when one is used): name -> module.
 _KINEMATICS = {
-    "ACTIVE_JOINTS": "robot.model",
-    "RobotModel": "robot.model",
-    "load_model": "robot.model",
+    "ACTIVE_JOINTS": "robot.kinematics.model",
+    "RobotModel": "robot.kinematics.model",
+    "load_model": "robot.kinematics.model",
     "ParaSilsrobGeometry": "robot.geometry",
     "project_to_constraints": "robot.kinematics.loop_closure",
     "closure_residual": "robot.kinematics.loop_closure",
@@ -27,6 +27,9 @@ _KINEMATICS = {
     "RcmIkConfig": "robot.kinematics.rcm_ik",
     "RcmSolution": "robot.kinematics.rcm_ik",
     "Workspace": "robot.kinematics.workspace",
+    "ClearanceReport": "robot.kinematics.clearance",
+    "shaft_clearance": "robot.kinematics.clearance",
+    "require_clearance": "robot.kinematics.clearance",
 }
 
 # Simulation exports (MuJoCo scene, tissue, rendering), imported lazily too.
@@ -56,4 +59,4 @@ def __getattr__(name: str) -> object:
     raise AttributeError(f"module 'robot' has no attribute {name!r}")
 
 
-__all__ = ["RobotError", *_KINEMATICS, *_SIMULATION]
+__all__ = ["RobotError", "ShaftCollision", *_KINEMATICS, *_SIMULATION]

@@ -114,6 +114,26 @@ class ConvergenceFailure(RobotError):
         )
 
 
+class ShaftCollision(RobotError):
+    """Two shafts (the endoscope and an instrument, or the two instruments) would pass within
+    `required_m` of each other: `pair` names them, `distance_m` is their surface-to-surface gap
+    [m] (< 0: they overlap)."""
+
+    def __init__(
+        self,
+        pair: str,
+        distance_m: float,
+        required_m: float = 0.0,
+        pairs: Iterable[str] = ("camera_left", "camera_right", "left_right"),
+    ) -> None:
+        self.pair, self.distance_m, self.required_m = pair, float(distance_m), float(required_m)
+        self.pairs = tuple(pairs)
+        super().__init__(
+            f"shafts {pair!r} collide: gap {self.distance_m * 1e3:.3f} mm < required "
+            f"{self.required_m * 1e3:.3f} mm (pairs: {', '.join(self.pairs)})"
+        )
+
+
 # --- end of kinematics errors ----------------------------------------------------------------
 
 

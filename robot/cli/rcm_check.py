@@ -112,9 +112,7 @@ def run_check(samples: int, seed: int, workspace: Workspace | None = None) -> di
             )
         )
         closure.append(closure_residual(robot, sol.q).max_m)
-        clearance.append(
-            shaft_clearance(robot, sol.q, camera_radius_m=r_cam, instrument_radius_m=r_inst)
-        )
+        clearance.append(shaft_clearance(robot, sol.q))
         fk = platform_fk(solver.legs, sol.q[solver.legs.q_idx_rail])
         # Round trip measured at the anchors: covers platform position and orientation.
         a_ik = solver.legs.anchor_p @ sol.T_world_platform[:3, :3].T + sol.T_world_platform[:3, 3]

@@ -1,24 +1,60 @@
-"""Shaft-to-shaft clearance inside the patient (below the incision), from FK.
+"""Shaft clearance along the full physical length of the endoscope and both instrument shafts.
 
-The IK does not forbid shafts from crossing: with the RCMs 8 mm either side of a 10 mm
-endoscope, an instrument aimed across the camera axis meets the camera shaft below the port.
-These figures make that visible (`silsim rcm-check` reports them, as information).
+The shafts are the URDF's collision cylinders, taken as capsules (a cylinder of the same radius
+with rounded ends: the conservative hull of a cylinder), on every link of the endoscope chain
+(`camera_insertion` and below) and of each instrument chain (`yaw_<side>` and below), above and
+below the port alike. `shaft_clearance(robot, q)` gives the smallest surface-to-surface gap
+per pair of shafts at q, from Pinocchio FK of q alone; `require_clearance` raises
+`ShaftCollision` naming the pair and the gap (what the IK and the teleop clamp call).
 """
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
-from robot.kinematics.frames import frame_poses
-from robot.kinematics.model import RobotModel
+from robot.errors import MalformedUrdf, ShaftCollision
+from robot.geometry import SIDES
+from robot.kinematics.model import RobotModel, check_configuration
 
-__all__ = ["ShaftClearance", "segment_distance", "shaft_clearance"]
+__all__ = [
+    "PAIRS",
+    "SHAFTS",
+    "Capsule",
+    "ClearanceReport",
+    "require_clearance",
+    "segment_distance",
+    "segment_distances",
+    "shaft_capsules",
+    "shaft_clearance",
+]
+
+SHAFTS: tuple[str, ...] = ("camera", *SIDES)
+"""The bodies whose shafts are checked against each other."""
+PAIRS: tuple[str, ...] = ("camera_left", "camera_right", "left_right")
+"""Pair names, in `ClearanceReport` field order."""
+_PAIR_SHAFTS = (("camera", "left"), ("camera", "right"), ("left", "right"))
+_CHAIN_ROOT = {"camera": "camera_insertion", "left": "yaw_left", "right": "yaw_right"}
 
 
-class ShaftClearance(NamedTuple):
-    """Surface-to-surface gaps between shaft segments below the incision [m]; < 0 = overlap."""
+class Capsule(NamedTuple):
+    """One collision cylinder of a shaft as a capsule: axis end points in its link frame [m]."""
+
+    shaft: str  # "camera", "left" or "right"
+    link: str
+    frame_id: int  # Pinocchio BODY frame of the link
+    p0_local_m: np.ndarray  # (3,)
+    p1_local_m: np.ndarray  # (3,)
+    radius_m: float
+
+
+class ClearanceReport(NamedTuple):
+    """Smallest surface-to-surface gap per pair of shafts at one configuration [m]; < 0 is an
+    overlap (the shafts pass through each other)."""
 
     camera_left_m: float
     camera_right_m: float
@@ -26,52 +62,167 @@ class ShaftClearance(NamedTuple):
 
     @property
     def min_m(self) -> float:
-        return min(self.camera_left_m, self.camera_right_m, self.left_right_m)
+        """The smallest gap of the three pairs [m]."""
+        return min(self)
+
+    @property
+    def min_pair(self) -> str:
+        """Name of the pair with the smallest gap ("camera_left", "camera_right", "left_right")."""
+        return PAIRS[int(np.argmin(self))]
+
+    def as_dict(self) -> dict[str, float]:
+        """{pair name: gap [m]}."""
+        return dict(zip(PAIRS, self, strict=True))
+
+
+def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
+    return pin.rpy.rpyToMatrix(r, p, y)
+
+
+def _floats(text: str | None, n: int, default: float = 0.0) -> np.ndarray:
+    if text is None:
+        return np.full(n, default)
+    values = [float(x) for x in text.split()]
+    if len(values) != n:
+        raise ValueError(f"expected {n} numbers, got {text!r}")
+    return np.array(values)
+
+
+def shaft_capsules(robot: RobotModel) -> tuple[Capsule, ...]:
+    """The capsules of every shaft, read from the URDF's `<collision>` cylinders (cached on
+    `robot`). Raises MalformedUrdf if a shaft has no collision cylinder."""
+    cached = getattr(robot, "_shaft_capsules", None)
+    if cached is not None:
+        return cached
+    path = str(robot.urdf_path)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise MalformedUrdf(path, f"cannot read the collision geometry: {exc}") from exc
+    model = robot.model
+    roots = {s: robot.joint_id(j) for s, j in _CHAIN_ROOT.items()}
+
+    def shaft_of(joint_id: int) -> str | None:
+        while joint_id > 0:
+            for shaft, jid in roots.items():
+                if joint_id == jid:
+                    return shaft
+            joint_id = model.parents[joint_id]
+        return None
+
+    out = []
+    for link in root.iter("link"):
+        name = link.get("name", "")
+        cylinders = [c for c in link.iter("collision") if c.find("geometry/cylinder") is not None]
+        if not cylinders or not model.existFrame(name, pin.FrameType.BODY):
+            continue
+        fid = int(model.getFrameId(name, pin.FrameType.BODY))
+        shaft = shaft_of(model.frames[fid].parentJoint)
+        if shaft is None:
+            continue
+        for col in cylinders:
+            cyl = col.find("geometry/cylinder")
+            origin = col.find("origin")
+            try:
+                xyz = _floats(None if origin is None else origin.get("xyz"), 3)
+                rpy = _floats(None if origin is None else origin.get("rpy"), 3)
+                radius, length = float(cyl.get("radius")), float(cyl.get("length"))
+            except (TypeError, ValueError) as exc:
+                raise MalformedUrdf(path, f"link {name!r}: bad collision cylinder: {exc}") from exc
+            axis = _rpy_matrix(*rpy)[:, 2] * (length / 2.0)
+            out.append(Capsule(shaft, name, fid, xyz - axis, xyz + axis, radius))
+    for shaft in SHAFTS:
+        if not any(c.shaft == shaft for c in out):
+            raise MalformedUrdf(path, f"no collision cylinder on the {shaft} shaft")
+    capsules = tuple(out)
+    object.__setattr__(robot, "_shaft_capsules", capsules)
+    return capsules
+
+
+def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Shortest distances between segments p1-q1 and p2-q2, row by row ((N, 3) arrays) [m]
+    (Ericson, Real-Time Collision Detection, 5.1.9), degenerate segments included."""
+    p1, q1, p2, q2 = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p1, q1, p2, q2))
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = (d1 * d1).sum(axis=1)
+    e = (d2 * d2).sum(axis=1)
+    b = (d1 * d2).sum(axis=1)
+    c = (d1 * r).sum(axis=1)
+    f = (d2 * r).sum(axis=1)
+    eps = 1e-18
+    a_ok, e_ok = a > eps, e > eps
+    a_s, e_s = np.where(a_ok, a, 1.0), np.where(e_ok, e, 1.0)
+    denom = a * e - b * b
+    skew = denom > 1e-12 * a * e  # not parallel
+    s = np.where(skew, np.clip((b * f - c * e) / np.where(skew, denom, 1.0), 0.0, 1.0), 0.0)
+    t = (b * s + f) / e_s
+    s = np.where(
+        t < 0.0,
+        np.clip(-c / a_s, 0.0, 1.0),
+        np.where(t > 1.0, np.clip((b - c) / a_s, 0.0, 1.0), s),
+    )
+    t = np.clip(t, 0.0, 1.0)
+    # One or both segments degenerate to a point.
+    s = np.where(e_ok, s, np.clip(-c / a_s, 0.0, 1.0))
+    t = np.where(e_ok, t, 0.0)
+    s = np.where(a_ok, s, 0.0)
+    t = np.where(a_ok, t, np.where(e_ok, np.clip(f / e_s, 0.0, 1.0), 0.0))
+    diff = (p1 + s[:, None] * d1) - (p2 + t[:, None] * d2)
+    return np.sqrt((diff * diff).sum(axis=1))
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
-    """Shortest distance between segments p1-q1 and p2-q2 [m] (Ericson, Real-Time Collision
-    Detection, 5.1.9), degenerate segments included."""
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e, f = float(d1 @ d1), float(d2 @ d2), float(d2 @ r)
-    eps = 1e-18
-    if a <= eps and e <= eps:
-        return float(np.linalg.norm(r))
-    if a <= eps:
-        s, t = 0.0, min(max(f / e, 0.0), 1.0)
-    else:
-        c = float(d1 @ r)
-        if e <= eps:
-            s, t = min(max(-c / a, 0.0), 1.0), 0.0
-        else:
-            b = float(d1 @ d2)
-            denom = a * e - b * b
-            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > eps else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = min(max(-c / a, 0.0), 1.0), 0.0
-            elif t > 1.0:
-                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
-    return float(np.linalg.norm((p1 + s * d1) - (p2 + t * d2)))
+    """Shortest distance between segments p1-q1 and p2-q2 [m]."""
+    return float(segment_distances(p1, q1, p2, q2)[0])
 
 
-def shaft_clearance(
-    robot: RobotModel,
-    q: np.ndarray,
-    *,
-    camera_radius_m: float = 0.005,
-    instrument_radius_m: float = 0.0025,
-    incision_w: np.ndarray | None = None,
-) -> ShaftClearance:
-    """Gaps between the endoscope (incision -> camera tip) and the instrument shafts (RCM ->
-    jaw hinge) at q, minus the shaft radii [m]."""
-    incision = np.zeros(3) if incision_w is None else np.asarray(incision_w, dtype=float)
-    poses = frame_poses(robot, q, ("camera", "rcm_left", "shaft_left", "rcm_right", "shaft_right"))
-    cam_tip = poses["camera"][:3, 3]
-    seg = {s: (poses[f"rcm_{s}"][:3, 3], poses[f"shaft_{s}"][:3, 3]) for s in ("left", "right")}
-    cam_r, ins_r = camera_radius_m, instrument_radius_m
-    return ShaftClearance(
-        segment_distance(incision, cam_tip, *seg["left"]) - cam_r - ins_r,
-        segment_distance(incision, cam_tip, *seg["right"]) - cam_r - ins_r,
-        segment_distance(*seg["left"], *seg["right"]) - 2 * ins_r,
-    )
+def _pair_table(capsules: tuple[Capsule, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    ia, ib, pair = [], [], []
+    for k, (sa, sb) in enumerate(_PAIR_SHAFTS):
+        for i, ca in enumerate(capsules):
+            for j, cb in enumerate(capsules):
+                if ca.shaft == sa and cb.shaft == sb:
+                    ia.append(i)
+                    ib.append(j)
+                    pair.append(k)
+    return np.array(ia), np.array(ib), np.array(pair)
+
+
+def shaft_clearance(robot: RobotModel, q: np.ndarray) -> ClearanceReport:
+    """Smallest surface-to-surface gap per pair of shafts at q, along their full length (the
+    URDF's collision cylinders as capsules, from Pinocchio FK of q) [m]; < 0: overlap.
+
+    Raises InvalidShape / NonFiniteInput for a bad q.
+    """
+    capsules = shaft_capsules(robot)
+    table = getattr(robot, "_shaft_pair_table", None)
+    if table is None:
+        table = _pair_table(capsules)
+        object.__setattr__(robot, "_shaft_pair_table", table)
+    q = check_configuration(robot, q)
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    oMf = robot.data.oMf
+    ends = np.empty((len(capsules), 2, 3))
+    radii = np.empty(len(capsules))
+    for k, c in enumerate(capsules):
+        M = oMf[c.frame_id]
+        R, p = M.rotation, M.translation
+        ends[k, 0] = R @ c.p0_local_m + p
+        ends[k, 1] = R @ c.p1_local_m + p
+        radii[k] = c.radius_m
+    ia, ib, pair = table
+    gaps = segment_distances(ends[ia, 0], ends[ia, 1], ends[ib, 0], ends[ib, 1])
+    gaps -= radii[ia] + radii[ib]
+    out = [math.inf] * len(PAIRS)
+    for k in range(len(PAIRS)):
+        sel = gaps[pair == k]
+        if sel.size:
+            out[k] = float(sel.min())
+    return ClearanceReport(*out)
+
+
+def require_clearance(report: ClearanceReport, min_clearance_m: float = 0.0) -> None:
+    """Raise ShaftCollision for the pair with the smallest gap if it is below
+    `min_clearance_m` [m]."""
+    if report.min_m < min_clearance_m:
+        raise ShaftCollision(report.min_pair, report.min_m, min_clearance_m, PAIRS)

@@ -18,6 +18,7 @@ from robot.errors import (
     MalformedUrdf,
     NonFiniteInput,
     RobotError,
+    ShaftCollision,
     SingularConfiguration,
     TargetOutOfWorkspace,
 )
@@ -42,6 +43,7 @@ def test_every_error_is_a_robot_error():
         JointLimitExceeded,
         MalformedUrdf,
         NonFiniteInput,
+        ShaftCollision,
         SingularConfiguration,
         TargetOutOfWorkspace,
     ):
