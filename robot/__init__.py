@@ -8,7 +8,7 @@ if "MUJOCO_GL" not in _os.environ and not _os.environ.get("DISPLAY"):
 
 import importlib as _importlib
 
-from robot.errors import ConfigError, RobotError
+from robot.errors import ConfigError, RobotError, ShaftCollision
 
 # Kinematics exports, imported lazily (Pinocchio loads only when one is used): name -> module.
 _KINEMATICS = {
@@ -27,6 +27,9 @@ _KINEMATICS = {
     "RcmIkConfig": "robot.kinematics.rcm_ik",
     "RcmSolution": "robot.kinematics.rcm_ik",
     "Workspace": "robot.kinematics.workspace",
+    "ClearanceReport": "robot.kinematics.clearance",
+    "shaft_clearance": "robot.kinematics.clearance",
+    "require_clearance": "robot.kinematics.clearance",
 }
 
 # Simulation exports (MuJoCo scene, tissue, rendering), imported lazily too.
@@ -56,4 +59,4 @@ def __getattr__(name: str) -> object:
     raise AttributeError(f"module 'robot' has no attribute {name!r}")
 
 
-__all__ = ["ConfigError", "RobotError", *_KINEMATICS, *_SIMULATION]
+__all__ = ["ConfigError", "RobotError", "ShaftCollision", *_KINEMATICS, *_SIMULATION]
