@@ -83,7 +83,10 @@ def measure(look: str, states, contact_w: np.ndarray, size_px: int, radius_m: fl
 
 
 def strip(
-    rows: dict[str, list[np.ndarray]], centre_px: tuple[int, int], half_px: int
+    rows: dict[str, list[np.ndarray]],
+    labels: list[str],
+    centre_px: tuple[int, int],
+    half_px: int,
 ) -> np.ndarray:
     """One row per look: crops of the hover frame and each level, side by side (RGB)."""
     import cv2
@@ -92,13 +95,17 @@ def strip(
     for name, images in rows.items():
         u, v = centre_px
         crops = []
-        for img in images:
+        for img, label in zip(images, labels, strict=True):
             s = img.shape[0]
             u0, v0 = (
                 min(max(u - half_px, 0), s - 2 * half_px),
                 min(max(v - half_px, 0), s - 2 * half_px),
             )
-            crops.append(np.ascontiguousarray(img[v0 : v0 + 2 * half_px, u0 : u0 + 2 * half_px]))
+            crop = np.ascontiguousarray(img[v0 : v0 + 2 * half_px, u0 : u0 + 2 * half_px])
+            cv2.putText(
+                crop, label, (6, 2 * half_px - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255,) * 3, 1
+            )
+            crops.append(crop)
         row = np.concatenate(crops, axis=1)
         cv2.putText(row, name, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1)
         out.append(row)
@@ -153,7 +160,8 @@ def main(argv: list[str] | None = None) -> int:
 
         u, v = project_point(T_cam, fovy, args.size, (0.0, 0.0, 0.0), contact_w)
         half = max(16, args.size // 4)
-        png = strip(images, (round(float(u)), round(float(v))), half)
+        labels = ["hover"] + [f"{f:.1f} N" for f in results["endoscope"].force_n]
+        png = strip(images, labels, (round(float(u)), round(float(v))), half)
         cv2.imwrite(args.strip, png[:, :, ::-1])
         out["strip"] = args.strip
     if args.json:

@@ -4,8 +4,11 @@ The robot scene's state at `--t` seconds of the scripted press-and-wobble motion
 by one EndoscopeRenderer per configuration, round-robin, `--frames` times each:
 "reference" (the renderer before the skin), "endoscope" (the default look, no lens) and
 "endoscope+optics" (the default look through a data-set lens draw: distortion, vignetting,
-white balance, noise). The time is `EndoscopeRenderer.render` (scene update, skin, GL draw,
-read-back, lens). Ratios are against "reference" at the same size.
+white balance, noise) and "endoscope_all_geoms" (the default look without skipping the geoms
+the lens cannot see: the skin's own cost). The time is `EndoscopeRenderer.render` (scene
+update, skin, GL draw, read-back, lens). Ratios are against "reference" at the same size:
+of the medians over the whole run, and the median of per-round ratios (rounds of 10 frames
+each), which a machine whose load drifts disturbs less.
 
 python examples/render_cost.py --json
 """
@@ -16,10 +19,14 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
+
+_ROUND = 10
+"""Frames per configuration in one round of the per-round ratio."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,10 +64,13 @@ def main(argv: list[str] | None = None) -> int:
             sim.step()
         qpos = sim.data.qpos.copy()
     optics = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(0))
+    endoscope = load_look("endoscope")
     configs = {
         "reference": (load_look("reference"), None),
-        "endoscope": (load_look("endoscope"), None),
-        "endoscope+optics": (load_look("endoscope"), optics),
+        "endoscope": (endoscope, None),
+        "endoscope+optics": (endoscope, optics),
+        # The skin's own cost: the same look drawing every geom, as the reference does.
+        "endoscope_all_geoms": (replace(endoscope, cull_above_lens=False), None),
     }
     scenes = {}
     for name, (look, _) in configs.items():
@@ -69,7 +79,14 @@ def main(argv: list[str] | None = None) -> int:
         data.qpos[:] = qpos
         mujoco.mj_forward(scene.model, data)
         scenes[name] = (scene.model, data)
-    out: dict = {"t_s": args.t, "frames": args.frames, "median_ms": {}, "p95_ms": {}, "ratio": {}}
+    out: dict = {
+        "t_s": args.t,
+        "frames": args.frames,
+        "median_ms": {},
+        "p95_ms": {},
+        "ratio": {},
+        "ratio_per_round_median": {},
+    }
     for size in sizes:
         renderers = {
             name: EndoscopeRenderer(scenes[name][0], size, optics=configs[name][1])
@@ -85,6 +102,11 @@ def main(argv: list[str] | None = None) -> int:
                     t0 = time.perf_counter()
                     r.render(scenes[name][1], "endoscope")
                     times[name].append(time.perf_counter() - t0)
+            # Ratios within rounds of _ROUND frames: the machine's load drifts between rounds.
+            rounds = {
+                n: np.median(np.array(t[: len(t) // _ROUND * _ROUND]).reshape(-1, _ROUND), 1)
+                for n, t in times.items()
+            }
         finally:
             for r in renderers.values():
                 r.close()
@@ -94,10 +116,14 @@ def main(argv: list[str] | None = None) -> int:
             n: round(float(np.percentile(t, 95)) * 1e3, 3) for n, t in times.items()
         }
         out["ratio"][str(size)] = {n: round(v / med["reference"], 3) for n, v in med.items()}
+        if len(rounds["reference"]):
+            out["ratio_per_round_median"][str(size)] = {
+                n: round(float(np.median(r / rounds["reference"])), 3) for n, r in rounds.items()
+            }
     if args.json:
         print(json.dumps(out))
     else:
-        for key in ("median_ms", "ratio"):
+        for key in ("median_ms", "ratio", "ratio_per_round_median"):
             for size, row in out[key].items():
                 print(f"{key} {size} px: {row}")
     return 0

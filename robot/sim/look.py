@@ -52,7 +52,7 @@ class TissueLook:
     name: str = "endoscope"
     surface: str = "skin"
     """"skin": one watertight skin over the shell (and the wall); "flex": the flex's faces."""
-    fine_subdivisions: int = 4
+    fine_subdivisions: int = 3
     """Skin cells per shell cell inside the fine zone (per axis)."""
     coarse_subdivisions: int = 2
     """Skin cells per shell cell outside the fine zone (per axis)."""
