@@ -26,26 +26,16 @@ def _run(script: str, *args: str, timeout: int = 300) -> subprocess.CompletedPro
     )
 
 
-def test_deformation_signal_example_small(tmp_path: Path) -> None:
+def test_deformation_signal_bound_at_3n(tmp_path: Path) -> None:
+    # The bound: at 3 N the signal is at least twice the reference renderer's.
     png = tmp_path / "strip.png"
-    out = _run(
-        "deformation_signal.py", "--json", "--size", "96", "--levels", "1.5", "--strip", str(png)
-    )
+    out = _run("deformation_signal.py", "--json", "--size", "384", "--strip", str(png))
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads(out.stdout)
-    assert res["force_n"][0] == pytest.approx(1.5, abs=0.1)
-    assert res["signal_endoscope_dn"][0] >= 2.0 * res["signal_reference_dn"][0]
-    assert png.stat().st_size > 2000
-
-
-@pytest.mark.slow
-def test_deformation_signal_bound_at_3n() -> None:
-    out = _run("deformation_signal.py", "--json", "--size", "384", "--levels", "1,2,3,4")
-    assert out.returncode == 0, out.stderr[-2000:]
-    res = json.loads(out.stdout)
-    k = res["force_n"].index(min(res["force_n"], key=lambda f: abs(f - 3.0)))
-    assert res["force_n"][k] == pytest.approx(3.0, abs=0.1)
-    assert res["signal_endoscope_dn"][k] >= 2.0 * res["signal_reference_dn"][k]
+    assert res["force_n"] == pytest.approx([1.0, 2.0, 3.0, 4.0], abs=0.1)
+    assert res["signal_endoscope_dn"][2] >= 2.0 * res["signal_reference_dn"][2]
+    assert all(p > 1000 for p in res["pixels"])  # the region is ~10 mm around the contact
+    assert png.stat().st_size > 20000
 
 
 def test_deformation_signal_rejects_bad_levels() -> None:
@@ -68,3 +58,19 @@ def test_endoscope_view_example_with_optics(tmp_path: Path) -> None:
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "right tip force" in out.stdout and png.stat().st_size > 500
+
+
+def test_crack_count_example() -> None:
+    out = _run("crack_count.py", "--json", "--sizes", "96", "--seconds", "0.3", "--every", "0.1")
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["frames"] == 3 and res["cracks"]["endoscope_96"] == 0
+
+
+def test_bench_deformation_signal_example() -> None:
+    out = _run("bench_deformation_signal.py", "--json", "--size", "64", "--levels", "1")
+    assert out.returncode == 0, out.stderr[-2000:]
+    res = json.loads(out.stdout)
+    assert res["force_n"][0] == pytest.approx(1.0, abs=0.1)
+    assert set(res["endoscope"]) == {"frontal", "lateral", "oblique"}
+    assert res["ratio"]["frontal"][0] >= 2.0  # head-on the dent now shows
