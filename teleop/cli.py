@@ -23,6 +23,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "perception.evaluation.cli",
         "evaluate a checkpoint: metrics, plots, stress tests",
     ),
+    "run": ("teleop.run_cli", "run a teleoperation scenario headless: trace, summary, plots"),
+    "session": ("teleop.session_cli", "a scored surgeon-training session: report JSON/PNG/HTML"),
+    "sweep": ("teleop.sweep_cli", "a grid of runs (scenarios x seeds x trainees x estimators)"),
 }
 BENCHES: dict[str, tuple[str, str]] = {
     "haptics": ("haptics.bench", "lag/noise of the 5-sample mean vs the Kalman smoother"),
@@ -31,6 +34,7 @@ BENCHES: dict[str, tuple[str, str]] = {
         "perception.evaluation.bench",
         "per-prediction latency at the shipped and 384 px sizes",
     ),
+    "run": ("teleop.bench", "loop glue cost vs the bare simulation, real-time factor"),
 }
 
 
