@@ -12,6 +12,8 @@ Definitions (per instrument, then summed or maxed over both):
 - `miss_red_rate`: of the estimates whose true force is Red, the share not flagged (neither
   Red nor withheld); `false_red_rate`: of those whose true force is not Red, the share
   flagged (estimate >= red_min_n or withheld). None when there is no such estimate.
+- `tip_error_max_m`: the largest distance between a measured tip and its target (the
+  drives' lag and compliance under load) per instrument.
 - `warnings`: warning onsets (the flag going on); `clamps` / `collisions`: episodes (ticks
   with one or more clamp events / shaft contacts, counted where they begin), `clamped_s`
   the time spent clamped; `rcm_error_max_m`: the largest dynamic RCM error per instrument
@@ -116,6 +118,7 @@ def summarize(
     names = ["t_s", "rcm_error_camera_m", "clamps", "collisions"]
     for s in SIDES:
         names += [f"force_true_{s}_n", f"warning_{s}", f"rcm_error_{s}_m"]
+        names += [f"{k}_{s}_{a}_m" for k in ("tip", "target") for a in "xyz"]
     c = columns(rows, names)
     t = c["t_s"]
     tick_s = float(t[1] - t[0]) if t.size > 1 else 0.0
@@ -152,6 +155,14 @@ def summarize(
         "rcm_error_max_m": {
             **{s: float(np.nanmax(c[f"rcm_error_{s}_m"])) for s in SIDES},
             "camera": float(np.nanmax(c["rcm_error_camera_m"])),
+        },
+        "tip_error_max_m": {
+            s: float(
+                np.sqrt(
+                    sum((c[f"tip_{s}_{a}_m"] - c[f"target_{s}_{a}_m"]) ** 2 for a in "xyz")
+                ).max(initial=0.0)
+            )
+            for s in SIDES
         },
         "collisions": _onsets(c["collisions"]),
         "clamps": _onsets(c["clamps"]),
