@@ -162,6 +162,11 @@ class SafeSolver:
         """Clamp and solve one request; the first call must succeed without bisection (the
         start pose), later ones fall back toward the last accepted targets."""
         req, events = self.clamp_geometry(request)
+        if self.last is not None and req == self.last.targets:
+            # a held request (hands still): the same solve again, without recomputing it
+            res = ClampResult(req, self.last.solution, self.last.clearance_min_m, events)
+            self.last = res
+            return res
         res = self._try(req)
         if isinstance(res, _Rejected):
             if self.last is None:

@@ -1,0 +1,59 @@
+"""Clamping: workspace box, tissue floor, joint limits and shaft collisions record events."""
+
+import numpy as np
+import pytest
+
+from robot.kinematics.clearance import shaft_clearance
+from robot.kinematics.model import load_model
+from robot.kinematics.rcm_ik import RcmIkSolver
+from teleop.clamp import ClampConfig, SafeSolver
+from teleop.errors import InvalidOption
+from teleop.targets import SlaveTargets
+
+START = SlaveTargets(
+    (-0.014, 0.004, -0.085), (0.008, 0.0, -0.094), (0.0, 0.0, -1.0), 0.0, 0.02, (0, 0), (0, 0)
+)
+
+
+@pytest.fixture()
+def solver():
+    robot = load_model()
+    s = SafeSolver(robot, RcmIkSolver(robot), config=ClampConfig())
+    s.solve(START)
+    return s
+
+
+def test_a_held_request_is_not_clamped(solver):
+    res = solver.solve(START)
+    assert res.events == [] and res.targets == START
+
+
+def test_workspace_and_floor_clamps(solver):
+    res = solver.solve(START._replace(tip_left_w=(-0.2, 0.004, -0.085)))
+    assert "workspace:left" in res.events and res.targets.tip_left_w[0] == pytest.approx(-0.04)
+    deep = solver.solve(START._replace(tip_right_w=(0.008, 0.0, -0.12)))
+    assert "floor:right" in deep.events
+    assert deep.targets.tip_right_w[2] == pytest.approx(-0.099 + 0.0025 - 0.012)
+
+
+def test_shaft_collision_is_clamped_short_of_contact(solver):
+    # the right tip swung across the camera axis would put its shaft through the endoscope
+    res = None
+    for x in np.linspace(0.008, -0.004, 13):
+        res = solver.solve(START._replace(tip_right_w=(float(x), 0.0, -0.094)))
+    assert any(e.startswith("collision:camera_right") for e in res.events)
+    gap = shaft_clearance(solver.robot, res.solution.q).min_m
+    assert gap >= 0.0 and res.targets.tip_right_w[0] > -0.004
+
+
+def test_view_cone_and_camera_depth(solver):
+    res = solver.solve(START._replace(view_dir_w=(0.0, 0.7, -0.7), camera_depth_m=0.08))
+    assert "view_cone" in res.events and "camera_depth" in res.events
+    assert res.targets.camera_depth_m == pytest.approx(0.04)
+
+
+def test_an_unreachable_start_is_an_error():
+    robot = load_model()
+    s = SafeSolver(robot, RcmIkSolver(robot))
+    with pytest.raises(InvalidOption, match="start pose"):
+        s.solve(START._replace(tip_right_w=(0.003, 0.0, -0.094)))  # shafts overlap there
