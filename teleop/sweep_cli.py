@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from teleop.errors import InvalidOption
 
@@ -60,7 +59,6 @@ def main(args: argparse.Namespace) -> int:
     )
     if args.workers is not None and args.workers < 1:
         raise InvalidOption("--workers", args.workers, ">= 1")
-    print(f"sweep: {len(cells)} cells", file=sys.stderr)
     res = run_sweep(cells, workers=args.workers, ray=args.ray, out=args.out)
     if args.json:
         print(json.dumps(res.summary))
@@ -73,5 +71,5 @@ def main(args: argparse.Namespace) -> int:
             f"score {'-' if score is None else f'{score:.1f}'}  peak "
             f"{'-' if peak is None else f'{peak:.2f}'} N"
         )
-    print(f"  wrote {args.out}/sweep.csv and summary.json")
+    print(f"  {len(cells)} cells; wrote {args.out}/sweep.csv and summary.json")
     return 0

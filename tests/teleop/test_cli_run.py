@@ -1,0 +1,81 @@
+"""`silsim run`, `session`, `sweep`, `bench run` on the command line: JSON output, and every
+kind of bad input exits 2 with one line naming the valid choices, nothing half-written."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from teleop import cli
+
+
+def silsim(capsys, *args):
+    code = cli.main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_run_json_prints_one_object(capsys, tmp_path):
+    code, out, _err = silsim(
+        capsys, "run", "indentation", "--estimator", "oracle", "--seconds", "0.5", "--json",
+        "--out", str(tmp_path / "o"),
+    )  # fmt: skip
+    assert code == 0
+    s = json.loads(out)
+    assert s["scenario"] == "indentation" and s["estimator"] == "oracle" and s["seed"] == 0
+    assert (tmp_path / "o" / "summary.json").is_file()
+
+
+BAD = [
+    (("run", "no_such", "--estimator", "oracle"), "traction"),
+    (("run", "{broken}", "--estimator", "oracle"), "not valid TOML"),
+    (("run", "traction", "--estimator", "oracle", "--seconds", "-1"), "seconds"),
+    (("run", "traction", "--model", "{missing}"), "missing.pt"),
+    (("run", "traction", "--estimator", "oracle", "--seed", "-3"), "seed"),
+    (("session", "overload", "--trainee", "sloppy", "--estimator", "oracle"), "careful, careless"),
+    (("session", "no_such", "--trainee", "careful", "--estimator", "oracle"), "traction"),
+    (("sweep", "--trainees", "sloppy"), "careless"),
+    (("sweep", "--estimators", "magic"), "cnn, oracle"),
+    (("sweep", "--seeds", "x"), "--seeds"),
+    (("sweep", "--ray", "127.0.0.1:1", "--seconds", "0.2"), "auto"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD)
+def test_bad_input_exits_2_with_one_line(capsys, tmp_path, args, needle):
+    broken = tmp_path / "broken.toml"
+    broken.write_text("name = [unclosed\n")
+    args = [a.format(broken=broken, missing=tmp_path / "missing.pt") for a in args]
+    out_dir = tmp_path / "out"
+    code, out, err = silsim(capsys, *args, "--out", str(out_dir))
+    assert code == 2, err
+    assert needle in err and err.count("\n") == 1 and "Traceback" not in err
+    assert out == ""
+    assert not out_dir.exists() or not any(out_dir.iterdir())  # nothing half-written
+
+
+def test_out_that_is_a_file_is_refused(capsys, tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, _, err = silsim(capsys, "run", "traction", "--estimator", "oracle", "--out", str(f))
+    assert code == 2 and "not a folder" in err
+
+
+def test_run_help_and_no_traceback_from_a_subprocess(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "teleop.cli", "run", "nope", "--estimator", "oracle"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert res.stderr.startswith("silsim run: unknown scenario 'nope'")
+
+
+def test_bench_run_json(capsys):
+    code, out, _ = silsim(
+        capsys, "bench", "run", "--estimator", "oracle", "--seconds", "0.3", "--reps", "1",
+        "--json",
+    )  # fmt: skip
+    r = json.loads(out)
+    assert code == 0 and r["reps"] == 1 and r["bare_wall_s"][0] > 0
+    assert set(r) >= {"overhead_fraction", "glue_fraction", "real_time_factor_loop"}
