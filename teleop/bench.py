@@ -101,12 +101,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from teleop.errors import InvalidOption
+    from teleop.errors import ConfigError
 
     if not 0.1 <= args.seconds <= 600:
-        raise InvalidOption("--seconds", args.seconds, "in [0.1, 600] s")
+        raise ConfigError("--seconds", args.seconds, "in [0.1, 600] s")
     if not 1 <= args.reps <= 20:
-        raise InvalidOption("--reps", args.reps, "in [1, 20]")
+        raise ConfigError("--reps", args.reps, "in [1, 20]")
     print(f"bench run: {args.scenario}, {args.estimator}, {args.reps} x {args.seconds:g} s ...",
           file=sys.stderr)  # fmt: skip
     r = bench_run(args.scenario, args.estimator, args.seconds, args.reps)

@@ -31,7 +31,7 @@ from robot.kinematics.clearance import shaft_clearance
 from robot.kinematics.model import RobotModel
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.kinematics.workspace import Workspace
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.targets import SlaveTargets, lerp_targets
 
 __all__ = ["ClampConfig", "ClampResult", "SafeSolver"]
@@ -52,11 +52,11 @@ class ClampConfig:
 
     def __post_init__(self) -> None:
         if not 0.0 < self.max_indentation_m <= 0.015:
-            raise InvalidOption("max_indentation_m", self.max_indentation_m, "in (0, 15] mm")
+            raise ConfigError("max_indentation_m", self.max_indentation_m, "in (0, 15] mm")
         if not (math.isfinite(self.collision_margin_m) and 0 <= self.collision_margin_m < 0.01):
-            raise InvalidOption("collision_margin_m", self.collision_margin_m, "in [0, 10) mm")
+            raise ConfigError("collision_margin_m", self.collision_margin_m, "in [0, 10) mm")
         if not 1 <= self.bisect_steps <= 30:
-            raise InvalidOption("bisect_steps", self.bisect_steps, "an int in [1, 30]")
+            raise ConfigError("bisect_steps", self.bisect_steps, "an int in [1, 30]")
 
 
 class ClampResult(NamedTuple):
@@ -170,7 +170,7 @@ class SafeSolver:
         res = self._try(req)
         if isinstance(res, _Rejected):
             if self.last is None:
-                raise InvalidOption("start pose", request, f"a reachable pose ({res.reason})")
+                raise ConfigError("start pose", request, f"a reachable pose ({res.reason})")
             events.append(res.reason)
             lo, best = 0.0, self.last
             hi = 1.0

@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 __all__ = [
     "CheckpointNotFound",
-    "InvalidOption",
+    "ConfigError",
     "MasterNotConnected",
     "MasterUnavailable",
     "OutputNotWritable",
@@ -30,12 +30,17 @@ def _choices(valid: Sequence[str]) -> str:
     return ", ".join(str(v) for v in valid)
 
 
-class InvalidOption(TeleopError):
-    """A config field or command-line option holds a value outside its valid range."""
+class ConfigError(TeleopError):
+    """A configuration field, scenario entry or argument holds an invalid value: `field`,
+    `value`, and `valid` (the valid range as text, or the list of valid choices), as in every
+    silsim package."""
 
-    def __init__(self, field: str, value: object, valid: str) -> None:
+    def __init__(self, field: str, value: object, valid: object) -> None:
+        if isinstance(valid, (set, frozenset, list, tuple)):
+            valid = list(valid)
         self.field, self.value, self.valid = field, value, valid
-        super().__init__(f"{field}={value!r} is invalid: valid is {valid}")
+        shown = ", ".join(map(str, valid)) if isinstance(valid, list) else valid
+        super().__init__(f"{field}={value!r} is invalid; valid: {shown}")
 
 
 class UnknownChoice(TeleopError):

@@ -35,7 +35,7 @@ from robot.sim.render import Frame
 from robot.sim.scene import HomePose, SceneConfig
 from robot.sim.simulation import SimConfig, SimReading, Simulation
 from teleop.clamp import ClampConfig, ClampResult, SafeSolver
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
 from teleop.mapping import MappingStep, MasterMapper
 from teleop.masters.base import Master, MasterState
@@ -132,7 +132,7 @@ class LockstepLoop:
         self.scenario, self.estimator, self.seed = scenario, estimator, int(seed)
         sim_s = scenario.duration_s if seconds is None else float(seconds)
         if not (math.isfinite(sim_s) and 0.0 < sim_s <= 3600.0):
-            raise InvalidOption("seconds", seconds, "in (0, 3600] s")
+            raise ConfigError("seconds", seconds, "in (0, 3600] s")
         lp = scenario.loop
         self.dt_ctrl_s = 1.0 / lp.control_rate_hz
         self.n_ticks = max(1, round(sim_s * lp.control_rate_hz))
@@ -339,7 +339,7 @@ class LockstepLoop:
     def run(self, progress: Callable[[int], None] | None = None) -> LoopResult:
         """Run every tick; `progress(ticks_done)` after each (a progress bar)."""
         if self._started:
-            raise InvalidOption("run", "twice", "one run per LockstepLoop")
+            raise ConfigError("run", "twice", "one run per LockstepLoop")
         self._started = True
         for m in self.masters:
             m.connect()

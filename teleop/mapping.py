@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from teleop.errors import InvalidOption, UnknownChoice
+from teleop.errors import ConfigError, UnknownChoice
 from teleop.masters.base import MasterState
 from teleop.masters.scripted import DEFAULT_BUTTONS
 from teleop.targets import SlaveTargets, rotation_from_axis_angle
@@ -69,7 +69,7 @@ class MappingConfig:
 
     def __post_init__(self) -> None:
         if not isinstance(self.modes, Mapping):
-            raise InvalidOption("modes", self.modes, "a table of master -> list of slaves")
+            raise ConfigError("modes", self.modes, "a table of master -> list of slaves")
         object.__setattr__(self, "modes", {str(k): tuple(v) for k, v in self.modes.items()})
         object.__setattr__(self, "button_names", tuple(self.button_names))
 
@@ -79,7 +79,7 @@ class MappingConfig:
             ok = ok and (lo < v if lo_open else lo <= v) and v <= hi
             if not ok:
                 bracket = "(" if lo_open else "["
-                raise InvalidOption(name, v, f"in {bracket}{lo:g}, {hi:g}]")
+                raise ConfigError(name, v, f"in {bracket}{lo:g}, {hi:g}]")
 
         num("dead_zone", 0.0, 0.5, lo_open=False)
         num("sensitivity", 0.0, 10.0)
@@ -94,7 +94,7 @@ class MappingConfig:
                 raise UnknownChoice(role, getattr(self, role), self.button_names)
         for master, slaves in self.modes.items():
             if not slaves:
-                raise InvalidOption(f"modes.{master}", slaves, f"one or more of {list(SLAVES)}")
+                raise ConfigError(f"modes.{master}", slaves, f"one or more of {list(SLAVES)}")
             for s in slaves:
                 if s not in SLAVES:
                     raise UnknownChoice(f"mode of master {master!r}", s, SLAVES)

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
 
-from teleop.errors import CheckpointNotFound, InvalidOption
+from teleop.errors import CheckpointNotFound, ConfigError
 from teleop.estimators.base import ESTIMATORS
 from teleop.estimators.factory import make_estimator
 from teleop.loop import LockstepLoop, LoopResult, MasterFactory, scripted_masters
@@ -73,9 +73,9 @@ def run_scenario(
 
         raise UnknownChoice("estimator", estimator, ESTIMATORS)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
-        raise InvalidOption("seed", seed, "an int in [0, 2**32)")
+        raise ConfigError("seed", seed, "an int in [0, 2**32)")
     if seconds is not None and not (math.isfinite(seconds) and 0 < seconds <= 3600):
-        raise InvalidOption("seconds", seconds, "in (0, 3600] s")
+        raise ConfigError("seconds", seconds, "in (0, 3600] s")
     check_model(model)
     od = OutputDir(out).prepare() if out is not None else None
     est = make_estimator(estimator, seed=seed, checkpoint=model, oracle=sc.oracle)

@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import NamedTuple
 
-from teleop.errors import InvalidOption, RayUnavailable, UnknownChoice
+from teleop.errors import ConfigError, RayUnavailable, UnknownChoice
 from teleop.estimators.base import ESTIMATORS
 from teleop.outputs import OutputDir
 from teleop.run import TIMING_KEYS, check_model, clean_json
@@ -75,9 +75,9 @@ def grid(
             raise UnknownChoice("estimator", e, ESTIMATORS)
     for s in seeds:
         if not 0 <= s < 2**32:
-            raise InvalidOption("seed", s, "an int in [0, 2**32)")
+            raise ConfigError("seed", s, "an int in [0, 2**32)")
     if not (scenarios and seeds and trainees and estimators):
-        raise InvalidOption("grid", "empty", "at least one value on every axis")
+        raise ConfigError("grid", "empty", "at least one value on every axis")
     check_model(model)
     return [
         SweepCell(sc, int(seed), tr, est, seconds, model)
@@ -171,7 +171,7 @@ def run_sweep(
     else:
         n = workers or min(len(cells), os.cpu_count() or 1)
         if n < 1:
-            raise InvalidOption("workers", workers, ">= 1")
+            raise ConfigError("workers", workers, ">= 1")
         if n == 1:
             rows = []
             for c in cells:

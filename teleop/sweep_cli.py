@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 
 __all__ = ["add_arguments", "main"]
 
@@ -42,7 +42,7 @@ def _seeds(text: str) -> list[int]:
             else:
                 out.append(int(part))
         except ValueError:
-            raise InvalidOption("--seeds", text, "ints separated by commas, or A-B") from None
+            raise ConfigError("--seeds", text, "ints separated by commas, or A-B") from None
     return out
 
 
@@ -58,7 +58,7 @@ def main(args: argparse.Namespace) -> int:
         args.model,
     )
     if args.workers is not None and args.workers < 1:
-        raise InvalidOption("--workers", args.workers, ">= 1")
+        raise ConfigError("--workers", args.workers, ">= 1")
     res = run_sweep(cells, workers=args.workers, ray=args.ray, out=args.out)
     if args.json:
         print(json.dumps(res.summary))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
 
 __all__ = ["OracleConfig", "OracleEstimator"]
@@ -34,7 +34,7 @@ class OracleConfig:
         def check(name: str, lo: float, hi: float) -> None:
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and lo <= v <= hi):
-                raise InvalidOption(f"oracle.{name}", v, f"in [{lo:g}, {hi:g}]")
+                raise ConfigError(f"oracle.{name}", v, f"in [{lo:g}, {hi:g}]")
 
         check("noise_std_n", 0.0, 5.0)
         check("bias_n", -5.0, 5.0)

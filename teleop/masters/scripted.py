@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.masters.base import Master, MasterState
 from teleop.masters.segments import Segment, evaluate_segments, script_duration_s
 
@@ -38,10 +38,10 @@ class HandNoise:
         for name, hi in (("tremor_amplitude", 0.5), ("noise_std", 0.5)):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0.0 <= v <= hi):
-                raise InvalidOption(name, v, f"in [0, {hi}]")
+                raise ConfigError(name, v, f"in [0, {hi}]")
         f = self.tremor_frequency_hz
         if not (math.isfinite(f) and 0.5 <= f <= 30.0):
-            raise InvalidOption("tremor_frequency_hz", f, "in [0.5, 30] Hz")
+            raise ConfigError("tremor_frequency_hz", f, "in [0.5, 30] Hz")
 
 
 class ScriptedSpaceMouse(Master):
@@ -59,11 +59,11 @@ class ScriptedSpaceMouse(Master):
     ) -> None:
         super().__init__(name)
         if not (math.isfinite(rate_hz) and 60.0 <= rate_hz <= 125.0):
-            raise InvalidOption("rate_hz", rate_hz, "in [60, 125] Hz (a SpaceMouse's rate)")
+            raise ConfigError("rate_hz", rate_hz, "in [60, 125] Hz (a SpaceMouse's rate)")
         for seg in segments:
             unknown = [b for b in seg.buttons if b not in button_names]
             if unknown:
-                raise InvalidOption("buttons", unknown[0], f"one of {list(button_names)}")
+                raise ConfigError("buttons", unknown[0], f"one of {list(button_names)}")
         self.segments = tuple(segments)
         self.rate_hz = float(rate_hz)
         self.button_names = tuple(button_names)

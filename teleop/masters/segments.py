@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 
 __all__ = ["SEGMENT_KINDS", "Segment", "evaluate_segments", "script_duration_s"]
 
@@ -25,7 +25,7 @@ _ZERO = (0.0,) * 6
 
 def _six(name: str, values: tuple[float, ...], limit: float = 1.0) -> None:
     if len(values) != 6 or not all(math.isfinite(v) and abs(v) <= limit for v in values):
-        raise InvalidOption(name, values, f"six deflections in [-{limit:g}, {limit:g}]")
+        raise ConfigError(name, values, f"six deflections in [-{limit:g}, {limit:g}]")
 
 
 @dataclass(frozen=True)
@@ -46,22 +46,22 @@ class Segment:
 
     def __post_init__(self) -> None:
         if self.kind not in SEGMENT_KINDS:
-            raise InvalidOption("kind", self.kind, f"one of {list(SEGMENT_KINDS)}")
+            raise ConfigError("kind", self.kind, f"one of {list(SEGMENT_KINDS)}")
         if not (math.isfinite(self.duration_s) and 0.0 < self.duration_s <= 3600.0):
-            raise InvalidOption("duration_s", self.duration_s, "in (0, 3600] s")
+            raise ConfigError("duration_s", self.duration_s, "in (0, 3600] s")
         _six("start", self.start)
         _six("end", self.end)
         _six("amplitude", self.amplitude)
         if self.kind == "sine":
             if not (math.isfinite(self.frequency_hz) and 0.0 < self.frequency_hz <= 20.0):
-                raise InvalidOption("frequency_hz", self.frequency_hz, "in (0, 20] Hz")
+                raise ConfigError("frequency_hz", self.frequency_hz, "in (0, 20] Hz")
             peak = [abs(o) + abs(a) for o, a in zip(self.start, self.amplitude, strict=True)]
             if max(peak) > 1.0 + 1e-12:
-                raise InvalidOption(
+                raise ConfigError(
                     "amplitude", self.amplitude, "|offset| + |amplitude| <= 1 on every axis"
                 )
         if self.kind == "press" and not self.buttons:
-            raise InvalidOption("buttons", self.buttons, "at least one button name to press")
+            raise ConfigError("buttons", self.buttons, "at least one button name to press")
 
     def deflection(self, tau_s: np.ndarray) -> np.ndarray:
         """Deflections (n, 6) at local times tau_s (n,) [s] in [0, duration_s]."""

@@ -15,7 +15,7 @@ import tomllib
 from dataclasses import dataclass, fields
 from importlib import resources
 
-from teleop.errors import InvalidOption, ScenarioFormatError, UnknownChoice
+from teleop.errors import ConfigError, ScenarioFormatError, UnknownChoice
 from teleop.masters.base import Master, MasterState
 from teleop.masters.scripted import HandNoise, ScriptedSpaceMouse
 from teleop.scenarios.scenario import Scenario
@@ -49,9 +49,9 @@ class TraineeProfile:
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, int | float) and lo <= v <= hi):
-                raise InvalidOption(f"{self.name}.{name}", v, f"in [{lo:g}, {hi:g}]")
+                raise ConfigError(f"{self.name}.{name}", v, f"in [{lo:g}, {hi:g}]")
         if not isinstance(self.reacts_to_warning, bool):
-            raise InvalidOption(
+            raise ConfigError(
                 f"{self.name}.reacts_to_warning", self.reacts_to_warning, "true/false"
             )
         self.noise  # noqa: B018 (validates the noise fields)

@@ -7,7 +7,7 @@ from robot.kinematics.clearance import shaft_clearance
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
 from teleop.clamp import ClampConfig, SafeSolver
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.targets import SlaveTargets
 
 START = SlaveTargets(
@@ -55,5 +55,5 @@ def test_view_cone_and_camera_depth(solver):
 def test_an_unreachable_start_is_an_error():
     robot = load_model()
     s = SafeSolver(robot, RcmIkSolver(robot))
-    with pytest.raises(InvalidOption, match="start pose"):
+    with pytest.raises(ConfigError, match="start pose"):
         s.solve(START._replace(tip_right_w=(0.003, 0.0, -0.094)))  # shafts overlap there

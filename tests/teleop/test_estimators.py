@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from teleop.errors import CheckpointNotFound, InvalidOption, UnknownChoice
+from teleop.errors import CheckpointNotFound, ConfigError, UnknownChoice
 from teleop.estimators import FrameContext, OracleConfig, OracleEstimator, make_estimator
 from teleop.estimators.roi import crop_roi, project_point, roi_half_px
 
@@ -28,7 +28,7 @@ def test_oracle_is_the_truth_without_noise_and_seeded_with_it():
     assert a == b and a != 2.5
     assert OracleEstimator(OracleConfig(delay_s=0.1)).delay_s == 0.1
     assert e.estimate(None, _ctx(forces={"left": 0.0, "right": 4.6}))["right"].withheld
-    with pytest.raises(InvalidOption, match=r"oracle\.noise_std_n"):
+    with pytest.raises(ConfigError, match=r"oracle\.noise_std_n"):
         OracleConfig(noise_std_n=-0.1)
 
 

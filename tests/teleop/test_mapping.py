@@ -7,7 +7,7 @@ import pytest
 
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
-from teleop.errors import InvalidOption, UnknownChoice
+from teleop.errors import ConfigError, UnknownChoice
 from teleop.mapping import MappingConfig, MasterMapper, apply_dead_zone
 from teleop.masters import MasterState
 from teleop.targets import SlaveTargets
@@ -76,7 +76,7 @@ def test_camera_mode_turns_the_view_and_leaves_the_tips(frame_of):
 
 
 def test_config_errors_name_the_field_and_the_choices():
-    with pytest.raises(InvalidOption, match="dead_zone"):
+    with pytest.raises(ConfigError, match="dead_zone"):
         MappingConfig(dead_zone=0.7)
     with pytest.raises(UnknownChoice, match="clutch"):
         MappingConfig(clutch_button="pedal")

@@ -7,7 +7,7 @@ import types
 import numpy as np
 import pytest
 
-from teleop.errors import InvalidOption, MasterNotConnected, MasterUnavailable
+from teleop.errors import ConfigError, MasterNotConnected, MasterUnavailable
 from teleop.masters import HandNoise, MasterState, ScriptedSpaceMouse, Segment, SpaceMouse
 from teleop.masters.segments import evaluate_segments
 
@@ -67,14 +67,14 @@ def test_tremor_and_noise_are_seeded_and_bounded():
     ],
 )
 def test_bad_segments_raise_invalid_option(kwargs):
-    with pytest.raises(InvalidOption):
+    with pytest.raises(ConfigError):
         Segment(**kwargs)
 
 
 def test_scripted_rate_and_buttons_are_checked_and_reads_need_connect():
-    with pytest.raises(InvalidOption, match="60, 125"):
+    with pytest.raises(ConfigError, match="60, 125"):
         ScriptedSpaceMouse("left", _script(), rate_hz=30.0)
-    with pytest.raises(InvalidOption, match="clutch"):
+    with pytest.raises(ConfigError, match="clutch"):
         ScriptedSpaceMouse("left", (Segment("press", 0.1, buttons=("fire",)),))
     sm = ScriptedSpaceMouse("left", _script())
     with pytest.raises(MasterNotConnected, match="connect"):
