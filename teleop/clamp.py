@@ -12,7 +12,9 @@ The loop never fails on a target the robot cannot or must not reach. Each tick's
 4. the RCM IK and shaft clearance: if the IK fails (a joint limit, the reach) or the shafts
    would come closer than `collision_margin_m` (and closer than they are now), the request
    is bisected back toward the last accepted targets and the farthest safe fraction is
-   taken (`bisect_steps` halvings).
+   taken (`bisect_steps` halvings). Shaft clearance is robot.kinematics.clearance's, over
+   the full shafts. A start pose whose shafts already overlap is accepted with a
+   `start_collision:<pair>` event, and the overlap is never allowed to grow from there.
 
 Each clamp that acts records one event line ("workspace:left", "floor:right",
 "joint_limit:pitch_left", "collision:camera_right:-0.31mm", ...) that the trace keeps.
@@ -60,12 +62,15 @@ class ClampConfig:
 
 
 class ClampResult(NamedTuple):
-    """The accepted targets, their IK solution, the shaft clearance there [m] and events."""
+    """The accepted targets, their IK solution, the smallest shaft clearance there [m], the
+    clamp events, and the clearance of each shaft pair [m] (robot.kinematics.clearance's
+    order)."""
 
     targets: SlaveTargets
     solution: RcmSolution
     clearance_min_m: float
     events: list[str]
+    gaps_m: tuple[float, ...] = ()
 
 
 class _Rejected(NamedTuple):
@@ -136,7 +141,7 @@ class SafeSolver:
         return out, events
 
     # -- IK and collisions ------------------------------------------------------------------
-    def _try(self, t: SlaveTargets) -> ClampResult | _Rejected:
+    def _try(self, t: SlaveTargets, check_collision: bool = True) -> ClampResult | _Rejected:
         try:
             sol = self.ik.solve(
                 np.asarray(t.tip_left_w),
@@ -153,10 +158,14 @@ class SafeSolver:
         gaps = shaft_clearance(self.robot, sol.q)
         gap = float(gaps.min_m)
         margin = self.config.collision_margin_m
-        if gap < margin and (self.last is None or gap < self.last.clearance_min_m - 1e-9):
-            pair = min(gaps._fields, key=lambda f: getattr(gaps, f))
-            return _Rejected(f"collision:{pair.removesuffix('_m')}:{gap * 1e3:.2f}mm")
-        return ClampResult(t, sol, gap, [])
+        if check_collision:
+            before = None if self.last is None else self.last.gaps_m
+            for k, (name, g) in enumerate(zip(gaps._fields, gaps, strict=True)):
+                # a pair too close may not come closer (per pair, so one overlap left from
+                # the start does not hide another pair closing in)
+                if g < margin and (before is None or g < before[k] - 1e-9):
+                    return _Rejected(f"collision:{name.removesuffix('_m')}:{g * 1e3:.2f}mm")
+        return ClampResult(t, sol, gap, [], tuple(float(g) for g in gaps))
 
     def solve(self, request: SlaveTargets) -> ClampResult:
         """Clamp and solve one request; the first call must succeed without bisection (the
@@ -164,13 +173,18 @@ class SafeSolver:
         req, events = self.clamp_geometry(request)
         if self.last is not None and req == self.last.targets:
             # a held request (hands still): the same solve again, without recomputing it
-            res = ClampResult(req, self.last.solution, self.last.clearance_min_m, events)
+            res = self.last._replace(targets=req, events=events)
             self.last = res
             return res
         res = self._try(req)
-        if isinstance(res, _Rejected):
-            if self.last is None:
+        if isinstance(res, _Rejected) and self.last is None:
+            if not res.reason.startswith("collision:"):
                 raise ConfigError("start pose", request, f"a reachable pose ({res.reason})")
+            # the geometry puts the start in contact: accept it, record it, and from here
+            # on never let the overlap grow
+            events.append(f"start_{res.reason}")
+            res = self._try(req, check_collision=False)
+        if isinstance(res, _Rejected):
             events.append(res.reason)
             lo, best = 0.0, self.last
             hi = 1.0
@@ -182,6 +196,6 @@ class SafeSolver:
                 else:
                     lo, best = mid, cand
             res = best
-        res = ClampResult(res.targets, res.solution, res.clearance_min_m, events)
+        res = res._replace(events=events)
         self.last = res
         return res

@@ -189,6 +189,7 @@ class LockstepLoop:
         self._tick_events: list[str] = []
         self._modes: dict[str, str] = dict(self.mapper.modes)
         self._last: ClampResult = self.clamp.solve(start)
+        self._pending_events = list(self._last.events)  # the start's, reported at tick 0
         self._started = False
 
     # -- stages -----------------------------------------------------------------------------
@@ -327,7 +328,8 @@ class LockstepLoop:
         self.times.masters += t1 - t0
         self.times.mapping += t2 - t1
         self.times.solve += t3 - t2
-        self._tick_events = [*step.events, *res.events]
+        self._tick_events = [*self._pending_events, *step.events, *res.events]
+        self._pending_events = []
         if self.keep_solutions:
             self._solutions.append(res.solution.joint_targets)
         self.physics(res, self._on_frame)

@@ -122,7 +122,7 @@ class TraceRow:
             ]  # fmt: skip
         cam = reading.T_world_camera
         collisions = len(getattr(reading, "shaft_contacts", ()) or ())
-        clamps = sum(1 for e in events if not e.startswith(("mode:", "gripper:")))
+        clamps = sum(1 for e in events if not e.startswith(("mode:", "gripper:", "start_")))
         out += [
             float(reading.camera_shaft.rcm_error_m),
             float(reading.camera_shaft.port_clearance_m),
