@@ -31,8 +31,11 @@ def rising_frames():
             if scene.frame_due():
                 return scene.render("oblique")
 
+    from robot.sim.look import load_look
+
     frames, forces = [], []
-    with BenchScene(BenchConfig(size_px=128)) as scene:
+    # The shipped model was trained on frames of the "reference" look (robot.sim.look).
+    with BenchScene(BenchConfig(size_px=128, look=load_look("reference"))) as scene:
         scene.set_target(depth_m=-0.003)
         scene.run_until_settled()
         frames.append(next_frame(scene))

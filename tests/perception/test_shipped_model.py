@@ -19,8 +19,11 @@ def test_shipped_checkpoint_and_card_are_in_the_repository():
 def bench_frames():
     """An oblique bench frame with the tip hovering (0 N) and one pressed to 4 N."""
     from robot.sim.bench_scene import BenchConfig, BenchScene
+    from robot.sim.look import load_look
 
-    with BenchScene(BenchConfig(size_px=128)) as scene:
+    # The shipped model was trained on frames of the "reference" look (the renderer before
+    # the watertight skin and the endoscope light, robot.sim.look): test it on those.
+    with BenchScene(BenchConfig(size_px=128, look=load_look("reference"))) as scene:
         scene.set_target(depth_m=-0.003)
         scene.run_until_settled()
         idle = scene.render("oblique").image
