@@ -7,8 +7,9 @@ by one EndoscopeRenderer per configuration, round-robin, `--frames` times each:
 white balance, noise) and "endoscope_all_geoms" (the default look without skipping the geoms
 the lens cannot see: the skin's own cost). The time is `EndoscopeRenderer.render` (scene
 update, skin, GL draw, read-back, lens). Ratios are against "reference" at the same size:
-of the medians over the whole run, and the median of per-round ratios (rounds of 10 frames
-each), which a machine whose load drifts disturbs less.
+of the medians over the whole run, the median of per-round ratios (rounds of 10 frames
+each), which a machine whose load drifts disturbs less, and of the process CPU time per
+frame (this process's threads, llvmpipe's included), which other processes disturb least.
 
 python examples/render_cost.py --json
 """
@@ -86,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
         "p95_ms": {},
         "ratio": {},
         "ratio_per_round_median": {},
+        "cpu_median_ms": {},
+        "cpu_ratio": {},
     }
     for size in sizes:
         renderers = {
@@ -93,15 +96,17 @@ def main(argv: list[str] | None = None) -> int:
             for name in configs
         }
         times: dict[str, list[float]] = {name: [] for name in configs}
+        cpu: dict[str, list[float]] = {name: [] for name in configs}
         try:
             for name, r in renderers.items():  # warm up: contexts, textures, lens maps
                 for _ in range(3):
                     r.render(scenes[name][1], "endoscope")
             for _ in range(args.frames):
                 for name, r in renderers.items():
-                    t0 = time.perf_counter()
+                    c0, t0 = time.process_time(), time.perf_counter()
                     r.render(scenes[name][1], "endoscope")
                     times[name].append(time.perf_counter() - t0)
+                    cpu[name].append(time.process_time() - c0)
             # Ratios within rounds of _ROUND frames: the machine's load drifts between rounds.
             rounds = {
                 n: np.median(np.array(t[: len(t) // _ROUND * _ROUND]).reshape(-1, _ROUND), 1)
@@ -116,6 +121,11 @@ def main(argv: list[str] | None = None) -> int:
             n: round(float(np.percentile(t, 95)) * 1e3, 3) for n, t in times.items()
         }
         out["ratio"][str(size)] = {n: round(v / med["reference"], 3) for n, v in med.items()}
+        cpu_med = {n: float(np.median(t)) * 1e3 for n, t in cpu.items()}
+        out["cpu_median_ms"][str(size)] = {n: round(v, 3) for n, v in cpu_med.items()}
+        out["cpu_ratio"][str(size)] = {
+            n: round(v / cpu_med["reference"], 3) for n, v in cpu_med.items()
+        }
         if len(rounds["reference"]):
             out["ratio_per_round_median"][str(size)] = {
                 n: round(float(np.median(r / rounds["reference"])), 3) for n, r in rounds.items()
@@ -123,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(out))
     else:
-        for key in ("median_ms", "ratio", "ratio_per_round_median"):
+        for key in ("median_ms", "ratio", "ratio_per_round_median", "cpu_ratio"):
             for size, row in out[key].items():
                 print(f"{key} {size} px: {row}")
     return 0
