@@ -1,8 +1,10 @@
 """Assumed PARA-SILSROB geometry (published dimensions are not available; see the URDF README).
 
-Every number is in SI units and named with its unit. The URDF generator
-(`robot.urdf_build`) writes the URDF from this dataclass; the kinematics read the geometry
-back from the Pinocchio model, so the two can never disagree silently.
+Every dimension of the robot, the port and the target site is defined here, once, in SI units
+and named with its unit. The URDF generator (`robot.urdf_build`) writes the URDF from
+`ParaSilsrobGeometry`; the kinematics read the robot's dimensions back from the Pinocchio model
+(and the shaft radii from the URDF's collision cylinders), so the two can never disagree
+silently; the MuJoCo scene, the workspace and the scripted motions read the rest from here.
 """
 
 from __future__ import annotations
@@ -12,10 +14,13 @@ from dataclasses import dataclass
 
 from robot.errors import InvalidGeometry
 
-__all__ = ["LEG_COUNT", "SIDES", "ParaSilsrobGeometry"]
+__all__ = ["GEOMETRY", "LEG_COUNT", "SIDES", "SITE_CENTRE_W_M", "ParaSilsrobGeometry"]
 
 LEG_COUNT = 6
 SIDES = ("left", "right")
+SITE_CENTRE_W_M: tuple[float, float, float] = (0.0, 0.0, -0.125)
+"""The target site (centre of the tissue patch and of the documented workspace box), world
+frame [m]: 125 mm below the incision, on the axis the camera looks along at zero tilt."""
 
 
 @dataclass(frozen=True)
@@ -41,17 +46,29 @@ class ParaSilsrobGeometry:
     camera_tip_offset_m: float = 0.150
     camera_insertion_max_m: float = 0.150
     camera_shaft_diameter_m: float = 0.010
-    # Instrument modules: mechanical RCM below the platform centre, +-x offset (left = -x).
-    rcm_offset_x_m: float = 0.008
-    rcm_depth_m: float = 0.200  # = platform_height_nominal_m: RCMs sit in the incision plane
+    camera_shaft_above_platform_m: float = 0.100  # shaft top above the platform centre at q = 0
+    camera_fovy_deg: float = 90.0  # vertical field of view of the (square) endoscope image
+    # Instrument modules: mechanical RCM below the platform centre, +-x offset (left = -x). At
+    # the nominal pose the RCMs lie in the incision plane; a tilted view moves them off it by
+    # up to rcm_offset_x_m * sin(tilt) (the platform pivots about the camera axis).
+    rcm_offset_x_m: float = 0.011
+    rcm_depth_m: float = 0.200  # = platform_height_nominal_m
     yaw_limit_rad: float = math.radians(60.0)
     pitch_limit_rad: float = math.radians(45.0)
+    # Insertion: the wrist (the articulation of the distal section) from the RCM along the
+    # shaft; at least insertion_min_m so the articulation is always past the port.
+    insertion_min_m: float = 0.005
     insertion_max_m: float = 0.200
+    # Articulated distal section (SILS triangulation): a one-axis wrist that bends the distal
+    # section in the module's x-z plane (positive = away from the camera), then the roll of
+    # the jaws about the distal axis. wrist_to_tip_m: wrist axis to the tool tip.
+    wrist_to_tip_m: float = 0.095
+    wrist_limit_rad: float = math.radians(60.0)
     roll_limit_rad: float = math.pi
     jaw_length_m: float = 0.012
     jaw_open_max_rad: float = math.radians(35.0)
     instrument_shaft_diameter_m: float = 0.005
-    port_radius_m: float = 0.014  # 28 mm single port
+    port_radius_m: float = 0.015  # 30 mm single port (multi-channel SILS port)
 
     def __post_init__(self) -> None:
         positive = {
@@ -65,6 +82,12 @@ class ParaSilsrobGeometry:
             "insertion_max_m": self.insertion_max_m,
             "jaw_length_m": self.jaw_length_m,
             "port_radius_m": self.port_radius_m,
+            "camera_shaft_diameter_m": self.camera_shaft_diameter_m,
+            "camera_shaft_above_platform_m": self.camera_shaft_above_platform_m,
+            "instrument_shaft_diameter_m": self.instrument_shaft_diameter_m,
+            "wrist_to_tip_m": self.wrist_to_tip_m,
+            "wrist_limit_rad": self.wrist_limit_rad,
+            "camera_fovy_deg": self.camera_fovy_deg,
         }
         for name, value in positive.items():
             if not (math.isfinite(value) and value > 0.0):
@@ -73,13 +96,58 @@ class ParaSilsrobGeometry:
             raise InvalidGeometry("anchor_azimuths_deg", self.anchor_azimuths_deg, "needs 6 angles")
         if not self.rail_z_min_m < self.rail_z_max_m:
             raise InvalidGeometry("rail_z_min_m", self.rail_z_min_m, "must be < rail_z_max_m")
-        reach = self.rcm_offset_x_m + self.instrument_shaft_diameter_m / 2.0
+        reach = self.rcm_offset_x_m + self.instrument_shaft_radius_m
         if reach >= self.port_radius_m:
             raise InvalidGeometry(
                 "port_radius_m",
                 self.port_radius_m,
                 f"must exceed RCM offset + shaft radius = {reach} m",
             )
+        apart = self.camera_shaft_radius_m + self.instrument_shaft_radius_m
+        if self.rcm_offset_x_m <= apart:
+            raise InvalidGeometry(
+                "rcm_offset_x_m",
+                self.rcm_offset_x_m,
+                f"must exceed camera + instrument shaft radii = {apart} m (they meet in the port)",
+            )
+        if not 0.0 <= self.insertion_min_m < self.insertion_max_m:
+            raise InvalidGeometry(
+                "insertion_min_m",
+                self.insertion_min_m,
+                "need 0 <= insertion_min_m < insertion_max_m",
+            )
+        if self.wrist_to_tip_m <= self.jaw_length_m:
+            raise InvalidGeometry(
+                "wrist_to_tip_m",
+                self.wrist_to_tip_m,
+                f"must exceed jaw_length_m={self.jaw_length_m}",
+            )
+        if not self.camera_fovy_deg < 180.0:
+            raise InvalidGeometry(
+                "camera_fovy_deg", self.camera_fovy_deg, "must be in (0, 180) deg"
+            )
+        if self.wrist_limit_rad >= math.pi / 2:
+            raise InvalidGeometry("wrist_limit_rad", self.wrist_limit_rad, "must be in (0, pi/2)")
+
+    @property
+    def camera_shaft_radius_m(self) -> float:
+        return self.camera_shaft_diameter_m / 2.0
+
+    @property
+    def instrument_shaft_radius_m(self) -> float:
+        """Also the radius of the blunt tip (the closed jaws' rounded end) [m]."""
+        return self.instrument_shaft_diameter_m / 2.0
+
+    @property
+    def proximal_shaft_length_m(self) -> float:
+        """Instrument shaft from the wrist back to the module: at full insertion it still
+        reaches the platform (rcm_depth_m above the RCM) [m]."""
+        return self.insertion_max_m + self.rcm_depth_m
+
+    @property
+    def distal_shaft_length_m(self) -> float:
+        """Distal section from the wrist axis to the jaw hinge [m]."""
+        return self.wrist_to_tip_m - self.jaw_length_m
 
     @property
     def rail_azimuths_deg(self) -> tuple[float, ...]:
@@ -87,3 +155,7 @@ class ParaSilsrobGeometry:
         s = self.rail_pair_half_spread_deg
         a0, a1, a2 = self.rail_pair_azimuths_deg
         return (a0 - s, a0 + s, a1 - s, a1 + s, a2 - s, a2 + s)
+
+
+GEOMETRY = ParaSilsrobGeometry()
+"""The assumed geometry the shipped URDF is generated from."""

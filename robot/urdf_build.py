@@ -233,7 +233,7 @@ def _platform_legs(g: ParaSilsrobGeometry) -> str:
 def _camera(g: ParaSilsrobGeometry) -> str:
     r = g.camera_shaft_diameter_m / 2.0
     tip = g.camera_tip_offset_m
-    length = tip + 0.10  # reaches 100 mm above the platform centre at zero insertion
+    length = tip + g.camera_shaft_above_platform_m  # shaft top above the platform at q = 0
     centre = (0.0, 0.0, -tip + length / 2.0)
     out = _link(
         "camera_shaft",
@@ -309,28 +309,49 @@ def _instrument(g: ParaSilsrobGeometry, side: str, sx: float) -> str:
         effort=20.0,
         velocity=2.0,
     )
-    out += _link(f"insert_link_{side}", _box_inertial(0.05, 0.01, 0.01, 0.01))
+    # The proximal shaft rides on the insertion carriage: from the wrist (the carriage origin)
+    # back up through the RCM to the module. yaw = pitch = 0 leaves it parallel to the camera.
+    lp = g.proximal_shaft_length_m
+    centre = (0.0, 0.0, lp / 2.0)
+    out += _link(
+        f"insert_link_{side}",
+        _cyl_inertial(0.09, r, lp, centre) + _geom(_cyl(r, lp), centre, material="steel"),
+    )
     out += _joint(
         f"insertion_{side}",
         "prismatic",
         f"pitch_link_{side}",
         f"insert_link_{side}",
         axis=(0, 0, -1),
-        limits=(0.0, g.insertion_max_m),
+        limits=(g.insertion_min_m, g.insertion_max_m),
         effort=50.0,
         velocity=0.1,
     )
-    length = g.insertion_max_m + 0.20  # passes the RCM and reaches back to the module
-    centre = (0.0, 0.0, length / 2.0)
+    # The wrist bends the distal section in the module's x-z plane; positive = away from the
+    # camera axis (left: towards -x, right: towards +x).
+    out += _frame_link(f"wrist_link_{side}")
+    out += _joint(
+        f"wrist_{side}",
+        "revolute",
+        f"insert_link_{side}",
+        f"wrist_link_{side}",
+        axis=(0, -sx, 0),
+        limits=(-g.wrist_limit_rad, g.wrist_limit_rad),
+        effort=5.0,
+        velocity=2.0,
+    )
+    ld = g.distal_shaft_length_m
+    centre = (0.0, 0.0, ld / 2.0)
     out += _link(
         f"shaft_{side}",
-        _cyl_inertial(0.05, r, length, centre) + _geom(_cyl(r, length), centre, material="steel"),
+        _cyl_inertial(0.01, r, ld, centre) + _geom(_cyl(r, ld), centre, material="steel"),
     )
     out += _joint(
         f"roll_{side}",
         "revolute",
-        f"insert_link_{side}",
+        f"wrist_link_{side}",
         f"shaft_{side}",
+        xyz=(0.0, 0.0, -ld),
         axis=(0, 0, -1),
         limits=(-g.roll_limit_rad, g.roll_limit_rad),
         effort=5.0,

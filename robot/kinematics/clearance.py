@@ -24,8 +24,10 @@ from robot.kinematics.model import RobotModel, check_configuration
 __all__ = [
     "PAIRS",
     "SHAFTS",
+    "SHAFT_CLEARANCE_MIN_M",
     "Capsule",
     "ClearanceReport",
+    "capsule_segments_w",
     "require_clearance",
     "segment_distance",
     "segment_distances",
@@ -37,6 +39,9 @@ SHAFTS: tuple[str, ...] = ("camera", *SIDES)
 """The bodies whose shafts are checked against each other."""
 PAIRS: tuple[str, ...] = ("camera_left", "camera_right", "left_right")
 """Pair names, in `ClearanceReport` field order."""
+SHAFT_CLEARANCE_MIN_M = 0.0005
+"""The smallest surface gap two shafts may keep [m]: the RCM IK rejects a solution below it,
+and `silsim rcm-check` bounds the workspace's minimum by it."""
 _PAIR_SHAFTS = (("camera", "left"), ("camera", "right"), ("left", "right"))
 _CHAIN_ROOT = {"camera": "camera_insertion", "left": "yaw_left", "right": "yaw_right"}
 
@@ -172,20 +177,73 @@ def segment_distances(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.nda
 
 
 def segment_distance(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray) -> float:
-    """Shortest distance between segments p1-q1 and p2-q2 [m]."""
-    return float(segment_distances(p1, q1, p2, q2)[0])
+    """Shortest distance between segments p1-q1 and p2-q2 [m] (the same algorithm as
+    `segment_distances`, in plain floats: ~20x faster for one pair)."""
+    return _segment_distance(
+        *(
+            x.tolist() if isinstance(x, np.ndarray) else list(map(float, x))
+            for x in (p1, q1, p2, q2)
+        )
+    )
 
 
-def _pair_table(capsules: tuple[Capsule, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    ia, ib, pair = [], [], []
+def _segment_distance(p1: list, q1: list, p2: list, q2: list) -> float:
+    p1x, p1y, p1z = p1
+    p2x, p2y, p2z = p2
+    d1x, d1y, d1z = q1[0] - p1x, q1[1] - p1y, q1[2] - p1z
+    d2x, d2y, d2z = q2[0] - p2x, q2[1] - p2y, q2[2] - p2z
+    rx, ry, rz = p1x - p2x, p1y - p2y, p1z - p2z
+    a = d1x * d1x + d1y * d1y + d1z * d1z
+    e = d2x * d2x + d2y * d2y + d2z * d2z
+    f = d2x * rx + d2y * ry + d2z * rz
+    eps = 1e-18
+    if a <= eps and e <= eps:
+        s = t = 0.0
+    elif a <= eps:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    else:
+        c = d1x * rx + d1y * ry + d1z * rz
+        if e <= eps:
+            s, t = min(max(-c / a, 0.0), 1.0), 0.0
+        else:
+            b = d1x * d2x + d1y * d2y + d1z * d2z
+            denom = a * e - b * b
+            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > 1e-12 * a * e else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = min(max(-c / a, 0.0), 1.0), 0.0
+            elif t > 1.0:
+                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
+    dx = rx + s * d1x - t * d2x
+    dy = ry + s * d1y - t * d2y
+    dz = rz + s * d1z - t * d2z
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+def _pair_table(capsules: tuple[Capsule, ...]) -> tuple[tuple[int, int, int], ...]:
+    """(pair index, capsule a, capsule b) for every capsule pair of different shafts."""
+    out = []
     for k, (sa, sb) in enumerate(_PAIR_SHAFTS):
         for i, ca in enumerate(capsules):
             for j, cb in enumerate(capsules):
                 if ca.shaft == sa and cb.shaft == sb:
-                    ia.append(i)
-                    ib.append(j)
-                    pair.append(k)
-    return np.array(ia), np.array(ib), np.array(pair)
+                    out.append((k, i, j))
+    return tuple(out)
+
+
+def capsule_segments_w(robot: RobotModel, q: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """World end points of every capsule of `shaft_capsules(robot)` at q (Pinocchio FK) [m]."""
+    capsules = shaft_capsules(robot)
+    q = check_configuration(robot, q)
+    pin.framesForwardKinematics(robot.model, robot.data, q)
+    oMf = robot.data.oMf
+    return [
+        (oMf[c.frame_id].act(c.p0_local_m), oMf[c.frame_id].act(c.p1_local_m)) for c in capsules
+    ]
+
+
+def _segments_lists(robot: RobotModel, q: np.ndarray) -> list[tuple[list, list]]:
+    return [(a.tolist(), b.tolist()) for a, b in capsule_segments_w(robot, q)]
 
 
 def shaft_clearance(robot: RobotModel, q: np.ndarray) -> ClearanceReport:
@@ -199,25 +257,12 @@ def shaft_clearance(robot: RobotModel, q: np.ndarray) -> ClearanceReport:
     if table is None:
         table = _pair_table(capsules)
         object.__setattr__(robot, "_shaft_pair_table", table)
-    q = check_configuration(robot, q)
-    pin.framesForwardKinematics(robot.model, robot.data, q)
-    oMf = robot.data.oMf
-    ends = np.empty((len(capsules), 2, 3))
-    radii = np.empty(len(capsules))
-    for k, c in enumerate(capsules):
-        M = oMf[c.frame_id]
-        R, p = M.rotation, M.translation
-        ends[k, 0] = R @ c.p0_local_m + p
-        ends[k, 1] = R @ c.p1_local_m + p
-        radii[k] = c.radius_m
-    ia, ib, pair = table
-    gaps = segment_distances(ends[ia, 0], ends[ia, 1], ends[ib, 0], ends[ib, 1])
-    gaps -= radii[ia] + radii[ib]
+    ends = _segments_lists(robot, q)
     out = [math.inf] * len(PAIRS)
-    for k in range(len(PAIRS)):
-        sel = gaps[pair == k]
-        if sel.size:
-            out[k] = float(sel.min())
+    for k, i, j in table:
+        gap = _segment_distance(*ends[i], *ends[j]) - capsules[i].radius_m - capsules[j].radius_m
+        if gap < out[k]:
+            out[k] = gap
     return ClearanceReport(*out)
 
 

@@ -32,8 +32,8 @@ _REFERENCES = {
 class ShaftLines(NamedTuple):
     """Shaft axes and RCM points in the world, from FK [m]."""
 
-    shaft_point_w: dict[str, np.ndarray]  # a point on each shaft axis (left, right, camera)
-    shaft_dir_w: dict[str, np.ndarray]  # unit shaft direction, towards the tip
+    shaft_point_w: dict[str, np.ndarray]  # a point on each shaft axis through the port
+    shaft_dir_w: dict[str, np.ndarray]  # unit shaft direction, into the patient
     rcm_w: dict[str, np.ndarray]  # mechanical RCMs (left, right) and the incision (camera)
     tip_w: dict[str, np.ndarray]  # tool tips (left, right) and the camera frame origin
 
@@ -81,14 +81,15 @@ def point_line_distance(point: np.ndarray, line_point: np.ndarray, line_dir: np.
 def shaft_lines(
     robot: RobotModel, q: np.ndarray, incision_w: np.ndarray | None = None
 ) -> ShaftLines:
-    """Shaft lines from FK: instrument shafts are the -z axes of `shaft_*` frames, the
+    """Shaft lines from FK: the instrument shafts through the port are the -z axes of the
+    `insert_link_*` frames (the proximal shaft, from the wrist back to the module), the
     endoscope the -z axis of `camera_shaft`; RCMs are `rcm_*` and the incision."""
     poses = frame_poses(
         robot,
         q,
         (
-            "shaft_left",
-            "shaft_right",
+            "insert_link_left",
+            "insert_link_right",
             "camera_shaft",
             "rcm_left",
             "rcm_right",
@@ -99,8 +100,8 @@ def shaft_lines(
     )
     point, direction = {}, {}
     for key, frame in (
-        ("left", "shaft_left"),
-        ("right", "shaft_right"),
+        ("left", "insert_link_left"),
+        ("right", "insert_link_right"),
         ("camera", "camera_shaft"),
     ):
         point[key] = poses[frame][:3, 3]

@@ -1,20 +1,18 @@
-"""Loop closures of the parallel platform: the TOML sidecar, Pinocchio constraint models, and the
-projection of any configuration onto the constraint manifold."""
+"""Loop closures of the parallel platform at a configuration: the closure residual and the
+projection of any configuration onto the constraint manifold (the closure list itself and its
+constraint models: `robot.kinematics.closures`)."""
 
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from robot.errors import ConvergenceFailure, MalformedUrdf
-
-if TYPE_CHECKING:
-    from robot.kinematics.model import RobotModel
+from robot.errors import ConvergenceFailure
+from robot.kinematics.closures import LoopClosure, read_loop_closures
+from robot.kinematics.model import RobotModel, check_configuration
 
 __all__ = [
     "ClosureResidual",
@@ -24,17 +22,6 @@ __all__ = [
     "project_to_constraints",
     "read_loop_closures",
 ]
-
-CLOSURE_TYPES = ("point",)
-
-
-class LoopClosure(NamedTuple):
-    """Two frames that must coincide (type "point": position only, a spherical joint)."""
-
-    name: str
-    kind: str
-    frame_a: str
-    frame_b: str
 
 
 class ClosureResidual(NamedTuple):
@@ -50,47 +37,6 @@ class ProjectionResult(NamedTuple):
     q: np.ndarray
     residual_m: float  # largest closure distance after projection [m]
     iterations: int
-
-
-def read_loop_closures(path: Path) -> list[LoopClosure]:
-    """Parse loop_closures.toml; raises MalformedUrdf on a bad file."""
-    try:
-        doc = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise MalformedUrdf(str(path), f"cannot read the loop-closure list: {exc}") from exc
-    entries = doc.get("closure")
-    if not isinstance(entries, list) or not entries:
-        raise MalformedUrdf(str(path), "needs one or more [[closure]] tables")
-    out = []
-    for k, entry in enumerate(entries):
-        missing = [key for key in ("name", "type", "frame_a", "frame_b") if key not in entry]
-        if missing:
-            raise MalformedUrdf(str(path), f"closure {k} lacks {missing}")
-        if entry["type"] not in CLOSURE_TYPES:
-            raise MalformedUrdf(
-                str(path),
-                f"closure {entry['name']!r} has type "
-                f"{entry['type']!r}; valid types: {list(CLOSURE_TYPES)}",
-            )
-        out.append(LoopClosure(entry["name"], entry["type"], entry["frame_a"], entry["frame_b"]))
-    return out
-
-
-def constraint_model(
-    model: pin.Model, frame_a: pin.Frame, frame_b: pin.Frame, name: str
-) -> pin.RigidConstraintModel:
-    """A 3D point constraint joining two frames (placements relative to their parent joints)."""
-    cm = pin.RigidConstraintModel(
-        pin.ContactType.CONTACT_3D,
-        model,
-        frame_a.parentJoint,
-        frame_a.placement,
-        frame_b.parentJoint,
-        frame_b.placement,
-        pin.ReferenceFrame.LOCAL,
-    )
-    cm.name = name
-    return cm
 
 
 def closure_residual(robot: RobotModel, q: np.ndarray) -> ClosureResidual:
@@ -136,8 +82,6 @@ def project_to_constraints(
     Raises ConvergenceFailure if the residual stays above `tolerance_m` [m] (then q is
     not on the manifold: the platform cannot be assembled there).
     """
-    from robot.kinematics.model import check_configuration
-
     q = check_configuration(robot, q, "q").copy()
     free = np.ones(robot.model.nv, dtype=bool)
     for name in fixed_joints:

@@ -10,13 +10,14 @@ import pinocchio as pin
 
 from robot.errors import FrameNotFound, InvalidShape, MalformedUrdf, NonFiniteInput
 from robot.geometry import SIDES
-from robot.kinematics.loop_closure import LoopClosure, constraint_model, read_loop_closures
+from robot.kinematics.closures import LoopClosure, constraint_model, read_loop_closures
 from robot.urdf_build import CLOSURES_NAME, URDF_DIR, URDF_NAME
 
 __all__ = [
     "ACTIVE_JOINTS",
     "DEFAULT_CLOSURES",
     "DEFAULT_URDF",
+    "MODULE_JOINTS",
     "RobotModel",
     "check_array",
     "check_configuration",
@@ -26,10 +27,13 @@ __all__ = [
 DEFAULT_URDF = URDF_DIR / URDF_NAME
 DEFAULT_CLOSURES = URDF_DIR / CLOSURES_NAME
 
+MODULE_JOINTS: tuple[str, ...] = ("yaw", "pitch", "insertion", "wrist", "roll")
+"""Each instrument module's joints from the RCM to the jaws, `<name>_<side>`."""
+
 ACTIVE_JOINTS: tuple[str, ...] = (
     *(f"rail_{n}" for n in range(1, 7)),
     "camera_insertion",
-    *(f"{j}_{s}" for s in SIDES for j in ("yaw", "pitch", "insertion", "roll")),
+    *(f"{j}_{s}" for s in SIDES for j in MODULE_JOINTS),
     *(f"jaw_{s}_{k}" for s in SIDES for k in (1, 2)),
 )
 

@@ -1,15 +1,23 @@
 """RCM-constrained IK: tool-tip targets + camera view direction -> every joint of the robot.
 
-Closed form throughout, vectorised numpy, no Pinocchio objects per call:
+Closed form throughout, vectorised numpy, no Pinocchio objects per call (one FK pass for the
+shaft-clearance check):
 - the platform pivots about the incision (software RCM): its -z axis, the endoscope shaft, is
   the view direction and passes through the incision; the platform origin sits `standoff_m`
-  (the RCM depth below the platform, read from the model) above the incision, so the two
-  mechanical RCMs lie in the incision plane, 8 mm either side of the camera axis;
+  (the RCM depth below the platform, read from the model) above the incision along it. The
+  mechanical RCMs of the instruments (platform-fixed, `rcm_offset_x_m` either side of the
+  camera axis) then lie in the plane through the incision perpendicular to the view axis: in
+  the incision plane for a straight-down view, up to rcm_offset * sin(tilt) off it otherwise;
 - the camera insertion sets the camera depth below the incision;
-- each instrument: the shaft passes through its mechanical RCM by construction of the
-  spherical module; yaw/pitch point it at the tip target, insertion sets the distance.
+- each instrument: the IK keeps yaw at 0, so the proximal shaft stays in the plane
+  x = +-rcm_offset of the platform (parallel to the endoscope, which it can then never meet,
+  nor the other instrument's proximal shaft); pitch points that plane's shaft at the target,
+  the wrist bends the distal section sideways (the lateral reach: the SILS triangulation),
+  insertion sets the distance. Roll turns the jaws about the distal axis and moves no tip.
 Tip targets are world points, so reorienting the camera re-solves the instruments and the
-tips stay put.
+tips stay put. A solution whose shafts would come closer than `min_shaft_clearance_m` along
+their full length (FK of the joint values, the URDF's collision capsules) raises
+ShaftCollision naming the pair.
 """
 
 from __future__ import annotations
@@ -27,30 +35,34 @@ from robot.errors import (
     NonFiniteInput,
     TargetOutOfWorkspace,
 )
-from robot.geometry import SIDES
-from robot.kinematics.model import ACTIVE_JOINTS, RobotModel, check_array
+from robot.geometry import GEOMETRY, SIDES
+from robot.kinematics.clearance import (
+    SHAFT_CLEARANCE_MIN_M,
+    ClearanceReport,
+    require_clearance,
+    shaft_capsules,
+    shaft_clearance,
+)
+from robot.kinematics.model import ACTIVE_JOINTS, MODULE_JOINTS, RobotModel, check_array
 from robot.kinematics.platform import CONDITION_LIMIT, PlatformLegs
 
-__all__ = ["RcmDiagnostics", "RcmIkConfig", "RcmIkSolver", "RcmSolution"]
+__all__ = ["RcmDiagnostics", "RcmIkConfig", "RcmIkSolver", "RcmSolution", "port_margin_m"]
+
+_SIGN = np.array([-1.0, 1.0])  # left = platform -x, right = +x (wrist > 0 bends outwards)
 
 
 @dataclass(frozen=True)
 class RcmIkConfig:
-    """Solver settings [m, rad]."""
+    """Solver settings [m, rad]. `min_shaft_clearance_m`: the smallest surface gap between any
+    two shafts a solution may have (None: no collision check)."""
 
-    port_radius_m: float = 0.014
-    instrument_shaft_radius_m: float = 0.0025
-    camera_shaft_radius_m: float = 0.005
+    port_radius_m: float = GEOMETRY.port_radius_m
     condition_limit: float = CONDITION_LIMIT
-    camera_depth_default_m: float = 0.030
+    camera_depth_default_m: float = 0.010
+    min_shaft_clearance_m: float | None = SHAFT_CLEARANCE_MIN_M
 
     def __post_init__(self) -> None:
-        for name in (
-            "port_radius_m",
-            "instrument_shaft_radius_m",
-            "camera_shaft_radius_m",
-            "condition_limit",
-        ):
+        for name in ("port_radius_m", "condition_limit"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise InvalidGeometry(name, value, "must be finite and > 0")
@@ -58,15 +70,25 @@ class RcmIkConfig:
             raise InvalidGeometry(
                 "camera_depth_default_m", self.camera_depth_default_m, "must be finite"
             )
+        c = self.min_shaft_clearance_m
+        if c is not None and not math.isfinite(c):
+            raise InvalidGeometry("min_shaft_clearance_m", c, "must be finite or None")
 
 
 class RcmDiagnostics(NamedTuple):
     """Figures of one solve (analytic; `silsim rcm-check` verifies them by FK)."""
 
     platform_condition_number: float
-    port_margin_m: float  # port radius minus the farthest shaft edge from the port centre [m]
+    port_margin_m: float
+    """Port radius minus the farthest shaft edge from the port centre, in the incision plane
+    (world z = 0), over the three shafts [m]."""
     view_dir_w: np.ndarray  # unit camera optical axis
     tip_distance_from_rcm_m: np.ndarray  # (2,) left, right [m]
+    rcm_w: np.ndarray
+    """(2, 3) the instrument RCMs in the world (left, right) [m]; their z is how far they sit
+    off the incision plane."""
+    clearance: ClearanceReport | None
+    """Shaft gaps of the solution (None when the config disables the check) [m]."""
 
 
 class RcmSolution(NamedTuple):
@@ -78,6 +100,22 @@ class RcmSolution(NamedTuple):
     diagnostics: RcmDiagnostics
 
 
+def port_margin_m(
+    points_w: np.ndarray, dirs_w: np.ndarray, radii_m: np.ndarray, port_radius_m: float
+) -> float:
+    """Port radius minus the farthest edge of any shaft where its axis crosses the incision
+    plane (world z = 0) [m] (< 0: a shaft leaves the port). Shaft k: the line through
+    points_w[k] along dirs_w[k], radius radii_m[k]; a shaft tilted by theta from the plane's
+    normal cuts an ellipse of semi-major axis r / cos(theta)."""
+    p = np.atleast_2d(np.asarray(points_w, dtype=float))
+    u = np.atleast_2d(np.asarray(dirs_w, dtype=float))
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    lam = -p[:, 2] / u[:, 2]
+    cross = p + lam[:, None] * u
+    reach = np.hypot(cross[:, 0], cross[:, 1]) + np.asarray(radii_m) / np.abs(u[:, 2])
+    return float(port_radius_m - reach.max())
+
+
 def _vec3(value: object, name: str) -> np.ndarray:
     return check_array(value, name, (3,))
 
@@ -87,6 +125,15 @@ def _scalar(value: float, name: str) -> float:
     if not math.isfinite(v):
         raise NonFiniteInput(name, value)
     return v
+
+
+def _axis(robot: RobotModel, jid: int) -> np.ndarray:
+    """Motion axis of a one-dof joint in its own frame (linear part for prismatic joints)."""
+    jm = robot.model.joints[jid]
+    jd = jm.createData()
+    jm.calc(jd, np.zeros(jm.nq))
+    s6 = np.asarray(jd.S).ravel()
+    return s6[3:] if np.abs(s6[3:]).max() > 0 else s6[:3]
 
 
 class RcmIkSolver:
@@ -103,33 +150,41 @@ class RcmIkSolver:
             if not cond:
                 raise MalformedUrdf(str(robot.urdf_path), f"RCM IK: {reason}")
 
-        rcm_p, tip_off = [], []
-        for side in SIDES:
-            ids = [robot.joint_id(f"{j}_{side}") for j in ("yaw", "pitch", "insertion", "roll")]
+        rcm_p, reach = [], []
+        for sign, side in zip(_SIGN, SIDES, strict=True):
+            ids = [robot.joint_id(f"{j}_{side}") for j in MODULE_JOINTS]
             need(
-                [m.parents[j] for j in ids] == [pf, *ids[:3]],
-                f"{side} module chain must be platform -> yaw -> pitch -> insertion -> roll",
+                [m.parents[j] for j in ids] == [pf, *ids[:4]],
+                f"{side} module chain must be platform -> " + " -> ".join(MODULE_JOINTS),
             )
-            kinds = [m.joints[j].shortname() for j in ids]
-            need(kinds[:2] == ["JointModelRY", "JointModelRX"], f"yaw/pitch_{side}: {kinds}")
-            for j in ids[1:]:
+            yaw, pitch, ins, wrist, roll = ids
+            axes = {
+                yaw: (0, 1, 0),
+                pitch: (1, 0, 0),
+                ins: (0, 0, -1),
+                wrist: (0, -sign, 0),
+                roll: (0, 0, -1),
+            }
+            for j, axis in axes.items():
+                need(
+                    np.allclose(_axis(robot, j), axis),
+                    f"joint {m.names[j]} must move along/about {axis}",
+                )
+            for j in (pitch, ins, wrist):
                 need(
                     np.allclose(m.jointPlacements[j].translation, 0.0)
                     and np.allclose(m.jointPlacements[j].rotation, np.eye(3)),
-                    f"joint {m.names[j]} must sit at the RCM (axes meet there)",
+                    f"joint {m.names[j]} must sit at its parent's origin (the RCM axes meet "
+                    "there; the wrist is at the carriage origin)",
                 )
-            for j in ids[2:]:
-                axis = (
-                    np.asarray(m.joints[j].extract().axis)
-                    if hasattr(m.joints[j].extract(), "axis")
-                    else None
-                )
-                need(
-                    axis is not None and np.allclose(axis, (0, 0, -1)),
-                    f"joint {m.names[j]} must move along/about the shaft (-z)",
-                )
-            M_yaw = m.jointPlacements[ids[0]]
+            M_yaw, M_roll = m.jointPlacements[yaw], m.jointPlacements[roll]
             need(np.allclose(M_yaw.rotation, np.eye(3)), f"yaw_{side} frame must be unrotated")
+            need(
+                np.allclose(M_roll.rotation, np.eye(3))
+                and np.allclose(M_roll.translation[:2], 0.0)
+                and M_roll.translation[2] < 0,
+                f"roll_{side} must sit on the distal axis below the wrist",
+            )
             rcm = m.frames[robot.frame_id(f"rcm_{side}")]
             need(
                 rcm.parentJoint == pf and np.allclose(rcm.placement.translation, M_yaw.translation),
@@ -137,16 +192,18 @@ class RcmIkSolver:
             )
             tip = m.frames[robot.frame_id(f"tip_{side}")]
             need(
-                tip.parentJoint == ids[3] and np.allclose(tip.placement.translation[:2], 0.0),
-                f"tip_{side} must lie on the shaft axis",
+                tip.parentJoint == roll and np.allclose(tip.placement.translation[:2], 0.0),
+                f"tip_{side} must lie on the distal axis",
             )
             rcm_p.append(M_yaw.translation.copy())
-            tip_off.append(float(-tip.placement.translation[2]))
+            reach.append(float(-M_roll.translation[2] - tip.placement.translation[2]))
         self.rcm_p = np.array(rcm_p)  # (2, 3) RCMs in the platform frame
-        self.tip_offset_m = np.array(tip_off)
+        self.wrist_to_tip_m = np.array(reach)  # (2,) wrist axis -> tip [m]
         need(
-            np.allclose(self.rcm_p[:, 1], 0.0) and abs(self.rcm_p[0, 2] - self.rcm_p[1, 2]) < 1e-12,
-            "the RCMs must lie in one plane across the camera axis",
+            np.allclose(self.rcm_p[:, 1], 0.0)
+            and abs(self.rcm_p[0, 2] - self.rcm_p[1, 2]) < 1e-12
+            and self.rcm_p[0, 0] < 0 < self.rcm_p[1, 0],
+            "the RCMs must lie in one plane across the camera axis, left at -x, right at +x",
         )
         self.standoff_m = float(-self.rcm_p[0, 2])
         jc = robot.joint_id("camera_insertion")
@@ -156,7 +213,7 @@ class RcmIkSolver:
             m.parents[jc] == pf
             and np.allclose(Mc.translation[:2], 0.0)
             and np.allclose(Mc.rotation, np.eye(3))
-            and np.allclose(m.joints[jc].extract().axis, (0, 0, -1))
+            and np.allclose(_axis(robot, jc), (0, 0, -1))
             and cam.parentJoint == jc
             and np.allclose(cam.placement.translation[:2], 0.0),
             "the camera shaft must run along the platform -z axis through its origin",
@@ -165,17 +222,17 @@ class RcmIkSolver:
         self.camera_q_at_zero_depth_m = float(
             self.standoff_m + Mc.translation[2] + cam.placement.translation[2]
         )
+        caps = shaft_capsules(robot)
+        self.shaft_radius_m = {c.shaft: c.radius_m for c in caps}
         self.q_idx = {name: robot.q_index(name) for name in ACTIVE_JOINTS}
         self.q_idx_active = np.array([self.q_idx[n] for n in ACTIVE_JOINTS])
         self.q_idx_module = np.array(
-            [[self.q_idx[f"{j}_{s}"] for j in ("yaw", "pitch", "insertion", "roll")] for s in SIDES]
+            [[self.q_idx[f"{j}_{s}"] for j in MODULE_JOINTS] for s in SIDES]
         )
         iq = self.q_idx_module
         self.module_lower = m.lowerPositionLimit[iq]
         self.module_upper = m.upperPositionLimit[iq]
-        self.module_names = [
-            [f"{j}_{s}" for j in ("yaw", "pitch", "insertion", "roll")] for s in SIDES
-        ]
+        self.module_names = [[f"{j}_{s}" for j in MODULE_JOINTS] for s in SIDES]
         ic = self.q_idx["camera_insertion"]
         self.camera_limits = (float(m.lowerPositionLimit[ic]), float(m.upperPositionLimit[ic]))
         self.jaw_idx = np.array([[self.q_idx[f"jaw_{s}_{k}"] for k in (1, 2)] for s in SIDES])
@@ -184,13 +241,6 @@ class RcmIkSolver:
             float(m.upperPositionLimit[self.jaw_idx[0, 0]]),
         )
         self._q0 = robot.neutral()
-        shaft_reach = np.sqrt((self.rcm_p[:, :2] ** 2).sum(axis=1)).max()
-        self.port_margin_m = float(
-            min(
-                self.config.port_radius_m - shaft_reach - self.config.instrument_shaft_radius_m,
-                self.config.port_radius_m - self.config.camera_shaft_radius_m,
-            )
-        )
 
     def platform_pose(self, view_dir_w: np.ndarray, view_roll_rad: float = 0.0) -> np.ndarray:
         """T_world_platform whose -z axis is the unit view direction and whose camera axis
@@ -225,6 +275,28 @@ class RcmIkSolver:
             ]
         )
 
+    def module_angles(self, v_p: np.ndarray, roll: tuple[float, float]) -> np.ndarray:
+        """(2, 5) yaw, pitch, insertion, wrist, roll per side for tips at v_p (2, 3), given in
+        the platform frame relative to each RCM [m, rad]. Yaw stays 0 (see the module doc);
+        a wrist bend beyond +-90 deg (out of reach) comes back as |value| > pi/2."""
+        out = np.empty((2, 5))
+        for k in range(2):
+            vx, vy, vz = float(v_p[k, 0]), float(v_p[k, 1]), float(v_p[k, 2])
+            length = float(self.wrist_to_tip_m[k])
+            sin_b = float(_SIGN[k]) * vx / length
+            if abs(sin_b) <= 1.0:
+                wrist = math.asin(sin_b)
+                cos_b = math.cos(wrist)
+            else:  # out of reach: report a bend past 90 deg, the joint limit check names it
+                wrist = math.copysign(math.pi / 2 + abs(sin_b) - 1.0, sin_b)
+                cos_b = 0.0
+            out[k, 0] = 0.0
+            out[k, 1] = math.atan2(vy, -vz)
+            out[k, 2] = math.hypot(vy, vz) - length * cos_b
+            out[k, 3] = wrist
+            out[k, 4] = roll[k]
+        return out
+
     def solve(
         self,
         tip_left_w: np.ndarray,
@@ -239,7 +311,7 @@ class RcmIkSolver:
         (need not be unit); camera_depth_m: camera tip below the incision along the view axis
         (default from the config); roll_rad / jaw_rad: instrument roll and jaw opening
         (left, right). Raises JointLimitExceeded, TargetOutOfWorkspace, SingularConfiguration,
-        NonFiniteInput, InvalidShape."""
+        ShaftCollision, NonFiniteInput, InvalidShape."""
         try:
             tips = np.array((tip_left_w, tip_right_w), dtype=float)
         except ValueError:  # ragged shapes (e.g. a 2-vector and a 3-vector)
@@ -264,13 +336,7 @@ class RcmIkSolver:
             raise JointLimitExceeded("camera_insertion", q_cam, lo, hi)
         # Instruments, both at once: tip in the platform frame relative to the RCM.
         v = (tips - p) @ R - self.rcm_p
-        dist = np.sqrt((v * v).sum(axis=1))
-        u = v / dist[:, None]
-        angles = np.empty((2, 4))
-        angles[:, 0] = np.arctan2(-u[:, 0], -u[:, 2])  # yaw
-        angles[:, 1] = np.arcsin(u[:, 1])  # pitch (|u| = 1)
-        angles[:, 2] = dist - self.tip_offset_m  # insertion
-        angles[:, 3] = roll
+        angles = self.module_angles(v, roll)
         inside = (angles >= self.module_lower) & (angles <= self.module_upper)  # False for NaN
         if not inside.all():
             excess = np.where(
@@ -293,6 +359,25 @@ class RcmIkSolver:
         q[self.q_idx_module] = angles
         q[self.jaw_idx[0]] = jaw[0]
         q[self.jaw_idx[1]] = jaw[1]
+        clearance = None
+        if self.config.min_shaft_clearance_m is not None:
+            clearance = shaft_clearance(self.robot, q)
+            require_clearance(clearance, self.config.min_shaft_clearance_m)
         targets = dict(zip(ACTIVE_JOINTS, q[self.q_idx_active].tolist(), strict=True))
-        diag = RcmDiagnostics(legs.condition_number, self.port_margin_m, -T[:3, 2].copy(), dist)
+        rcm_w = self.rcm_p @ R.T + p
+        dist = np.sqrt((v * v).sum(axis=1))
+        # Port margin where each proximal shaft (yaw = 0: direction R_x(pitch) (0, 0, -1) in
+        # the platform frame) crosses the incision plane; the camera axis passes the incision.
+        r_ins, r_cam = self.shaft_radius_m["left"], self.shaft_radius_m["camera"]
+        margin = self.config.port_radius_m - r_cam / abs(float(R[2, 2]))
+        for k in range(2):
+            sp, cp = math.sin(angles[k, 1]), math.cos(angles[k, 1])
+            u = R[:, 1] * sp - R[:, 2] * cp
+            lam = -float(rcm_w[k, 2]) / float(u[2])
+            x, y = float(rcm_w[k, 0] + lam * u[0]), float(rcm_w[k, 1] + lam * u[1])
+            reach = math.hypot(x, y) + r_ins / abs(float(u[2]))
+            margin = min(margin, self.config.port_radius_m - reach)
+        diag = RcmDiagnostics(
+            legs.condition_number, margin, -T[:3, 2].copy(), dist, rcm_w, clearance
+        )
         return RcmSolution(q, targets, T, diag)

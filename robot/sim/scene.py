@@ -9,8 +9,12 @@ inside a visual wall mesh that continues its texture (the opened esophageal wall
 endoscope camera and its light at the `camera` frame. The home configuration
 (`SceneModel.qpos_home`) is the RCM IK's assembled one, so the closures start satisfied.
 
-Robot geoms collide only with the tissue (contype 0, conaffinity 1 vs the flex's 1/1), so the
-camera and instrument shafts that pass within 0.5 mm at the port never touch each other.
+Contacts: the shafts (the URDF's collision cylinders of the endoscope and of each
+instrument's proximal and distal sections, as capsules of the same radius and length, which is
+what `robot.kinematics.clearance` measures) collide with each other and with the tissue
+(contype 2, conaffinity 3); the jaws and the blunt tip spheres collide with the tissue only
+(contype 0, conaffinity 1 vs the flex's 1/1). The sections of one instrument do not collide
+with each other (they meet at the wrist). Only tip-tissue contacts count as the tool force.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
-from robot.geometry import SIDES
+from robot.geometry import GEOMETRY, SIDES, SITE_CENTRE_W_M
 from robot.kinematics.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.sim.texture import MucosaTextureConfig, mucosa_texture
@@ -64,19 +68,32 @@ _ARMATURE = {
     "yaw": 0.005,
     "pitch": 0.005,
     "insertion": 0.05,
+    "wrist": 0.005,
     "roll": 0.0005,
     "jaw": 0.0005,
 }
 """Reflected drive inertia [kg or kg m^2]: keeps the light links stable at dt = 5 ms."""
 
 
-class HomePose(NamedTuple):
-    """The RCM IK request the scene starts from (world frame [m])."""
+SHAFT_CONTYPE, SHAFT_CONAFFINITY = 2, 3
+"""Collision bits of the shaft capsules: they meet each other (bit 2) and the tissue (bit 1)."""
+_SHAFT_BODIES = {
+    "camera_shaft": "camera",
+    **{f"{k}_{s}": s for s in SIDES for k in ("insert_link", "shaft")},
+}
+"""Bodies whose collision cylinders are shafts -> the shaft they belong to."""
 
-    tip_left_w: tuple[float, float, float] = (-0.014, 0.004, -0.085)
-    tip_right_w: tuple[float, float, float] = (0.003, -0.003, -0.0945)
+_SX, _SY, _SZ = SITE_CENTRE_W_M
+
+
+class HomePose(NamedTuple):
+    """The RCM IK request the scene starts from (world frame [m]): the left tip 15 mm above
+    the tissue, the right tip 2 mm above its fine zone, the camera straight down."""
+
+    tip_left_w: tuple[float, float, float] = (_SX - 0.022, _SY + 0.004, _SZ + 0.015)
+    tip_right_w: tuple[float, float, float] = (_SX + 0.003, _SY - 0.003, _SZ + 0.0055)
     view_dir_w: tuple[float, float, float] = (0.0, 0.0, -1.0)
-    camera_depth_m: float = 0.030
+    camera_depth_m: float = 0.010
 
 
 @dataclass(frozen=True)
@@ -85,16 +102,18 @@ class SceneConfig:
 
     urdf_path: Path = DEFAULT_URDF
     closures_path: Path = DEFAULT_CLOSURES
-    tissue: TissueConfig = field(default_factory=lambda: TissueConfig(texture_half_width_m=0.10))
+    tissue: TissueConfig = field(default_factory=lambda: TissueConfig(texture_half_width_m=0.20))
     """The graded shell; its texture spans the wall around it too (`wall_half_width_m`)."""
-    wall_half_width_m: float = 0.10
-    tissue_centre_w_m: tuple[float, float, float] = (0.0, 0.0, -0.100)
+    wall_half_width_m: float = 0.20
+    """Reaches past the view's edge: the 90 deg endoscope sees +-~120 mm (+-~200 mm in the
+    image corners at the cone's edge) of the tissue plane from 5-15 mm below the incision."""
+    tissue_centre_w_m: tuple[float, float, float] = SITE_CENTRE_W_M
     tissue_quat_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
     """Orientation of the shell (its outward normal is the rotated +z); the wall follows."""
     texture_seed: int = 0
-    tip_radius_m: float = 0.0025
-    port_radius_m: float = 0.014
-    fovy_deg: float = 70.0
+    tip_radius_m: float = GEOMETRY.instrument_shaft_radius_m
+    port_radius_m: float = GEOMETRY.port_radius_m
+    fovy_deg: float = GEOMETRY.camera_fovy_deg
     light_diffuse: tuple[float, float, float] = (1.0, 0.95, 0.9)
     kp_linear_n_per_m: float = 2.0e4
     kp_angular_nm_per_rad: float = 200.0
@@ -103,8 +122,9 @@ class SceneConfig:
     gravity_compensation: bool = True
     msaa_samples: int = 0
     """Offscreen multisampling: 4 costs ~3x the render time of 0 here (llvmpipe)."""
-    texture_px_scale: float = 0.5
-    """Texture pixels per mm relative to the bench scene's (mucosa_texture `px_scale`)."""
+    texture_px_scale: float = 0.25
+    """Texture pixels per mm relative to the bench scene's (mucosa_texture `px_scale`): ~2 px/mm
+    over the 400 mm wide wall, what the 384 px view at ~120 mm resolves (~1.6 px/mm)."""
     home: HomePose = field(default_factory=HomePose)
 
     def __post_init__(self) -> None:
@@ -165,6 +185,10 @@ class SceneModel:
     """(site_a, site_b) per loop closure."""
     tip_geoms: dict[str, np.ndarray]
     """Per instrument side, the geom ids that count as its tip (contact sphere + jaws)."""
+    shaft_geoms: dict[str, np.ndarray]
+    """Per shaft ("camera", "left", "right"), its capsule geom ids."""
+    shaft_radius_m: dict[str, float]
+    """Per shaft, its capsule radius [m] (the URDF's collision cylinders)."""
     compile_s: float
     """`spec.compile()` alone [s]."""
     build_s: float
@@ -281,6 +305,12 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         geom.contype, geom.conaffinity = 0, int(collides)
         if collides:
             geom.group = 3  # the URDF's collision copy of a visual: hidden (saves render time)
+            body = geom.parent.name
+            if body in _SHAFT_BODIES and geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+                geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # same radius and half-length
+                geom.contype, geom.conaffinity = SHAFT_CONTYPE, SHAFT_CONAFFINITY
+    for side in SIDES:  # an instrument's sections meet at its wrist: no self-contact
+        spec.add_exclude(bodyname1=f"insert_link_{side}", bodyname2=f"shaft_{side}")
 
     for name in SITE_FRAMES:
         body = spec.body(name)
@@ -381,8 +411,8 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
             group=1,
         )
 
-    # The bench scene's look over the texture's wider extent, at half its pixels per mm (still
-    # ~4 px/mm, above what the 384 px view resolves): a ~2 MB texture stays in cache.
+    # The bench scene's look over the texture's wider extent, at a quarter of its pixels per mm
+    # (~2 px/mm, what the 384 px view resolves at the site): a ~2 MB texture stays in cache.
     extent = max(cfg.tissue.texture_half_width_m, cfg.tissue.half_width_m)
     texture = mucosa_texture(
         cfg.texture_seed,
@@ -413,6 +443,15 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
                 if model.geom_bodyid[g] == b and model.geom_conaffinity[g]
             ]
         tip_geoms[side] = np.array(ids)
+    shaft_geoms: dict[str, list[int]] = {"camera": [], **{s: [] for s in SIDES}}
+    for g in range(model.ngeom):
+        body = model.body(model.geom_bodyid[g]).name
+        if body in _SHAFT_BODIES and model.geom_contype[g] == SHAFT_CONTYPE:
+            shaft_geoms[_SHAFT_BODIES[body]].append(g)
+    for shaft, ids in shaft_geoms.items():
+        if not ids:
+            raise InvalidSimOption("shaft collision geometry", shaft, sorted(_SHAFT_BODIES))
+    shaft_radius = {k: float(model.geom_size[v[0], 0]) for k, v in shaft_geoms.items()}
     return SceneModel(
         model,
         cfg,
@@ -422,6 +461,8 @@ def build_scene(config: SceneConfig | None = None) -> SceneModel:
         ctrl_home,
         tuple(closures),
         tip_geoms,
+        {k: np.array(v) for k, v in shaft_geoms.items()},
+        shaft_radius,
         compile_s,
         time.perf_counter() - t0,
     )

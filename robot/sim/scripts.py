@@ -12,28 +12,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot.errors import InvalidSimOption
+from robot.geometry import GEOMETRY, SITE_CENTRE_W_M
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
+from robot.sim.tissue import TissueConfig
 
 __all__ = ["PressAndWobble"]
+
+_X, _Y, _Z = SITE_CENTRE_W_M
+_TISSUE_TOP_Z_M = _Z + TissueConfig().radius_m
+"""The default scene's tissue surface at rest: the shell's mid-plane at the site, plus the
+flex radius its vertices carry (world z [m])."""
 
 
 @dataclass(frozen=True)
 class PressAndWobble:
     """Targets over time (SI units). The right tip's depth below the touching point goes from
-    -`press_start_m` (above) to `press_depth_m` and back with period `press_period_s`."""
+    -`press_start_m` (above) to `press_depth_m` and back with period `press_period_s`. The
+    defaults keep both tips in the documented workspace (`Workspace`: the left tip >= 20 mm
+    left of the right one, their depths within 20 mm)."""
 
-    tissue_top_z_m: float = -0.099
-    tip_radius_m: float = 0.0025
+    tissue_top_z_m: float = _TISSUE_TOP_Z_M
+    tip_radius_m: float = GEOMETRY.instrument_shaft_radius_m
     press_depth_m: float = 0.007
     press_start_m: float = 0.002
     press_period_s: float = 6.0
     press_xy_m: tuple[float, float] = (0.003, -0.003)
-    left_centre_w_m: tuple[float, float, float] = (-0.014, 0.004, -0.085)
+    left_centre_w_m: tuple[float, float, float] = (_X - 0.022, _Y + 0.004, _TISSUE_TOP_Z_M + 0.012)
     left_radius_m: float = 0.006
     left_period_s: float = 3.0
     view_wobble_rad: float = math.radians(4.0)
     view_period_s: float = 4.0
-    camera_depth_m: float = 0.030
+    camera_depth_m: float = 0.010
 
     def __post_init__(self) -> None:
         amplitude = self.press_depth_m + self.press_start_m

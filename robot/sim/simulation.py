@@ -12,10 +12,13 @@ Usage::
 
 Targets are slew-limited (`max_speed_m_per_s`, `max_speed_rad_per_s`) before they reach the
 position actuators, so a jump in the request is ramped, never stepped into the tissue.
-The RCM error of an instrument is the distance of its simulated shaft line from the RCM point
-the IK commanded (`set_solution`; the home RCMs until then); for the endoscope it is the
-distance of its shaft line from the incision. `port_clearance_m` is the port radius minus the
-shaft line's distance from the port centre minus the shaft radius (> 0: inside the port).
+The RCM error of an instrument is the distance of its simulated proximal shaft line (the part
+through the port, before the wrist) from the RCM point the IK commanded (`set_solution`; the
+home RCMs until then); for the endoscope it is the distance of its shaft line from the
+incision. `port_clearance_m` is the port radius minus the shaft line's distance from the port
+centre minus the shaft radius (> 0: inside the port). The shafts collide with each other;
+`SimReading.shaft_contacts` lists the active shaft-shaft contacts (the tool force counts
+tip-tissue contacts only).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from robot.sim.guards import check_force, check_punch_through, check_step
 from robot.sim.randomize import DomainRandomizer, RandomizationConfig
 from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.scene import SceneConfig, SceneModel, build_scene
+from robot.sim.shaft_contact import ShaftContact, shaft_contacts, shaft_geom_table
 from robot.sim.tissue import graded_axis_m
 
 __all__ = ["ShaftReading", "SimConfig", "SimReading", "Simulation", "ToolReading"]
@@ -53,8 +57,6 @@ class SimConfig:
     max_speed_rad_per_s: float = 1.0
     force_limit_n: float = 25.0
     punch_limit_m: float = 0.002
-    camera_shaft_radius_m: float = 0.005
-    instrument_shaft_radius_m: float = 0.0025
 
     def __post_init__(self) -> None:
         if not isinstance(self.render_size_px, int) or not 16 <= self.render_size_px <= 2048:
@@ -66,8 +68,6 @@ class SimConfig:
             "max_speed_m_per_s",
             "max_speed_rad_per_s",
             "punch_limit_m",
-            "camera_shaft_radius_m",
-            "instrument_shaft_radius_m",
         ):
             if not getattr(self, name) > 0:
                 raise InvalidSimOption(name, getattr(self, name), "> 0")
@@ -100,6 +100,8 @@ class SimReading(NamedTuple):
     camera_shaft: ShaftReading
     T_world_camera: np.ndarray
     closure_residual_m: float
+    shaft_contacts: tuple[ShaftContact, ...] = ()
+    """Active contacts between two shafts (endoscope-instrument, instrument-instrument)."""
 
 
 class Simulation:
@@ -125,8 +127,8 @@ class Simulation:
             for n in (
                 "tip_left",
                 "tip_right",
-                "shaft_left",
-                "shaft_right",
+                "insert_link_left",
+                "insert_link_right",
                 "camera_shaft",
                 "camera",
                 "port",
@@ -149,6 +151,7 @@ class Simulation:
         R, p = d0.xmat[pb].reshape(3, 3), d0.xpos[pb]
         self._rcm_p = {s: R.T @ (d0.site(f"rcm_{s}").xpos - p) for s in SIDES}
         self._geom_tool = geom_tool_table(m.ngeom, [self.scene.tip_geoms[s] for s in SIDES])
+        self._geom_shaft = shaft_geom_table(m.ngeom, self.scene.shaft_geoms)
         self._forces: list[ContactForce] = []
         self.reset()
 
@@ -294,12 +297,12 @@ class Simulation:
 
     def reading(self) -> SimReading:
         """Forces, tip poses, RCM errors and the closure residual at `time_s`."""
-        cfg = self.config
+        radius = self.scene.shaft_radius_m
         tools = {
             side: ToolReading(
                 self.contact_force(side),
                 self._pose(f"tip_{side}"),
-                self._shaft(f"shaft_{side}", self._rcm_ref[side], cfg.instrument_shaft_radius_m),
+                self._shaft(f"insert_link_{side}", self._rcm_ref[side], radius[side]),
             )
             for side in SIDES
         }
@@ -307,9 +310,10 @@ class Simulation:
         return SimReading(
             self._t_state_s,
             tools,
-            self._shaft("camera_shaft", port, cfg.camera_shaft_radius_m),
+            self._shaft("camera_shaft", port, radius["camera"]),
             self._pose("camera"),
             self.closure_residual_m(),
+            shaft_contacts(self.model, self.data, self._geom_shaft),
         )
 
     def randomizer(self, config: RandomizationConfig | None = None) -> DomainRandomizer:

@@ -22,7 +22,7 @@ from robot.errors import (
     SingularConfiguration,
     TargetOutOfWorkspace,
 )
-from robot.geometry import ParaSilsrobGeometry
+from robot.geometry import SITE_CENTRE_W_M, ParaSilsrobGeometry
 from robot.kinematics.frames import frame_jacobian, frame_pose
 from robot.kinematics.loop_closure import project_to_constraints
 from robot.kinematics.model import DEFAULT_CLOSURES, DEFAULT_URDF, load_model
@@ -30,7 +30,11 @@ from robot.kinematics.platform import PlatformLegs, platform_fk
 from robot.kinematics.rcm_ik import RcmIkConfig, RcmIkSolver
 from robot.kinematics.workspace import Workspace
 
-CENTRE = np.array([0.0, 0.0, -0.1])
+CENTRE = np.array(SITE_CENTRE_W_M)
+LEFT, RIGHT = (
+    CENTRE - np.array([0.015, 0, 0]),
+    CENTRE + np.array([0.015, 0, 0]),
+)  # a pair in the workspace
 
 
 def test_every_error_is_a_robot_error():
@@ -115,10 +119,10 @@ def test_nan_and_shape_input(robot, solver):
     with pytest.raises(InvalidShape):
         frame_pose(robot, np.zeros(3), "tip_left")
     with pytest.raises(NonFiniteInput) as info:
-        solver.solve([math.nan, 0, -0.1], CENTRE, [0, 0, -1])
+        solver.solve([math.nan, 0, -0.1], RIGHT, [0, 0, -1])
     assert info.value.argument == "tip_left_w"
     with pytest.raises(NonFiniteInput):
-        solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=math.inf)
+        solver.solve(LEFT, RIGHT, [0, 0, -1], camera_depth_m=math.inf)
     for left, right, bad in (
         ([0.0, 0.0], CENTRE, "tip_left_w"),  # ragged pair
         (CENTRE, [0.0, 0.0, -0.1, 1.0], "tip_right_w"),
@@ -138,13 +142,21 @@ def test_nan_and_shape_input(robot, solver):
 def test_target_outside_the_workspace(solver):
     ws = Workspace()
     with pytest.raises(TargetOutOfWorkspace) as info:
-        ws.check_target([0.0, ws.box_size_m[1] / 2 + 0.02, -0.1], "tip_left")
+        ws.check_target(CENTRE + np.array([0.0, ws.box_size_m[1] / 2 + 0.02, 0.0]), "tip_left")
     assert info.value.excess == pytest.approx(0.02)
     Workspace().check_target(CENTRE)  # inside: no error
     with pytest.raises(TargetOutOfWorkspace, match="into the patient"):
-        solver.solve(CENTRE, CENTRE, [0.0, 0.0, 1.0])
+        solver.solve(LEFT, RIGHT, [0.0, 0.0, 1.0])
     with pytest.raises(TargetOutOfWorkspace, match="non-zero"):
-        solver.solve(CENTRE, CENTRE, [0.0, 0.0, 0.0])
+        solver.solve(LEFT, RIGHT, [0.0, 0.0, 0.0])
+    ws.check_pair(LEFT, RIGHT, [0, 0, -1])  # a pair in the working posture: no error
+    with pytest.raises(TargetOutOfWorkspace, match="left of the right tip") as info:
+        ws.check_pair(RIGHT, LEFT, [0, 0, -1])
+    assert info.value.excess == pytest.approx(0.05)
+    with pytest.raises(TargetOutOfWorkspace, match="depths along the optical axis") as info:
+        dz = np.array([0, 0, 0.015])
+        ws.check_pair(LEFT + dz, RIGHT - dz, [0, 0, -1])
+    assert info.value.excess == pytest.approx(0.01)
     T = np.eye(4)
     T[:3, 3] = [0.5, 0.0, 0.2]  # platform 500 mm sideways: the far legs cannot reach
     with pytest.raises(TargetOutOfWorkspace, match="cannot reach") as info:
@@ -155,14 +167,17 @@ def test_target_outside_the_workspace(solver):
 @pytest.mark.parametrize(
     ("tip", "joint"),
     [
-        ([0.0, 0.0, -0.30], "insertion_left"),  # too deep: 300 mm > 200 mm + jaw
-        ([0.0, 0.0, 0.05], "yaw_left"),  # above the port: shaft would point up
-        ([-0.008, 0.12, -0.1], "pitch_left"),  # 50 deg sideways
+        ([0.0, 0.0, -0.32], "insertion_left"),  # too deep: 320 mm > 200 mm + the wrist
+        ([-0.011, 0.0, -0.05], "insertion_left"),  # too shallow: the wrist above the RCM
+        ([0.0, 0.0, 0.05], "pitch_left"),  # above the port: shaft would point up
+        ([-0.011, 0.15, -0.12], "pitch_left"),  # 51 deg sideways
+        ([-0.1, 0.0, -0.12], "wrist_left"),  # 89 mm out: a 70 deg bend
+        ([0.2, 0.0, -0.12], "wrist_left"),  # out of the wrist's reach (> 90 deg)
     ],
 )
 def test_instrument_joint_limits_name_the_joint_and_the_excess(solver, tip, joint):
     with pytest.raises(JointLimitExceeded) as info:
-        solver.solve(tip, CENTRE, [0, 0, -1])
+        solver.solve(tip, RIGHT, [0, 0, -1])
     err = info.value
     assert err.joint == joint
     assert err.excess > 0 and err.excess == pytest.approx(abs(err.value - err.limit))
@@ -170,7 +185,7 @@ def test_instrument_joint_limits_name_the_joint_and_the_excess(solver, tip, join
 
 def test_camera_and_platform_limits(solver):
     with pytest.raises(JointLimitExceeded) as info:
-        solver.solve(CENTRE, CENTRE, [0, 0, -1], camera_depth_m=0.2)
+        solver.solve(LEFT, RIGHT, [0, 0, -1], camera_depth_m=0.2)
     assert info.value.joint == "camera_insertion"
     assert info.value.excess == pytest.approx(0.2 + 0.05 - 0.15)
     T = np.eye(4)
@@ -192,7 +207,7 @@ def test_camera_and_platform_limits(solver):
 def test_near_singular_platform_is_detected(robot):
     strict = RcmIkSolver(robot, RcmIkConfig(condition_limit=4.0))  # nominal is 4.24
     with pytest.raises(SingularConfiguration) as info:
-        strict.solve(CENTRE, CENTRE, [0, 0, -1])
+        strict.solve(LEFT, RIGHT, [0, 0, -1])
     assert info.value.condition_number > 4.0
 
 
@@ -209,6 +224,23 @@ def test_invalid_configs():
         Workspace(view_roll_max_rad=-0.1)
     with pytest.raises(InvalidGeometry, match="site_centre_w_m"):
         Workspace(site_centre_w_m=(0.0, math.nan, -0.1))
+    with pytest.raises(InvalidGeometry, match="tip_separation_min_m"):
+        Workspace(tip_separation_min_m=-0.01)
+    with pytest.raises(InvalidGeometry, match="min_shaft_clearance_m"):
+        RcmIkConfig(min_shaft_clearance_m=math.nan)
+    with pytest.raises(InvalidGeometry, match="rcm_offset_x_m"):
+        ParaSilsrobGeometry(rcm_offset_x_m=0.007)  # the shafts would meet in the port
+    with pytest.raises(InvalidGeometry, match="wrist_to_tip_m"):
+        ParaSilsrobGeometry(wrist_to_tip_m=0.01)
+
+
+def test_colliding_targets_are_rejected_naming_the_pair(solver):
+    with pytest.raises(ShaftCollision) as info:  # tips swapped: the distal sections cross
+        solver.solve(RIGHT, LEFT, [0, 0, -1])
+    err = info.value
+    assert err.pair in ("camera_left", "camera_right", "left_right")
+    assert err.distance_m < err.required_m == 0.0005
+    assert err.pair in str(err)
 
 
 @pytest.mark.parametrize(("flag", "value"), [("--samples", "0"), ("--seed", "-1")])

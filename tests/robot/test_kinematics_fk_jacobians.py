@@ -10,6 +10,8 @@ TREE_FRAMES = (
     *KEY_FRAMES,
     "platform",
     "shaft_left",
+    "insert_link_right",
+    "wrist_link_left",
     "jaw_right_2",
     "camera_shaft",
     "leg_end_1",

@@ -27,10 +27,10 @@ def test_mujoco_body_poses_equal_pinocchio_frames(robot):
     mj_model = mujoco.MjModel.from_xml_path(str(robot.urdf_path))
     mj_data = mujoco.MjData(mj_model)
     sol = RcmIkSolver(robot).solve(
-        [0.02, -0.01, -0.09],
-        [-0.015, 0.02, -0.11],
+        [-0.02, -0.01, -0.115],
+        [0.015, 0.02, -0.13],
         [0.1, -0.05, -1.0],
-        0.03,
+        0.01,
         0.1,
         roll_rad=(0.3, -0.4),
         jaw_rad=(0.2, 0.3),

@@ -6,13 +6,15 @@ import pytest
 
 from robot import ClearanceReport, ShaftCollision, require_clearance, shaft_clearance
 from robot.errors import RobotError
+from robot.geometry import SITE_CENTRE_W_M
 from robot.kinematics.clearance import (
     PAIRS,
+    capsule_segments_w,
     segment_distance,
     segment_distances,
     shaft_capsules,
 )
-from robot.kinematics.rcm_ik import RcmIkSolver
+from robot.kinematics.rcm_ik import RcmIkConfig, RcmIkSolver
 
 
 def brute_force(p1, q1, p2, q2, n=2001):
@@ -48,14 +50,14 @@ def test_batched_distances_equal_one_by_one():
     got = segment_distances(p1, q1, p2, q2)
     for k in range(50):
         assert got[k] == pytest.approx(brute_force(p1[k], q1[k], p2[k], q2[k], n=401), abs=6e-3)
-        assert got[k] == segment_distance(p1[k], q1[k], p2[k], q2[k])
+        assert got[k] == pytest.approx(segment_distance(p1[k], q1[k], p2[k], q2[k]), abs=1e-12)
 
 
 def test_capsules_come_from_the_urdf_collision_cylinders(robot):
     caps = shaft_capsules(robot)
     assert {c.shaft for c in caps} == {"camera", "left", "right"}
     for c in caps:
-        assert c.radius_m > 0 and np.linalg.norm(c.p1_local_m - c.p0_local_m) > 0.1
+        assert c.radius_m > 0 and np.linalg.norm(c.p1_local_m - c.p0_local_m) > 0.05
 
 
 def test_report_names_the_pairs_and_the_smallest(robot):
@@ -72,7 +74,32 @@ def test_report_names_the_pairs_and_the_smallest(robot):
 
 
 def test_crossed_instruments_are_reported_as_overlap(robot):
-    # left tip far right, right tip far left: the shafts cross each other and the camera
-    sol = RcmIkSolver(robot).solve([0.03, 0.0, -0.1], [-0.03, 0.0, -0.1], [0, 0, -1], 0.03)
+    # Left tip far right, right tip far left, level: the distal sections cross each other.
+    ik = RcmIkSolver(robot, RcmIkConfig(min_shaft_clearance_m=None))
+    z = SITE_CENTRE_W_M[2]
+    sol = ik.solve([0.03, 0.0, z], [-0.03, 0.0, z], [0, 0, -1], 0.01)
     c = shaft_clearance(robot, sol.q)
-    assert c.left_right_m < 0 and c.camera_left_m < 0 and c.camera_right_m < 0
+    assert c.left_right_m < 0 and c.min_pair == "left_right"
+    # A deeply inserted camera meets an instrument bent across the view axis.
+    sol = ik.solve([0.02, 0.0, z + 0.03], [0.045, 0.0, z], [0, 0, -1], 0.08)
+    assert shaft_clearance(robot, sol.q).camera_left_m < 0
+
+
+def test_parts_above_the_port_count(robot):
+    # Yaw leaning the left shaft outwards below the port swings it across the endoscope above
+    # the port: the overlap is measured there (z > 0), where the old check never looked.
+    ik = RcmIkSolver(robot, RcmIkConfig(min_shaft_clearance_m=None))
+    sol = ik.solve([-0.03, 0.0, -0.12], [0.03, 0.0, -0.12], [0, 0, -1], 0.01)
+    q = sol.q.copy()
+    q[robot.q_index("yaw_left")] = 0.3  # outwards below the port
+    assert shaft_clearance(robot, q).camera_left_m < 0
+    caps = shaft_capsules(robot)
+    ends = capsule_segments_w(robot, q)
+    k = next(i for i, c in enumerate(caps) if c.link == "insert_link_left")
+    cam = next(i for i, c in enumerate(caps) if c.shaft == "camera")
+    # the crossing point: where the two axes come closest lies above the incision plane
+    (a0, a1), (b0, b1) = ends[k], ends[cam]
+    s = np.linspace(0, 1, 4001)
+    pts = a0 + np.outer(s, a1 - a0)
+    d = [segment_distance(p, p, b0, b1) for p in pts]
+    assert pts[int(np.argmin(d))][2] > 0.0

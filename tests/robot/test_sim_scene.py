@@ -60,10 +60,19 @@ def test_home_is_assembled_and_actuated(scene) -> None:
     assert m.light("endoscope_light").bodyid[0] == cam.bodyid[0]
 
 
-def test_robot_touches_only_the_tissue(scene) -> None:
+def test_shafts_touch_each_other_and_the_tissue_the_rest_only_the_tissue(scene) -> None:
     m = scene.model
-    robot_geoms = [g for g in range(m.ngeom) if m.geom_conaffinity[g] or m.geom_contype[g]]
-    assert robot_geoms and all(m.geom_contype[g] == 0 for g in robot_geoms)
+    shafts = {int(g) for ids in scene.shaft_geoms.values() for g in ids}
+    assert len(shafts) == 5  # the endoscope, each instrument's proximal and distal section
+    for g in shafts:
+        assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE
+        assert m.geom_contype[g] & 2 and m.geom_conaffinity[g] & 3 == 3
+    others = [
+        g
+        for g in range(m.ngeom)
+        if g not in shafts and (m.geom_conaffinity[g] or m.geom_contype[g])
+    ]
+    assert others and all(m.geom_contype[g] == 0 for g in others)  # jaws, tip spheres
     assert m.flex_contype[scene.tissue.flex_id] & 1
 
 

@@ -119,17 +119,19 @@ def test_bad_targets(scene) -> None:
         sim.contact_force("middle")
     with pytest.raises(InvalidSimOption, match="render_size_px"):
         SimConfig(render_size_px=5)
-    with pytest.raises(InvalidSimOption, match="instrument_shaft_radius_m"):
-        SimConfig(instrument_shaft_radius_m=0.0)
+    with pytest.raises(InvalidSimOption, match="punch_limit_m"):
+        SimConfig(punch_limit_m=0.0)
 
 
 def test_tool_punched_through_is_detected(scene) -> None:
     sim = Simulation(scene=scene)
     sim.step(2)
-    # Teleport the right instrument 15 mm deeper (a step, not a ramp): it lands below the shell.
+    # Teleport the right instrument 12 mm deeper (a step, not a ramp): it lands ~10 mm below
+    # the shell (deeper, the distal shaft capsule's end lands in the shell too and the step
+    # is caught as an exploding contact force instead).
     m = sim.model
     adr = m.jnt_qposadr[m.joint("insertion_right").id]
-    sim.data.qpos[adr] += 0.015
+    sim.data.qpos[adr] += 0.012
     sim.set_targets({"insertion_right": float(sim.data.qpos[adr])})
     sim.data.ctrl[sim._act_index["insertion_right"]] = sim.data.qpos[adr]
     with pytest.raises(ToolPunchedThrough, match="tip_right") as err:
@@ -195,13 +197,13 @@ def test_jaws_and_camera_follow_their_targets(scene) -> None:
 def test_tool_through_the_wall_is_detected(scene, ik) -> None:
     sim = Simulation(scene=scene)
     # The left tip 10 mm outside the shell, ramped down below the (rigid, visual) wall.
+    top = scene.config.tissue_centre_w_m[2] + scene.config.tissue.radius_m
+    home = scene.config.home
     with pytest.raises(ToolPunchedThrough, match="wall around the shell") as err:
         for k in range(400):
-            z = -0.085 - 0.04 * min(k / 200, 1.0)
+            z = top + 0.014 - 0.04 * min(k / 200, 1.0)
             sim.set_solution(
-                ik.solve(
-                    [-0.04, 0.0, z], [0.003, -0.003, -0.0945], [0, 0, -1.0], camera_depth_m=0.03
-                )
+                ik.solve([-0.04, 0.0, z], home.tip_right_w, [0, 0, -1.0], home.camera_depth_m)
             )
             sim.step()
     assert err.value.below_m > sim.config.punch_limit_m and err.value.time_s > 0.3

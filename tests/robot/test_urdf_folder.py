@@ -102,7 +102,7 @@ def test_urdf_loads(loader):
         import pinocchio as pin
 
         model = pin.buildModelFromUrdf(str(URDF))
-        assert (model.nq, model.nv) == (38, 37)
+        assert (model.nq, model.nv) == (40, 39)
     elif loader == "yourdfpy":
         import yourdfpy
 
@@ -122,6 +122,6 @@ def test_urdf_loads(loader):
             "anchor_1",
             "leg_end_6",
         } <= names
-        assert model.nq == 38 and model.nv == 37
+        assert model.nq == 40 and model.nv == 39
         # Every moving body has mass (MuJoCo refuses massless moving bodies).
         assert (model.body_mass[1:] > 0).all()

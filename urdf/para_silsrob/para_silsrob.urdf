@@ -327,7 +327,7 @@
   </link>
   <joint name="rcm_left_fixed" type="fixed">
     <parent link="platform"/><child link="rcm_left"/>
-    <origin xyz="-0.008 0 -0.2" rpy="0 0 0"/>
+    <origin xyz="-0.011 0 -0.2" rpy="0 0 0"/>
   </joint>
   <link name="yaw_link_left">
     <inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="0.2"/><inertia ixx="5.33333333333e-05" ixy="0" ixz="0" iyy="5.33333333333e-05" iyz="0" izz="5.33333333333e-05"/></inertial>
@@ -350,22 +350,33 @@
     <limit lower="-0.785398163397" upper="0.785398163397" effort="20" velocity="2"/>
   </joint>
   <link name="insert_link_left">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="8.33333333333e-07" ixy="0" ixz="0" iyy="8.33333333333e-07" iyz="0" izz="8.33333333333e-07"/></inertial>
+    <inertial><origin xyz="0 0 0.2" rpy="0 0 0"/><mass value="0.09"/><inertia ixx="0.001200140625" ixy="0" ixz="0" iyy="0.001200140625" iyz="0" izz="2.8125e-07"/></inertial>
+    <visual><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry></collision>
   </link>
   <joint name="insertion_left" type="prismatic">
     <parent link="pitch_link_left"/><child link="insert_link_left"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="0.2" effort="50" velocity="0.1"/>
+    <limit lower="0.005" upper="0.2" effort="50" velocity="0.1"/>
+  </joint>
+  <link name="wrist_link_left">
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/></inertial>
+  </link>
+  <joint name="wrist_left" type="revolute">
+    <parent link="insert_link_left"/><child link="wrist_link_left"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-1.0471975512" upper="1.0471975512" effort="5" velocity="2"/>
   </joint>
   <link name="shaft_left">
-    <inertial><origin xyz="0 0 0.2" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000666744791667" ixy="0" ixz="0" iyy="0.000666744791667" iyz="0" izz="1.5625e-07"/></inertial>
-    <visual><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry><material name="steel"/></visual>
-    <collision><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry></collision>
+    <inertial><origin xyz="0 0 0.0415" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="5.75645833333e-06" ixy="0" ixz="0" iyy="5.75645833333e-06" iyz="0" izz="3.125e-08"/></inertial>
+    <visual><origin xyz="0 0 0.0415" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.083"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 0.0415" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.083"/></geometry></collision>
   </link>
   <joint name="roll_left" type="revolute">
-    <parent link="insert_link_left"/><child link="shaft_left"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="wrist_link_left"/><child link="shaft_left"/>
+    <origin xyz="0 0 -0.083" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="-3.14159265359" upper="3.14159265359" effort="5" velocity="4"/>
   </joint>
@@ -403,7 +414,7 @@
   </link>
   <joint name="rcm_right_fixed" type="fixed">
     <parent link="platform"/><child link="rcm_right"/>
-    <origin xyz="0.008 0 -0.2" rpy="0 0 0"/>
+    <origin xyz="0.011 0 -0.2" rpy="0 0 0"/>
   </joint>
   <link name="yaw_link_right">
     <inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="0.2"/><inertia ixx="5.33333333333e-05" ixy="0" ixz="0" iyy="5.33333333333e-05" iyz="0" izz="5.33333333333e-05"/></inertial>
@@ -426,22 +437,33 @@
     <limit lower="-0.785398163397" upper="0.785398163397" effort="20" velocity="2"/>
   </joint>
   <link name="insert_link_right">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="8.33333333333e-07" ixy="0" ixz="0" iyy="8.33333333333e-07" iyz="0" izz="8.33333333333e-07"/></inertial>
+    <inertial><origin xyz="0 0 0.2" rpy="0 0 0"/><mass value="0.09"/><inertia ixx="0.001200140625" ixy="0" ixz="0" iyy="0.001200140625" iyz="0" izz="2.8125e-07"/></inertial>
+    <visual><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry></collision>
   </link>
   <joint name="insertion_right" type="prismatic">
     <parent link="pitch_link_right"/><child link="insert_link_right"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="0" upper="0.2" effort="50" velocity="0.1"/>
+    <limit lower="0.005" upper="0.2" effort="50" velocity="0.1"/>
+  </joint>
+  <link name="wrist_link_right">
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/></inertial>
+  </link>
+  <joint name="wrist_right" type="revolute">
+    <parent link="insert_link_right"/><child link="wrist_link_right"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
+    <limit lower="-1.0471975512" upper="1.0471975512" effort="5" velocity="2"/>
   </joint>
   <link name="shaft_right">
-    <inertial><origin xyz="0 0 0.2" rpy="0 0 0"/><mass value="0.05"/><inertia ixx="0.000666744791667" ixy="0" ixz="0" iyy="0.000666744791667" iyz="0" izz="1.5625e-07"/></inertial>
-    <visual><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry><material name="steel"/></visual>
-    <collision><origin xyz="0 0 0.2" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.4"/></geometry></collision>
+    <inertial><origin xyz="0 0 0.0415" rpy="0 0 0"/><mass value="0.01"/><inertia ixx="5.75645833333e-06" ixy="0" ixz="0" iyy="5.75645833333e-06" iyz="0" izz="3.125e-08"/></inertial>
+    <visual><origin xyz="0 0 0.0415" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.083"/></geometry><material name="steel"/></visual>
+    <collision><origin xyz="0 0 0.0415" rpy="0 0 0"/><geometry><cylinder radius="0.0025" length="0.083"/></geometry></collision>
   </link>
   <joint name="roll_right" type="revolute">
-    <parent link="insert_link_right"/><child link="shaft_right"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <parent link="wrist_link_right"/><child link="shaft_right"/>
+    <origin xyz="0 0 -0.083" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="-3.14159265359" upper="3.14159265359" effort="5" velocity="4"/>
   </joint>
