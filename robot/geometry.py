@@ -14,13 +14,26 @@ from dataclasses import dataclass
 
 from robot.errors import InvalidGeometry
 
-__all__ = ["GEOMETRY", "LEG_COUNT", "SIDES", "SITE_CENTRE_W_M", "ParaSilsrobGeometry"]
+__all__ = [
+    "CAMERA_DEPTH_NOMINAL_M",
+    "CAMERA_DEPTH_RANGE_M",
+    "GEOMETRY",
+    "LEG_COUNT",
+    "SIDES",
+    "SITE_CENTRE_W_M",
+    "ParaSilsrobGeometry",
+]
 
 LEG_COUNT = 6
 SIDES = ("left", "right")
 SITE_CENTRE_W_M: tuple[float, float, float] = (0.0, 0.0, -0.125)
 """The target site (centre of the tissue patch and of the documented workspace box), world
 frame [m]: 125 mm below the incision, on the axis the camera looks along at zero tilt."""
+CAMERA_DEPTH_RANGE_M: tuple[float, float] = (0.005, 0.015)
+"""Endoscope tip below the incision along the view axis, in the documented workspace [m]:
+shallow, so that a distal section bent across the view axis passes in front of the lens."""
+CAMERA_DEPTH_NOMINAL_M: float = 0.010
+"""The default camera depth (IK default, home pose, scripted motions) [m]."""
 
 
 @dataclass(frozen=True)

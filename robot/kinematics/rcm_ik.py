@@ -35,10 +35,12 @@ from robot.errors import (
     NonFiniteInput,
     TargetOutOfWorkspace,
 )
-from robot.geometry import GEOMETRY, SIDES
+from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SIDES
 from robot.kinematics.clearance import (
+    PAIRS,
     SHAFT_CLEARANCE_MIN_M,
     ClearanceReport,
+    _segment_distance,
     require_clearance,
     shaft_capsules,
     shaft_clearance,
@@ -58,7 +60,7 @@ class RcmIkConfig:
 
     port_radius_m: float = GEOMETRY.port_radius_m
     condition_limit: float = CONDITION_LIMIT
-    camera_depth_default_m: float = 0.010
+    camera_depth_default_m: float = CAMERA_DEPTH_NOMINAL_M
     min_shaft_clearance_m: float | None = SHAFT_CLEARANCE_MIN_M
 
     def __post_init__(self) -> None:
@@ -150,7 +152,7 @@ class RcmIkSolver:
             if not cond:
                 raise MalformedUrdf(str(robot.urdf_path), f"RCM IK: {reason}")
 
-        rcm_p, reach = [], []
+        rcm_p, reach, roll_offset = [], [], []
         for sign, side in zip(_SIGN, SIDES, strict=True):
             ids = [robot.joint_id(f"{j}_{side}") for j in MODULE_JOINTS]
             need(
@@ -197,8 +199,10 @@ class RcmIkSolver:
             )
             rcm_p.append(M_yaw.translation.copy())
             reach.append(float(-M_roll.translation[2] - tip.placement.translation[2]))
+            roll_offset.append(M_roll.translation.copy())
         self.rcm_p = np.array(rcm_p)  # (2, 3) RCMs in the platform frame
         self.wrist_to_tip_m = np.array(reach)  # (2,) wrist axis -> tip [m]
+        self._roll_offset = np.array(roll_offset)  # (2, 3) roll joint from the wrist [m]
         need(
             np.allclose(self.rcm_p[:, 1], 0.0)
             and abs(self.rcm_p[0, 2] - self.rcm_p[1, 2]) < 1e-12
@@ -224,6 +228,9 @@ class RcmIkSolver:
         )
         caps = shaft_capsules(robot)
         self.shaft_radius_m = {c.shaft: c.radius_m for c in caps}
+        self._capsules = self._capsule_table(robot, caps, Mc.translation)
+        if not np.allclose(self._roll_offset[:, :2], 0.0):
+            self._capsules = None
         self.q_idx = {name: robot.q_index(name) for name in ACTIVE_JOINTS}
         self.q_idx_active = np.array([self.q_idx[n] for n in ACTIVE_JOINTS])
         self.q_idx_module = np.array(
@@ -241,6 +248,91 @@ class RcmIkSolver:
             float(m.upperPositionLimit[self.jaw_idx[0, 0]]),
         )
         self._q0 = robot.neutral()
+
+    @staticmethod
+    def _capsule_table(robot: RobotModel, caps, camera_joint_p: np.ndarray):
+        """Per capsule (shaft, link kind, side index, z0, z1, radius) when every capsule lies
+        on the z axis of a link whose pose the IK composes in closed form (camera_shaft,
+        insert_link_*, shaft_*, each at its joint's origin); None otherwise (then `solve`
+        uses FK)."""
+        m = robot.model
+        kinds = {"camera_shaft": ("camera", 0)}
+        for k, side in enumerate(SIDES):
+            kinds[f"insert_link_{side}"] = ("proximal", k)
+            kinds[f"shaft_{side}"] = ("distal", k)
+        if not np.allclose(camera_joint_p[:2], 0.0):
+            return None
+        out = []
+        for c in caps:
+            frame = m.frames[c.frame_id]
+            on_axis = np.allclose(c.p0_local_m[:2], 0.0) and np.allclose(c.p1_local_m[:2], 0.0)
+            if c.link not in kinds or not (
+                on_axis
+                and np.allclose(frame.placement.translation, 0.0)
+                and np.allclose(frame.placement.rotation, np.eye(3))
+            ):
+                return None
+            kind, k = kinds[c.link]
+            z0, z1 = float(c.p0_local_m[2]), float(c.p1_local_m[2])
+            if kind == "camera":
+                z0, z1 = z0 + float(camera_joint_p[2]), z1 + float(camera_joint_p[2])
+            out.append((c.shaft, kind, k, z0, z1, c.radius_m))
+        return out
+
+    def _clearance(
+        self, R: np.ndarray, p: np.ndarray, angles: np.ndarray, q_cam: float
+    ) -> ClearanceReport:
+        """The shaft gaps of a solution in closed form, in plain floats (the same capsules
+        and distances as `shaft_clearance`, without a Pinocchio FK pass)."""
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+        px, py, pz = p.tolist()
+        axes = {
+            ("camera", 0): ((px - q_cam * r02, py - q_cam * r12, pz - q_cam * r22), (r02, r12, r22))
+        }
+        for k in range(2):
+            yaw, pitch, ins, wrist, _ = angles[k].tolist()
+            cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+            # insert_link axes in the world: x = R (cy, 0, -sy), z = R (sy cp, -sp, cy cp)
+            xx = (r00 * cy - r02 * sy, r10 * cy - r12 * sy, r20 * cy - r22 * sy)
+            a, b, c = sy * cp, -sp, cy * cp
+            zz = (
+                r00 * a + r01 * b + r02 * c,
+                r10 * a + r11 * b + r12 * c,
+                r20 * a + r21 * b + r22 * c,
+            )
+            rx, ry, rz = self.rcm_p[k].tolist()
+            o = (
+                r00 * rx + r01 * ry + r02 * rz + px - ins * zz[0],
+                r10 * rx + r11 * ry + r12 * rz + py - ins * zz[1],
+                r20 * rx + r21 * ry + r22 * rz + pz - ins * zz[2],
+            )
+            axes[("proximal", k)] = (o, zz)
+            t = -float(_SIGN[k]) * wrist  # the wrist turns about (0, -sign, 0): R_y(t)
+            st, ct = math.sin(t), math.cos(t)
+            zd = (st * xx[0] + ct * zz[0], st * xx[1] + ct * zz[1], st * xx[2] + ct * zz[2])
+            ld = float(self._roll_offset[k, 2])  # roll joint on the distal axis (z <= 0)
+            axes[("distal", k)] = ((o[0] + ld * zd[0], o[1] + ld * zd[1], o[2] + ld * zd[2]), zd)
+        segs = []
+        for shaft, kind, k, z0, z1, radius in self._capsules:
+            (ox, oy, oz), (ax, ay, az) = axes[(kind, k)]
+            segs.append(
+                (
+                    shaft,
+                    [ox + z0 * ax, oy + z0 * ay, oz + z0 * az],
+                    [ox + z1 * ax, oy + z1 * ay, oz + z1 * az],
+                    radius,
+                )
+            )
+        out = dict.fromkeys(PAIRS, math.inf)
+        for i, (sa, a0, a1, ra) in enumerate(segs):
+            for sb, b0, b1, rb in segs[i + 1 :]:
+                if sa == sb:
+                    continue
+                pair = f"{sa}_{sb}" if f"{sa}_{sb}" in out else f"{sb}_{sa}"
+                gap = _segment_distance(a0, a1, b0, b1) - ra - rb
+                if gap < out[pair]:
+                    out[pair] = gap
+        return ClearanceReport(*(out[k] for k in PAIRS))
 
     def platform_pose(self, view_dir_w: np.ndarray, view_roll_rad: float = 0.0) -> np.ndarray:
         """T_world_platform whose -z axis is the unit view direction and whose camera axis
@@ -361,7 +453,10 @@ class RcmIkSolver:
         q[self.jaw_idx[1]] = jaw[1]
         clearance = None
         if self.config.min_shaft_clearance_m is not None:
-            clearance = shaft_clearance(self.robot, q)
+            if self._capsules is None:
+                clearance = shaft_clearance(self.robot, q)
+            else:
+                clearance = self._clearance(R, p, angles, q_cam)
             require_clearance(clearance, self.config.min_shaft_clearance_m)
         targets = dict(zip(ACTIVE_JOINTS, q[self.q_idx_active].tolist(), strict=True))
         rcm_w = self.rcm_p @ R.T + p

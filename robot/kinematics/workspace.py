@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robot.errors import InvalidGeometry, TargetOutOfWorkspace
-from robot.geometry import SITE_CENTRE_W_M
+from robot.geometry import CAMERA_DEPTH_RANGE_M, SITE_CENTRE_W_M
 from robot.kinematics.view import view_rotations
 
 __all__ = ["Workspace", "WorkspaceSamples"]
@@ -58,8 +58,8 @@ class Workspace:
     site_centre_w_m: tuple[float, float, float] = SITE_CENTRE_W_M
     box_size_m: tuple[float, float, float] = (0.080, 0.060, 0.040)
     view_cone_half_angle_rad: float = math.radians(15.0)
-    camera_depth_min_m: float = 0.005
-    camera_depth_max_m: float = 0.015
+    camera_depth_min_m: float = CAMERA_DEPTH_RANGE_M[0]
+    camera_depth_max_m: float = CAMERA_DEPTH_RANGE_M[1]
     view_roll_max_rad: float = math.radians(15.0)
     tip_separation_min_m: float = 0.020
     tip_depth_difference_max_m: float = 0.020

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
-from robot.geometry import GEOMETRY, SIDES, SITE_CENTRE_W_M
+from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SIDES, SITE_CENTRE_W_M
 from robot.kinematics.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.sim.texture import MucosaTextureConfig, mucosa_texture
@@ -93,7 +93,7 @@ class HomePose(NamedTuple):
     tip_left_w: tuple[float, float, float] = (_SX - 0.022, _SY + 0.004, _SZ + 0.015)
     tip_right_w: tuple[float, float, float] = (_SX + 0.003, _SY - 0.003, _SZ + 0.0055)
     view_dir_w: tuple[float, float, float] = (0.0, 0.0, -1.0)
-    camera_depth_m: float = 0.010
+    camera_depth_m: float = CAMERA_DEPTH_NOMINAL_M
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot.errors import InvalidSimOption
-from robot.geometry import GEOMETRY, SITE_CENTRE_W_M
+from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SITE_CENTRE_W_M
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.sim.tissue import TissueConfig
 
@@ -42,7 +42,7 @@ class PressAndWobble:
     left_period_s: float = 3.0
     view_wobble_rad: float = math.radians(4.0)
     view_period_s: float = 4.0
-    camera_depth_m: float = 0.010
+    camera_depth_m: float = CAMERA_DEPTH_NOMINAL_M
 
     def __post_init__(self) -> None:
         amplitude = self.press_depth_m + self.press_start_m

@@ -125,3 +125,28 @@ def test_urdf_loads(loader):
         assert model.nq == 40 and model.nv == 39
         # Every moving body has mass (MuJoCo refuses massless moving bodies).
         assert (model.body_mass[1:] > 0).all()
+
+
+def test_the_proximal_shaft_passes_the_mechanical_rcm_by_construction(robot):
+    """A property of the URDF's structure (the yaw/pitch axes meet at `rcm_*`, insertion runs
+    along the proximal shaft), for any joint values: not a check of the IK, which
+    `silsim rcm-check` measures from FK of the IK's joint values."""
+    from robot.kinematics.frames import frame_poses, point_line_distance
+
+    m = robot.model
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = robot.neutral()
+        q[:3] = rng.uniform(-0.1, 0.1, 3)
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+        for j in range(2, m.njoints):
+            i = m.joints[j].idx_q
+            q[i] = rng.uniform(m.lowerPositionLimit[i], m.upperPositionLimit[i])
+        poses = frame_poses(
+            robot, q, ("rcm_left", "rcm_right", "insert_link_left", "insert_link_right")
+        )
+        for side in ("left", "right"):
+            shaft = poses[f"insert_link_{side}"]
+            rcm = poses[f"rcm_{side}"][:3, 3]
+            assert point_line_distance(rcm, shaft[:3, 3], -shaft[:3, 2]) < 1e-12
