@@ -13,7 +13,7 @@ from teleop.outputs import OutputDir
 
 __all__ = ["PLOTS", "write_plots"]
 
-PLOTS = ("forces.png", "haptics.png", "rcm.png")
+PLOTS = ("forces.png", "haptic_cmd.png", "rcm.png")
 
 
 def _shade_bands(ax, green_max_n: float, red_min_n: float, top_n: float) -> None:
@@ -82,7 +82,7 @@ def write_plots(
     ax.set_xlabel("time [s]")
     ax.set_title(f"{title}: haptic command and warnings")
     ax.legend(loc="upper left", fontsize=8)
-    save(fig, "haptics.png")
+    save(fig, "haptic_cmd.png")
 
     fig, axes = plt.subplots(2, 1, figsize=(9, 5), sharex=True)
     for s in SIDES:

@@ -2,7 +2,7 @@
 
 Defaults: the `traction` scenario on the shipped CNN. Prints a short summary (or one JSON
 object with --json); with --out DIR writes trace.csv, estimates.csv, forces.png,
-haptics.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
+haptic_cmd.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
 """
 
 from __future__ import annotations

@@ -86,7 +86,7 @@ def write_report(od: OutputDir, report: SessionReport) -> None:
         parts.append(f"<h2>{html.escape(s.scenario)}: {s.score:.1f}</h2><table>")
         parts += [f"<tr><th>{html.escape(k)}</th><td>{_fmt(v)}</td></tr>" for k, v in rows]
         parts.append("</table>")
-        for png in ("forces.png", "haptics.png", "rcm.png"):
+        for png in ("forces.png", "haptic_cmd.png", "rcm.png"):
             parts.append(_img(od, f"{s.scenario}/{png}"))
     parts.append("</body></html>")
     od.write_text("report.html", "\n".join(parts))

@@ -46,7 +46,7 @@ def test_same_scenario_and_seed_give_the_same_trace(tmp_path):
     other = run_scenario(shaky, estimator="oracle", seed=4, seconds=1.5).result.rows
     same = run_scenario(shaky, estimator="oracle", seed=3, seconds=1.5).result.rows
     assert other != same  # the seed reaches the hand's tremor and noise
-    for name in ("summary.json", "forces.png", "haptics.png", "rcm.png"):
+    for name in ("summary.json", "forces.png", "haptic_cmd.png", "rcm.png"):
         assert (a / name).is_file()
     assert not list(a.glob(".*partial"))
     s = json.loads((a / "summary.json").read_text())
