@@ -36,7 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def print_summary(s: dict, file=sys.stdout) -> None:
+def print_summary(s: dict, file=None) -> None:
+    """The short human summary of a run (to stdout unless `file`)."""
+    file = sys.stdout if file is None else file
+
     def f(v, fmt="{:.3f}"):
         return "-" if v is None else fmt.format(v)
 

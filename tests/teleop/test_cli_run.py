@@ -16,15 +16,18 @@ def silsim(capsys, *args):
     return code, out, err
 
 
-def test_run_json_prints_one_object(capsys, tmp_path):
-    code, out, _err = silsim(
-        capsys, "run", "indentation", "--estimator", "oracle", "--seconds", "0.5", "--json",
-        "--out", str(tmp_path / "o"),
-    )  # fmt: skip
+def test_run_defaults_to_traction_on_the_shipped_cnn(capsys, tmp_path):
+    code, out, _err = silsim(capsys, "run", "--seconds", "0.4", "--json", "--out", str(tmp_path))
     assert code == 0
-    s = json.loads(out)
-    assert s["scenario"] == "indentation" and s["estimator"] == "oracle" and s["seed"] == 0
-    assert (tmp_path / "o" / "summary.json").is_file()
+    s = json.loads(out)  # one JSON object, nothing else on stdout
+    assert s["scenario"] == "traction" and s["estimator"] == "cnn" and s["seed"] == 0
+    assert s["frames_rendered"] == 3 and s["estimates"] == 6  # every 10th frame, 2 tips
+    assert (tmp_path / "summary.json").is_file() and (tmp_path / "trace.csv").is_file()
+
+
+def test_run_prints_a_short_human_summary(capsys):
+    code, out, _ = silsim(capsys, "run", "indentation", "--estimator", "oracle", "--seconds", "0.3")
+    assert code == 0 and out.startswith("indentation (oracle, seed 0)") and out.count("\n") <= 6
 
 
 BAD = [
