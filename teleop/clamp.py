@@ -28,7 +28,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from robot.errors import RobotError
+from robot.errors import RobotError, ShaftCollision
 from robot.kinematics.clearance import shaft_clearance
 from robot.kinematics.model import RobotModel
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
@@ -44,7 +44,7 @@ class ClampConfig:
     """Clamp parameters [m, rad]: the tissue's top surface height and half width (the
     shell's; the wall continues beyond it), the tip sphere radius, the floor, the margin."""
 
-    tissue_top_z_m: float = -0.099
+    tissue_top_z_m: float = -0.124
     tissue_centre_xy_m: tuple[float, float] = (0.0, 0.0)
     tissue_half_width_m: float = 0.030
     tip_radius_m: float = 0.0025
@@ -152,6 +152,8 @@ class SafeSolver:
                 roll_rad=t.roll_rad,
                 jaw_rad=t.jaw_rad,
             )
+        except ShaftCollision as exc:  # the IK's own collision check
+            return _Rejected(f"collision:{exc.pair}:{exc.distance_m * 1e3:.2f}mm")
         except RobotError as exc:
             joint = getattr(exc, "joint", None)
             return _Rejected(f"joint_limit:{joint}" if joint else f"reach:{type(exc).__name__}")

@@ -153,7 +153,7 @@ class LockstepLoop:
         self.clamp = SafeSolver(
             self.robot,
             self.ik,
-            Workspace(port_radius_m=scene_cfg.port_radius_m),
+            Workspace(),
             ClampConfig(
                 tissue_top_z_m=centre[2] + tissue.radius_m,
                 tissue_centre_xy_m=(centre[0], centre[1]),

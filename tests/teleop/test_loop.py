@@ -69,36 +69,8 @@ def test_overload_with_the_noiseless_oracle_meets_the_bounds():
     assert s["miss_red_rate"] == 0.0 and s["false_red_rate"] == 0.0
     assert max(s["rcm_error_max_m"].values()) <= 0.5e-3
     c = columns(rep.result.rows, ["shaft_clearance_min_m", "collisions"])
-    gap = c["shaft_clearance_min_m"]
-    assert gap.min() >= min(gap[0], 0.0) - 1e-9  # the clamp never lets an overlap grow
-    assert not c["collisions"].any()
-
-
-def _start_overlaps() -> bool:
-    from robot.kinematics.clearance import shaft_clearance
-    from robot.kinematics.model import load_model
-    from robot.kinematics.rcm_ik import RcmIkSolver
-    from teleop.scenarios import load_scenario
-
-    st = load_scenario("overload").start
-    robot = load_model()
-    sol = RcmIkSolver(robot).solve(
-        np.array(st.tip_left_m), np.array(st.tip_right_m), np.array(st.view_dir),
-        camera_depth_m=st.camera_depth_m,
-    )  # fmt: skip
-    return shaft_clearance(robot, sol.q).min_m < 0.0
-
-
-@pytest.mark.xfail(
-    condition=_start_overlaps(),
-    reason="the robot geometry puts the full shafts through each other at the start pose "
-    "(issue 8's geometry change); strict once the geometry gives a clear start",
-    strict=False,
-)
-def test_no_shaft_passes_through_another_on_overload():
-    rep = run_scenario("overload", estimator="oracle", seed=0, seconds=5.0)
-    gap = columns(rep.result.rows, ["shaft_clearance_min_m"])["shaft_clearance_min_m"]
-    assert gap.min() >= 0.0
+    assert c["shaft_clearance_min_m"].min() >= 0.0  # no shaft passes through another
+    assert not c["collisions"].any()  # and none touches another (MuJoCo shaft contacts)
 
 
 def test_observers_get_a_tick_state_each_tick():

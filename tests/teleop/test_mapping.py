@@ -13,7 +13,7 @@ from teleop.masters import MasterState
 from teleop.targets import SlaveTargets
 
 START = SlaveTargets(
-    (-0.014, 0.004, -0.085), (0.008, 0.0, -0.094), (0.0, 0.0, -1.0), 0.0, 0.02, (0, 0), (0, 0)
+    (-0.022, 0.004, -0.11), (0.003, -0.003, -0.119), (0.0, 0.0, -1.0), 0.0, 0.01, (0, 0), (0, 0)
 )
 
 
@@ -71,7 +71,7 @@ def test_camera_mode_turns_the_view_and_leaves_the_tips(frame_of):
     angle = math.acos(-t.view_dir_w[2])
     assert angle == pytest.approx(cfg.angular_rate_max_rad_per_s * 1.0, rel=1e-6)
     assert t.view_dir_w[1] > 0  # +roll about the camera x axis turns the view toward image-up
-    assert t.camera_depth_m == pytest.approx(0.02 + cfg.camera_depth_speed_max_m_per_s)
+    assert t.camera_depth_m == pytest.approx(0.01 + cfg.camera_depth_speed_max_m_per_s)
     assert t.tip_left_w == START.tip_left_w and t.tip_right_w == START.tip_right_w
 
 

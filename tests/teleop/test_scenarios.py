@@ -10,7 +10,7 @@ SHIPPED = ["bimanual", "camera_pan", "indentation", "overload", "retraction", "t
 GOOD = """
 name = "mine"
 [start]
-tip_right_m = [0.008, 0.0, -0.094]
+tip_right_m = [0.003, -0.003, -0.119]
 [masters.right]
 [[masters.right.segments]]
 kind = "hold"
