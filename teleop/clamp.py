@@ -33,10 +33,14 @@ from robot.kinematics.clearance import shaft_clearance
 from robot.kinematics.model import RobotModel
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.kinematics.workspace import Workspace
+from robot.sim.scene import SceneConfig
 from teleop.errors import ConfigError
 from teleop.targets import SlaveTargets, lerp_targets
 
 __all__ = ["ClampConfig", "ClampResult", "SafeSolver"]
+
+
+_SCENE = SceneConfig()  # the default scene's tissue and tip (geometry defined in robot)
 
 
 @dataclass(frozen=True)
@@ -44,10 +48,10 @@ class ClampConfig:
     """Clamp parameters [m, rad]: the tissue's top surface height and half width (the
     shell's; the wall continues beyond it), the tip sphere radius, the floor, the margin."""
 
-    tissue_top_z_m: float = -0.099
-    tissue_centre_xy_m: tuple[float, float] = (0.0, 0.0)
-    tissue_half_width_m: float = 0.030
-    tip_radius_m: float = 0.0025
+    tissue_top_z_m: float = _SCENE.tissue_top_z_m
+    tissue_centre_xy_m: tuple[float, float] = _SCENE.tissue_centre_w_m[:2]
+    tissue_half_width_m: float = _SCENE.tissue.half_width_m
+    tip_radius_m: float = _SCENE.tip_radius_m
     max_indentation_m: float = 0.012
     collision_margin_m: float = 0.0
     bisect_steps: int = 8

@@ -86,8 +86,15 @@ def run_check(
     the JSON-ready report (figures + bounds)."""
     ws = workspace or Workspace()
     robot = load_model()
-    solver = RcmIkSolver(robot)  # the default: rejects colliding solutions (ShaftCollision)
-    unchecked = RcmIkSolver(robot, RcmIkConfig(min_shaft_clearance_m=None))
+    # The default solver rejects colliding solutions (ShaftCollision); the unchecked one
+    # solves them anyway, so that their gaps are measured too.
+    solver = RcmIkSolver(
+        robot,
+        RcmIkConfig(port_radius_m=ws.port_radius_m, min_shaft_clearance_m=SHAFT_CLEARANCE_MIN_M),
+    )
+    unchecked = RcmIkSolver(
+        robot, RcmIkConfig(port_radius_m=ws.port_radius_m, min_shaft_clearance_m=None)
+    )
     req = _requests(samples, seed, ws, boundary)
     n = len(req)
 

@@ -15,9 +15,9 @@ shaft-clearance check):
   the wrist bends the distal section sideways (the lateral reach: the SILS triangulation),
   insertion sets the distance. Roll turns the jaws about the distal axis and moves no tip.
 Tip targets are world points, so reorienting the camera re-solves the instruments and the
-tips stay put. A solution whose shafts would come closer than `min_shaft_clearance_m` along
-their full length (FK of the joint values, the URDF's collision capsules) raises
-ShaftCollision naming the pair.
+tips stay put. With `RcmIkConfig.min_shaft_clearance_m` set, a solution whose shafts would come
+closer than that along their full length (the URDF's collision capsules) raises
+ShaftCollision naming the pair and the gap.
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ from robot.errors import (
 from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SIDES
 from robot.kinematics.clearance import (
     PAIRS,
-    SHAFT_CLEARANCE_MIN_M,
     ClearanceReport,
     _segment_distance,
     require_clearance,
@@ -56,12 +55,14 @@ _SIGN = np.array([-1.0, 1.0])  # left = platform -x, right = +x (wrist > 0 bends
 @dataclass(frozen=True)
 class RcmIkConfig:
     """Solver settings [m, rad]. `min_shaft_clearance_m`: the smallest surface gap between any
-    two shafts a solution may have (None: no collision check)."""
+    two shafts a solution may have, else `solve` raises ShaftCollision naming the pair (None,
+    the default: no check; the teleop clamp judges collisions itself, per pair, with
+    `shaft_clearance`; `silsim rcm-check` solves with `SHAFT_CLEARANCE_MIN_M`)."""
 
     port_radius_m: float = GEOMETRY.port_radius_m
     condition_limit: float = CONDITION_LIMIT
     camera_depth_default_m: float = CAMERA_DEPTH_NOMINAL_M
-    min_shaft_clearance_m: float | None = SHAFT_CLEARANCE_MIN_M
+    min_shaft_clearance_m: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("port_radius_m", "condition_limit"):

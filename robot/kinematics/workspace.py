@@ -19,7 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robot.errors import InvalidGeometry, TargetOutOfWorkspace
-from robot.geometry import CAMERA_DEPTH_RANGE_M, SITE_CENTRE_W_M
+from robot.geometry import CAMERA_DEPTH_RANGE_M, GEOMETRY, SITE_CENTRE_W_M
 from robot.kinematics.view import view_rotations
 
 __all__ = ["Workspace", "WorkspaceSamples"]
@@ -63,6 +63,7 @@ class Workspace:
     view_roll_max_rad: float = math.radians(15.0)
     tip_separation_min_m: float = 0.020
     tip_depth_difference_max_m: float = 0.020
+    port_radius_m: float = GEOMETRY.port_radius_m
     handed: bool = False
 
     @classmethod
@@ -99,6 +100,8 @@ class Workspace:
                 self.tip_separation_min_m,
                 f"must be in [0, box x side = {self.box_size_m[0]}) m",
             )
+        if not (math.isfinite(self.port_radius_m) and self.port_radius_m > 0):
+            raise InvalidGeometry("port_radius_m", self.port_radius_m, "must be > 0")
         if not 0.0 <= self.tip_depth_difference_max_m:
             raise InvalidGeometry(
                 "tip_depth_difference_max_m", self.tip_depth_difference_max_m, "must be >= 0"

@@ -127,6 +127,12 @@ class SceneConfig:
     over the 400 mm wide wall, what the 384 px view at ~120 mm resolves (~1.6 px/mm)."""
     home: HomePose = field(default_factory=HomePose)
 
+    @property
+    def tissue_top_z_m(self) -> float:
+        """World z of the tissue's top surface at rest (for an unrotated shell): the shell's
+        mid-plane at `tissue_centre_w_m` plus the flex radius its vertices carry [m]."""
+        return self.tissue_centre_w_m[2] + self.tissue.radius_m
+
     def __post_init__(self) -> None:
         for name in ("urdf_path", "closures_path"):
             path = Path(getattr(self, name))

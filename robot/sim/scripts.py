@@ -14,14 +14,12 @@ import numpy as np
 from robot.errors import InvalidSimOption
 from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SITE_CENTRE_W_M
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
-from robot.sim.tissue import TissueConfig
+from robot.sim.scene import SceneConfig
 
 __all__ = ["PressAndWobble"]
 
 _X, _Y, _Z = SITE_CENTRE_W_M
-_TISSUE_TOP_Z_M = _Z + TissueConfig().radius_m
-"""The default scene's tissue surface at rest: the shell's mid-plane at the site, plus the
-flex radius its vertices carry (world z [m])."""
+_TISSUE_TOP_Z_M = SceneConfig().tissue_top_z_m  # the default scene's tissue surface at rest
 
 
 @dataclass(frozen=True)

@@ -40,10 +40,10 @@ Vec3 = tuple[float, float, float]
 class StartPose:
     """Where the robot starts (world frame, origin at the incision, z up) [m, rad]."""
 
-    tip_left_m: Vec3 = (-0.014, 0.004, -0.085)
-    tip_right_m: Vec3 = (0.008, 0.0, -0.094)
+    tip_left_m: Vec3 = (-0.014, 0.004, -0.11)
+    tip_right_m: Vec3 = (0.008, 0.0, -0.119)
     view_dir: Vec3 = (0.0, 0.0, -1.0)
-    camera_depth_m: float = 0.020
+    camera_depth_m: float = 0.010
     jaw_left_rad: float = 0.0
     jaw_right_rad: float = 0.0
 

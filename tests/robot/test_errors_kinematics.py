@@ -234,9 +234,12 @@ def test_invalid_configs():
         ParaSilsrobGeometry(wrist_to_tip_m=0.01)
 
 
-def test_colliding_targets_are_rejected_naming_the_pair(solver):
+def test_colliding_targets_are_rejected_naming_the_pair(robot, solver):
+    checking = RcmIkSolver(robot, RcmIkConfig(min_shaft_clearance_m=0.0005))
+    checking.solve(LEFT, RIGHT, [0, 0, -1])  # apart: no error
+    solver.solve(RIGHT, LEFT, [0, 0, -1])  # the default solver does not check
     with pytest.raises(ShaftCollision) as info:  # tips swapped: the distal sections cross
-        solver.solve(RIGHT, LEFT, [0, 0, -1])
+        checking.solve(RIGHT, LEFT, [0, 0, -1])
     err = info.value
     assert err.pair in ("camera_left", "camera_right", "left_right")
     assert err.distance_m < err.required_m == 0.0005

@@ -15,6 +15,7 @@ from robot.kinematics.clearance import SHAFT_CLEARANCE_MIN_M, shaft_clearance
 from robot.kinematics.frames import frame_pose, point_line_distance, shaft_lines
 from robot.kinematics.loop_closure import closure_residual
 from robot.kinematics.model import ACTIVE_JOINTS
+from robot.kinematics.rcm_ik import RcmIkConfig, RcmIkSolver
 from robot.kinematics.workspace import Workspace
 
 WS = Workspace()
@@ -144,7 +145,10 @@ def test_solution_names_every_active_joint_and_matches_q(robot, solver):
     pitch = np.array([sol.joint_targets[f"pitch_{s}"] for s in ("left", "right")])
     expected = GEOMETRY.port_radius_m - GEOMETRY.rcm_offset_x_m - r / np.cos(pitch).min()
     assert sol.diagnostics.port_margin_m == pytest.approx(expected, abs=1e-12)
-    assert sol.diagnostics.clearance == shaft_clearance(robot, sol.q)
+    assert sol.diagnostics.clearance is None  # the default solver does not check
+    checking = RcmIkSolver(robot, RcmIkConfig(min_shaft_clearance_m=SHAFT_CLEARANCE_MIN_M))
+    sol = checking.solve(box_point([-0.5, 0, 0]), box_point([0.5, 0.5, 0]), [0, 0, -1], 0.01)
+    assert sol.diagnostics.clearance == pytest.approx(shaft_clearance(robot, sol.q), abs=1e-15)
 
 
 def test_rcm_check_cli_json_meets_the_bounds():

@@ -12,8 +12,9 @@ from teleop.errors import ConfigError
 from teleop.targets import SlaveTargets
 
 START = SlaveTargets(
-    (-0.014, 0.004, -0.085), (0.008, 0.0, -0.094), (0.0, 0.0, -1.0), 0.0, 0.02, (0, 0), (0, 0)
+    (-0.014, 0.004, -0.11), (0.008, 0.0, -0.119), (0.0, 0.0, -1.0), 0.0, 0.01, (0, 0), (0, 0)
 )
+TOP = ClampConfig().tissue_top_z_m
 
 
 @pytest.fixture()
@@ -30,29 +31,30 @@ def test_a_held_request_is_not_clamped(solver):
 
 
 def test_workspace_and_floor_clamps(solver):
-    res = solver.solve(START._replace(tip_left_w=(-0.2, 0.004, -0.085)))
+    res = solver.solve(START._replace(tip_left_w=(-0.2, 0.004, -0.11)))
     assert "workspace:left" in res.events and res.targets.tip_left_w[0] >= -0.04 - 1e-12
-    deep = solver.solve(START._replace(tip_right_w=(0.008, 0.0, -0.12)))
+    deep = solver.solve(START._replace(tip_right_w=(0.008, 0.0, TOP - 0.021)))
     assert "floor:right" in deep.events
-    assert deep.targets.tip_right_w[2] == pytest.approx(-0.099 + 0.0025 - 0.012)
+    assert deep.targets.tip_right_w[2] == pytest.approx(TOP + 0.0025 - 0.012)
 
 
 def test_shaft_collision_is_clamped_so_the_overlap_never_grows(solver):
-    # the right tip swung across the camera axis drives its shaft into the endoscope
+    # the right tip swung across to the left tip's side, level with it, drives its distal
+    # section into the left instrument
     before = solver.last.clearance_min_m
     res, events = None, []
-    for x in np.linspace(0.008, -0.004, 13):
-        res = solver.solve(START._replace(tip_right_w=(float(x), 0.0, -0.094)))
+    for x in np.linspace(0.008, -0.03, 20):
+        res = solver.solve(START._replace(tip_right_w=(float(x), 0.004, -0.11)))
         events += res.events
-    assert any(e.startswith("collision:camera_right") for e in events)
+    assert any(e.startswith("collision:left_right") for e in events)
     gap = shaft_clearance(solver.robot, res.solution.q).min_m
-    assert gap >= min(before, 0.0) - 1e-9 and res.targets.tip_right_w[0] > -0.004
+    assert gap >= min(before, 0.0) - 1e-9 and res.targets.tip_right_w[0] > -0.03
 
 
 def test_view_cone_and_camera_depth(solver):
     res = solver.solve(START._replace(view_dir_w=(0.0, 0.7, -0.7), camera_depth_m=0.08))
     assert "view_cone" in res.events and "camera_depth" in res.events
-    assert res.targets.camera_depth_m == pytest.approx(0.04)
+    assert res.targets.camera_depth_m == pytest.approx(Workspace().camera_depth_max_m)
 
 
 def test_an_unreachable_start_is_an_error():
@@ -60,4 +62,4 @@ def test_an_unreachable_start_is_an_error():
     wide = Workspace(box_size_m=(0.8, 0.8, 0.06))  # no box clip: the IK itself must fail
     s = SafeSolver(robot, RcmIkSolver(robot), wide)
     with pytest.raises(ConfigError, match=r"start pose.*joint_limit"):
-        s.solve(START._replace(tip_right_w=(0.3, 0.0, -0.094)))
+        s.solve(START._replace(tip_right_w=(0.3, 0.0, -0.119)))
