@@ -1,6 +1,6 @@
 """How strongly the endoscope image shows a pressing tool: the deformation signal, per look.
 
-The robot scene at its home pose (view straight down, camera 30 mm into the port, fixed):
+The robot scene at its home pose (view straight down, the camera at its nominal depth, fixed):
 the right tool hovers 2 mm above the tissue, then presses (closed loop on the true contact
 force, ramped at 2 mm/s) to each level and holds it. Each state is rendered in every look
 (the physics is the same; looks are visual only) and the signal is the mean absolute pixel
@@ -132,12 +132,14 @@ def main(argv: list[str] | None = None) -> int:
     from robot.kinematics.model import load_model
     from robot.kinematics.rcm_ik import RcmIkSolver
     from robot.sim.optics import project_point
+    from robot.sim.scene import HomePose
     from robot.sim.simulation import SimConfig, Simulation
 
     ik = RcmIkSolver(load_model())
     with Simulation(SimConfig(render_size_px=args.size)) as sim:
         states, contact_w = press_states(sim, ik, levels)
         T_cam = sim.renderer.T_world_camera(sim.data, "endoscope")
+        lens_to_tissue_m = float(T_cam[2, 3] - contact_w[2])
         fovy = float(sim.model.cam_fovy[sim.model.camera("endoscope").id])
     radius_m = args.radius_mm / 1000.0
     results, images = {}, {}
@@ -147,7 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     ref, new = results["reference"].signal_dn, results["endoscope"].signal_dn
     out = {
         "size_px": args.size,
-        "pose": "home (view straight down, camera depth 30 mm), right tool at (3, -3) mm",
+        "pose": (
+            f"home: view straight down, camera {1e3 * HomePose().camera_depth_m:.0f} mm into "
+            f"the port, {1e3 * lens_to_tissue_m:.0f} mm above the tissue; right tool at "
+            f"({1e3 * contact_w[0]:.0f}, {1e3 * contact_w[1]:.0f}) mm"
+        ),
         "radius_mm": args.radius_mm,
         "force_n": [round(f, 3) for f in results["endoscope"].force_n],
         "signal_reference_dn": [round(x, 3) for x in ref],

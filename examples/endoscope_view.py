@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     script = PressAndWobble()
     with Simulation(config) as sim:
         if args.optics == "dataset":
-            lens = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(args.seed))
+            fovy = float(sim.model.cam_fovy[sim.model.camera("endoscope").id])
+            lens = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(args.seed), fovy)
             sim.renderer.set_optics(lens)
         for k in range(max(1, round(args.t / sim.dt_s))):
             sim.set_solution(script.solve(ik, k * sim.dt_s))

@@ -64,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
             sim.set_solution(script.solve(ik, k * sim.dt_s))
             sim.step()
         qpos = sim.data.qpos.copy()
-    optics = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(0))
+        fovy = float(sim.model.cam_fovy[sim.model.camera("endoscope").id])
+    optics = DATASET_RANDOMIZATION.optics.draw(np.random.default_rng(0), fovy)
     endoscope = load_look("endoscope")
     configs = {
         "reference": (load_look("reference"), None),

@@ -16,6 +16,7 @@ on in `DATASET_RANDOMIZATION`, the configuration data sets use.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -46,12 +47,15 @@ def _check_range(name: str, rng: tuple[float, float], lo: float, hi: float) -> N
 class OpticsRanges:
     """Ranges of the lens and sensor draws (uniform; robot.sim.optics.OpticsConfig fields).
 
-    k1 (OpenCV radial, barrel) -0.25 ... -0.05 magnifies the centre 1.05-1.32x at a 70 deg
-    field; vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
+    Barrel distortion is drawn as the corner's compression c (the image corner's radius
+    shrinks by c: D(r_c) = (1 - c) r_c) and set as OpenCV's k1 = -c / r_c^2 for the camera's
+    field (r_c = sqrt(2) tan(fovy / 2)), so the range means the same at every field of view
+    and every draw is a monotone lens (c < 1/3); c 0.05-0.25 magnifies the centre 1.05-1.33x.
+    Vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % on red and blue
     (green fixed); read noise 0.5-3 DN and shot noise 1-6 DN at full scale (of 255).
     """
 
-    k1_range: tuple[float, float] = (-0.25, -0.05)
+    corner_compression_range: tuple[float, float] = (0.05, 0.25)
     vignetting_range: tuple[float, float] = (0.1, 0.5)
     vignetting_power_range: tuple[float, float] = (1.5, 3.0)
     white_balance_spread: float = 0.08
@@ -59,7 +63,7 @@ class OpticsRanges:
     noise_shot_range_dn: tuple[float, float] = (1.0, 6.0)
 
     def __post_init__(self) -> None:
-        _check_range("optics.k1_range", self.k1_range, -0.3, 0.0)
+        _check_range("optics.corner_compression_range", self.corner_compression_range, 0.0, 0.3)
         _check_range("optics.vignetting_range", self.vignetting_range, 0.0, 0.9)
         _check_range("optics.vignetting_power_range", self.vignetting_power_range, 0.5, 8.0)
         if not 0 <= self.white_balance_spread <= 0.3:
@@ -69,11 +73,16 @@ class OpticsRanges:
         _check_range("optics.noise_read_range_dn", self.noise_read_range_dn, 0.0, 50.0)
         _check_range("optics.noise_shot_range_dn", self.noise_shot_range_dn, 0.0, 50.0)
 
-    def draw(self, rng: np.random.Generator) -> OpticsConfig:
+    def draw(self, rng: np.random.Generator, fovy_deg: float) -> OpticsConfig:
+        """One lens for a camera of vertical field `fovy_deg` [deg]."""
+        if not 10.0 <= fovy_deg <= 150.0:
+            raise InvalidSimOption("fovy_deg", fovy_deg, "in [10, 150] deg")
+        r_c2 = 2.0 * math.tan(math.radians(fovy_deg) / 2) ** 2
+        c = float(rng.uniform(*self.corner_compression_range))
         wb = 1.0 + rng.uniform(-1, 1, 3) * self.white_balance_spread
         wb[1] = 1.0
         return OpticsConfig(
-            distortion_k=(float(rng.uniform(*self.k1_range)), 0.0, 0.0),
+            distortion_k=(max(-c / r_c2, -0.6), 0.0, 0.0),
             vignetting=float(rng.uniform(*self.vignetting_range)),
             vignetting_power=float(rng.uniform(*self.vignetting_power_range)),
             white_balance_rgb=tuple(float(g) for g in wb),  # type: ignore[arg-type]
@@ -171,6 +180,8 @@ class DomainRandomizer:
             return np.array(out, dtype=np.int64)
 
         self.cam_ids = ids(mujoco.mjtObj.mjOBJ_CAMERA, cameras, "camera", model.ncam)
+        if self.config.optics is not None and not len(self.cam_ids):
+            raise InvalidSimOption("cameras", list(cameras), "at least one camera for the lens")
         self.light_ids = ids(mujoco.mjtObj.mjOBJ_LIGHT, lights, "light", model.nlight)
         # Several materials (shell + the wall around it) get the same draw: no seam.
         names = [tissue_material] if isinstance(tissue_material, str) else list(tissue_material)
@@ -227,7 +238,8 @@ class DomainRandomizer:
             self.tissue.set_stiffness(young, found)
         optics = None
         if cfg.optics is not None and self.renderer is not None:  # drawn last: others unchanged
-            optics = cfg.optics.draw(rng)
+            # One lens for every camera: fitted to the widest field (valid for the others).
+            optics = cfg.optics.draw(rng, float(m.cam_fovy[self.cam_ids].max()))
             self.renderer.set_optics(optics)
         return RandomizationSample(
             offset, rotvec, intensity, tint, rgb, spec, shin, young, found, optics

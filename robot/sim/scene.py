@@ -28,7 +28,13 @@ import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
-from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SIDES, SITE_CENTRE_W_M
+from robot.geometry import (
+    CAMERA_DEPTH_NOMINAL_M,
+    CAMERA_DEPTH_RANGE_M,
+    GEOMETRY,
+    SIDES,
+    SITE_CENTRE_W_M,
+)
 from robot.kinematics.model import ACTIVE_JOINTS, DEFAULT_CLOSURES, DEFAULT_URDF, load_model
 from robot.kinematics.rcm_ik import RcmIkSolver, RcmSolution
 from robot.sim.look import TissueLook, light_attenuation, load_look
@@ -293,10 +299,11 @@ def _working_distance_m(cfg: SceneConfig) -> float:
     return float(min(max(lens_z - top_z, 0.005), 1.0))
 
 
-_ABOVE_LENS_Z_M = -0.010
+_ABOVE_LENS_Z_M = -CAMERA_DEPTH_RANGE_M[0] * math.cos(math.radians(15.0))
 """Visual geoms whose bounding sphere stays above this height at home never reach the
-endoscope's view: the lens is >= 20 mm below the incision looking <= 15 deg off straight
-down with a 70 deg field, so nothing above its own height is in view."""
+endoscope's view: the lens is at least this far below the incision (its shallowest depth,
+tilted by the view cone's 15 deg) and sees at most 15 + 55 deg (the 90 deg field's corner)
+off straight down, so nothing above its own height is in view."""
 
 
 def _hide_above_lens(model: mujoco.MjModel, qpos: np.ndarray) -> None:

@@ -34,7 +34,7 @@ def test_deformation_signal_bound_at_3n(tmp_path: Path) -> None:
     res = json.loads(out.stdout)
     assert res["force_n"] == pytest.approx([1.0, 2.0, 3.0, 4.0], abs=0.1)
     assert res["signal_endoscope_dn"][2] >= 2.0 * res["signal_reference_dn"][2]
-    assert all(p > 1000 for p in res["pixels"])  # the region is ~10 mm around the contact
+    assert all(p > 300 for p in res["pixels"])  # the tissue within 10 mm of the contact
     assert png.stat().st_size > 20000
 
 

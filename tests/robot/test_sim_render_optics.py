@@ -16,6 +16,9 @@ from robot.sim.randomize import DATASET_RANDOMIZATION, OpticsRanges, Randomizati
 from robot.sim.render import EndoscopeRenderer
 
 BARREL = OpticsConfig(distortion_k=(-0.2, 0.01, 0.0))
+"""A strong barrel lens for a 70 deg field (the marker scene)."""
+WIDE_BARREL = OpticsConfig(distortion_k=(-0.1, 0.0, 0.0))
+"""One for the robot's 90 deg endoscope (k1 = -0.2 would fold back before its corners)."""
 
 _MARKERS = [(0.0, 0.0), (0.3, 0.2), (-0.55, 0.4), (0.62, -0.6), (-0.66, -0.66), (0.0, 0.56)]
 """Marker directions (x/depth, y/depth) in the camera frame: centre to the frame's corners."""
@@ -68,13 +71,14 @@ def test_the_tool_tip_lands_where_project_point_says(robot, solver) -> None:
     tip = m.geom("tip_left_contact").id
     for body in ("jaw_left_1", "jaw_left_2", "shaft_left"):  # in front of the sphere's edge
         m.geom_group[m.geom_bodyid == m.body(body).id] = 3
-    with EndoscopeRenderer(m, 384, optics=BARREL) as r:
+    with EndoscopeRenderer(m, 384, optics=WIDE_BARREL) as r:
         seg = r.render_segmentation(d, "endoscope")
         T = r.T_world_camera(d, "endoscope")
-    u, v = project_point(T, float(m.cam_fovy[0]), 384, BARREL.distortion_k, d.geom_xpos[tip])
+    k = WIDE_BARREL.distortion_k
+    u, v = project_point(T, float(m.cam_fovy[0]), 384, k, d.geom_xpos[tip])
     vv, uu = np.nonzero((seg[..., 0] == tip) & (seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)))
-    assert len(uu) > 50
-    assert math.hypot(uu.mean() - u, vv.mean() - v) < 0.5  # the sphere is ~25 px wide
+    assert len(uu) > 30
+    assert math.hypot(uu.mean() - u, vv.mean() - v) < 0.5  # the sphere is ~10 px wide
 
 
 def test_project_point_is_opencv_radial_model() -> None:
@@ -139,12 +143,22 @@ def test_optics_errors() -> None:
         project_point(np.eye(3), 70.0, 128, (0.0, 0.0, 0.0), np.zeros(3))
     with pytest.raises(InvalidSimOption, match="optics"):
         EndoscopeRenderer(_marker_model(), 64, optics="barrel")  # type: ignore[arg-type]
-    with pytest.raises(InvalidSimOption, match="k1_range"):
-        OpticsRanges(k1_range=(-0.5, 0.0))
+    with pytest.raises(InvalidSimOption, match="corner_compression_range"):
+        OpticsRanges(corner_compression_range=(0.1, 0.5))  # would fold back (c >= 1/3)
     with pytest.raises(InvalidSimOption, match="renderer"):
         from robot.sim.randomize import DomainRandomizer
 
         DomainRandomizer(_marker_model(), cameras=["cam"], lights=[], config=DATASET_RANDOMIZATION)
+
+
+@pytest.mark.parametrize("fovy", [50.0, 70.0, 90.0, 120.0])
+def test_every_drawn_lens_is_valid_at_its_field(fovy) -> None:
+    ranges = OpticsRanges()
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        lens = EndoscopeOptics(ranges.draw(rng, fovy), 64, fovy)  # monotone barrel, else raises
+        zoom = lens.intrinsics.f_px / lens.intrinsics.f_render_px
+        assert 1.05 - 1e-9 <= zoom <= 1.0 / 0.75 + 1e-9
 
 
 def test_randomiser_draws_the_lens_and_restores_it() -> None:
@@ -157,7 +171,8 @@ def test_randomiser_draws_the_lens_and_restores_it() -> None:
         sample = rnd.apply(5, stiffness=False)
         o = sample.optics
         assert o is not None and scene._renderer.optics == o
-        assert -0.25 <= o.distortion_k[0] <= -0.05 and 0.1 <= o.vignetting <= 0.5
+        r_c2 = 2 * math.tan(math.radians(70.0) / 2) ** 2  # the bench views' 70 deg field
+        assert 0.05 <= -o.distortion_k[0] * r_c2 <= 0.25 and 0.1 <= o.vignetting <= 0.5
         assert o.white_balance_rgb[1] == 1.0 and o.noise_read_dn > 0
         assert rnd.apply(5, stiffness=False).optics == o  # seeded
         # The other draws are those of the config without optics (drawn last).

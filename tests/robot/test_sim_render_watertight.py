@@ -7,6 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from robot.errors import RobotError
 from robot.kinematics.workspace import Workspace
 from robot.sim.look import TissueLook, load_look
 from robot.sim.render import ENDOSCOPE_HIDDEN_GROUP, EndoscopeRenderer
@@ -29,20 +30,26 @@ def reference() -> SceneModel:
 
 
 def _poses(robot, solver, n: int) -> list[np.ndarray]:
-    """Pinocchio configurations over the workspace: tips above the tissue (they would be
-    inside it below), every view direction, camera depth and roll."""
-    ws = Workspace(box_size_m=(0.08, 0.08, 0.025), site_centre_w_m=(0.0, 0.0, -0.0825))
-    s = ws.sample(np.random.default_rng(1), n)
+    """Pinocchio configurations over the documented workspace (both tips anywhere in its box,
+    every view direction in the cone, camera depth and roll); requests the IK refuses are
+    skipped. Tips below the surface draw inside the tissue: no background either way."""
+    s = Workspace().sample(np.random.default_rng(1), 4 * n)
     out = []
-    for k in range(n):
-        sol = solver.solve(
-            s.tip_left_w[k],
-            s.tip_right_w[k],
-            s.view_dir_w[k],
-            camera_depth_m=float(s.camera_depth_m[k]),
-            view_roll_rad=float(s.view_roll_rad[k]),
-        )
+    for k in range(len(s)):
+        try:
+            sol = solver.solve(
+                s.tip_left_w[k],
+                s.tip_right_w[k],
+                s.view_dir_w[k],
+                camera_depth_m=float(s.camera_depth_m[k]),
+                view_roll_rad=float(s.view_roll_rad[k]),
+            )
+        except RobotError:
+            continue
         out.append(sol.q)
+        if len(out) == n:
+            break
+    assert len(out) == n
     return out
 
 
