@@ -50,3 +50,21 @@ def test_crossed_shafts_are_reported_with_their_pair(scene) -> None:
         assert gaps.as_dict()[pair] < 0
     assert all(c.distance_m < 0 and np.isfinite(c.force_n) for c in r.shaft_contacts)
     assert all(t.contact.n_contacts == 0 and t.contact.force_n == 0 for t in r.tools.values())
+
+
+def test_driving_one_instrument_into_the_other_is_resisted_without_warnings(scene) -> None:
+    ik = RcmIkSolver(load_model())  # the default solver does not reject collisions
+    home = scene.config.home
+    sim = Simulation(scene=scene)
+    deepest = 0.0
+    for k in range(220):  # ramp the right tip across the left one, level with it
+        x = home.tip_right_w[0] - 0.04 * min(k / 150, 1.0)
+        sol = ik.solve(home.tip_left_w, (x, 0.004, home.tip_left_w[2]), (0, 0, -1), 0.01)
+        sim.set_solution(sol)
+        sim.step()
+        r = sim.reading()
+        deepest = min([deepest, *(c.distance_m for c in r.shaft_contacts)])
+    assert {c.pair for c in r.shaft_contacts} == {"left_right"}
+    assert sum(c.force_n for c in r.shaft_contacts) > 10.0  # the shafts push back
+    assert -0.005 < deepest < 0  # they touch and stop each other, they do not pass through
+    assert not warning_counts(sim.data)
