@@ -1,7 +1,9 @@
 """Indent the bench tissue once (ramped), print the force; optionally a load/unload sweep table
-and an endoscope frame.
+compared with the 2 mm reference shell, and an endoscope frame.
 
-    python examples/bench_indent.py [--depth-mm 8] [--sweep] [--png out.png]
+    python examples/bench_indent.py [--depth-mm 8] [--sweep] [--physics default] [--png out.png]
+    python examples/bench_indent.py --physics shell_2mm --sweep --depth-mm 10.8 \\
+        --save-curve robot/sim/presets/shell_2mm_force_depth.json   # the reference (~40 s)
 """
 
 from __future__ import annotations
@@ -12,43 +14,53 @@ import numpy as np
 
 import robot  # noqa: F401  (sets MUJOCO_GL=egl before mujoco loads)
 from robot.sim.bench_scene import BenchConfig, BenchScene
+from robot.sim.force_depth import indentation_sweep, reference_curve, save_reference_curve
 from robot.sim.guards import warning_counts
+from robot.sim.tissue import tissue_preset
 
 
-def _sweep(scene: BenchScene, depth_m: float) -> None:
+def _sweep(scene: BenchScene, depth_m: float, physics: str, save: str | None) -> None:
     """Load to depth_m and back at the scene's ramp speed; print force vs depth both ways."""
-    scene.set_target(depth_m=depth_m)
-    load = np.array([(s.depth_m, s.force_n, s.depth_cmd_m) for s in scene.run_until_settled()])
-    scene.set_target(depth_m=-scene.config.clearance_m)
-    unload = np.array([(s.depth_m, s.force_n) for s in scene.run_until_settled()])[::-1]
-    ramp = np.r_[True, np.diff(load[:, 2]) > 0]
-    f_un = np.interp(load[:, 0], unload[:, 0], unload[:, 1])
-    sel = load[:, 1] >= 0.5
+    sweep = indentation_sweep(scene, depth_m)
+    load, unload = sweep.load, sweep.unload
     print("depth_mm  load_n  unload_n")
-    deepest_mm = load[:, 0].max() * 1e3  # measured: the actuator gives ~1 mm at 5 N
+    deepest_mm = load.depth_m.max() * 1e3  # measured: the actuator gives ~1 mm at 5 N
     for d in [x for x in (0.4, 1, 2, 3, 4, 5, 6, 7, 8, 9) if x < deepest_mm] + [deepest_mm]:
-        print(
-            f"{d:8.1f} {np.interp(d / 1e3, load[:, 0], load[:, 1]):7.3f} "
-            f"{np.interp(d / 1e3, unload[:, 0], unload[:, 1]):9.3f}"
-        )
+        print(f"{d:8.1f} {load.force_at(d / 1e3):7.3f} {unload.force_at(d / 1e3):9.3f}")
     print(
-        f"max force {load[:, 1].max():.3f} N; smallest step-to-step change while ramping "
-        f"{np.diff(load[ramp, 1]).min():+.4f} N; load/unload max difference "
-        f"{(np.abs(f_un - load[:, 1])[sel] / load[sel, 1]).max():.2%} (F >= 0.5 N); "
+        f"max force {load.force_n.max():.3f} N; smallest step-to-step change while ramping "
+        f"{sweep.ramp_min_step_n:+.4f} N; load/unload max difference {sweep.hysteresis():.2%} "
+        f"(F >= 0.5 N); "
         f"{scene.time_s:.1f} s simulated, MuJoCo warnings {warning_counts(scene.data) or 'none'}"
     )
+    ref = reference_curve()
+    if load.depth_m[-1] >= ref.depth_at(5.0):
+        print(
+            f"vs the 2 mm reference shell ({physics}): max force deviation "
+            f"{sweep.deviation_from(ref):.2%} over 0.5-5 N; depth at 0.5/1/3/5 N "
+            + " / ".join(f"{x * 1e3:.2f}" for x in load.depth_at(np.array([0.5, 1, 3, 5])))
+            + " mm (reference "
+            + " / ".join(f"{x * 1e3:.2f}" for x in ref.depth_at(np.array([0.5, 1, 3, 5])))
+            + " mm)"
+        )
+    if save:
+        save_reference_curve(load, save, physics)
+        print(f"wrote {save}")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--depth-mm", type=float, default=8.0)
     parser.add_argument("--sweep", action="store_true", help="load and unload, print a table")
+    parser.add_argument("--physics", default="default", help="tissue preset (tissue.toml)")
+    parser.add_argument("--save-curve", default=None, help="with --sweep: write the load curve")
     parser.add_argument("--view", default="oblique")
     parser.add_argument("--png", default=None, help="save the endoscope frame at full depth")
     args = parser.parse_args(argv)
-    with BenchScene(BenchConfig(size_px=256)) as scene:
+    config = BenchConfig(tissue=tissue_preset(args.physics), size_px=256)
+    with BenchScene(config) as scene:
         if args.sweep:
-            _sweep(scene, args.depth_mm / 1e3)
+            _sweep(scene, args.depth_mm / 1e3, args.physics, args.save_curve)
             return 0
         scene.set_target(depth_m=args.depth_mm / 1e3)
         samples = scene.run_until_settled()

@@ -1,10 +1,13 @@
 """`silsim bench sim`: physics steps/s, real-time factor and render cost of the default scene.
 
-The default scene (robot + tissue) runs the scripted press-and-wobble motion (RCM IK at
-100 Hz, targets slew-limited every 5 ms physics step, the right tool pressing the tissue)
-in lockstep on one thread, rendering the endoscope at 60 FPS of simulated time at `--size`.
-Render cost is also measured alone at 384, 224 and 128 px. Timings on a shared machine are
-inflated by the other load (`cpu_utilisation` < 1 says so).
+The default scene (robot + tissue, tissue preset `--physics`) runs the scripted
+press-and-wobble motion (RCM IK at 100 Hz, targets slew-limited every 5 ms physics step, the
+right tool pressing the tissue) in lockstep on one thread, rendering the endoscope at 60 FPS
+of simulated time at `--size`. Render cost is also measured alone at 384, 224 and 128 px.
+Timings on a shared machine are inflated by the other load (`cpu_utilisation` < 1 says so).
+
+`--compare NAME` instead runs the physics of two tissue presets side by side (see
+robot.cli.bench_compare): the contact step of each and their ratio.
 """
 
 from __future__ import annotations
@@ -13,11 +16,14 @@ import argparse
 import json
 import sys
 import time
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from robot.errors import InvalidSimOption
+
+if TYPE_CHECKING:
+    from robot.cli.bench_compare import PhysicsCompareResult
 
 __all__ = ["SimBenchResult", "add_arguments", "main", "run_bench"]
 
@@ -45,6 +51,10 @@ class SimBenchResult(NamedTuple):
     """The frames of the lockstep run (between physics steps: colder caches)."""
     step_ms: RenderCost
     """One physics step with its checks, in the lockstep run."""
+    contact_step_ms: RenderCost
+    """The same, over the steps after which a tool touches the tissue."""
+    physics: str
+    """Tissue preset (robot/sim/presets/tissue.toml)."""
     model_compile_s: float
     scene_build_s: float
     time_share: dict[str, float]
@@ -63,6 +73,7 @@ class SimBenchResult(NamedTuple):
         d["render_ms"] = {k: v._asdict() for k, v in self.render_ms.items()}
         d["render_ms_in_loop"] = self.render_ms_in_loop._asdict()
         d["step_ms"] = self.step_ms._asdict()
+        d["contact_step_ms"] = self.contact_step_ms._asdict()
         return d
 
 
@@ -112,18 +123,24 @@ def _overlapped_rtf(cfg: object, scene: object, ik: object, script: object, n: i
 
 
 def run_bench(
-    seconds: float = 5.0, size_px: int = 128, render_sizes: tuple[int, ...] = (384, 224, 128)
+    seconds: float = 5.0,
+    size_px: int = 128,
+    render_sizes: tuple[int, ...] = (384, 224, 128),
+    physics: str = "default",
 ) -> SimBenchResult:
-    """Build the default scene, run it in lockstep for `seconds` of sim time, measure."""
+    """Build the default scene (tissue preset `physics`), run it in lockstep for `seconds` of
+    sim time, measure."""
     from robot.kinematics.model import load_model
     from robot.kinematics.rcm_ik import RcmIkSolver
     from robot.sim.scene import SceneConfig, build_scene
     from robot.sim.scripts import PressAndWobble
     from robot.sim.simulation import SimConfig, Simulation
+    from robot.sim.tissue import tissue_preset
 
     if not 0.1 <= seconds <= 600:
         raise InvalidSimOption("seconds", seconds, "in [0.1, 600] s")
-    cfg = SimConfig(scene=SceneConfig(), render_size_px=size_px)
+    tissue = tissue_preset(physics, texture_half_width_m=0.10)
+    cfg = SimConfig(scene=SceneConfig(tissue=tissue), render_size_px=size_px)
     scene = build_scene(cfg.scene)
     ik = RcmIkSolver(load_model())
     script = PressAndWobble()
@@ -137,6 +154,7 @@ def run_bench(
     frames = 0
     rcm, residual, force = [], 0.0, 0.0
     step_s: list[float] = []
+    touching: list[bool] = []
     render_s: list[float] = []
     wall0, cpu0 = time.perf_counter(), time.process_time()
     for k in range(n):
@@ -149,6 +167,7 @@ def run_bench(
         t_ctrl += t1 - t0
         t_phys += t2 - t1
         step_s.append(t2 - t1)
+        touching.append(any(sim.contact_force(s).n_contacts for s in ("left", "right")))
         if sim.frame_due():
             sim.render()
             frames += 1
@@ -178,6 +197,8 @@ def run_bench(
         render_ms=costs,
         render_ms_in_loop=_stats_ms(render_s),
         step_ms=_stats_ms(step_s),
+        contact_step_ms=_stats_ms([t for t, c in zip(step_s, touching, strict=True) if c]),
+        physics=physics,
         model_compile_s=scene.compile_s,
         scene_build_s=scene.build_s,
         time_share=share,
@@ -200,18 +221,75 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="endoscope render size during the run [px] (the CNN input size: "
         "128 for the shipped estimator)",
     )
+    parser.add_argument(
+        "--physics",
+        default="default",
+        help="tissue physics preset (robot/sim/presets/tissue.toml: default, reference, shell_2mm)",
+    )
+    parser.add_argument(
+        "--compare",
+        default=None,
+        metavar="PRESET",
+        help="instead: run the physics of --physics and PRESET side by side (e.g. reference) "
+        "and print each one's contact step and the ratio",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _print_compare(res: PhysicsCompareResult) -> None:
+    print(f"{'':28s}" + "".join(f"{name:>14s}" for name in res.presets))
+    rows = [
+        ("nv", lambda f: f"{f.nv:d}"),
+        ("contact steps", lambda f: f"{f.contact_steps:d}"),
+        ("contact step cpu [ms]", lambda f: f"{f.contact_step.cpu_ms:.3f}"),
+        ("contact step wall [ms]", lambda f: f"{f.contact_step.wall_ms:.3f}"),
+        ("free step cpu [ms]", lambda f: f"{f.free_step.cpu_ms:.3f}"),
+        ("checked contact step [ms]", lambda f: f"{f.contact_step_checked.cpu_ms:.3f}"),
+        ("CG iterations (contact)", lambda f: f"{f.solver_iterations:.0f}"),
+        ("constraint rows (contact)", lambda f: f"{f.nefc:.0f}"),
+        ("tissue contacts", lambda f: f"{f.ncon_tissue:.0f}"),
+        ("max right force [N]", lambda f: f"{f.max_force_right_n:.3f}"),
+        ("MuJoCo warnings", lambda f: str(f.warnings or "none")),
+    ]
+    for label, fmt in rows:
+        print(f"{label:28s}" + "".join(f"{fmt(f):>14s}" for f in res.presets.values()))
+    print(
+        f"ratio (contact step)        cpu {res.ratio_contact_step_cpu:.2f}x, wall "
+        f"{res.ratio_contact_step_wall:.2f}x; with the guards cpu "
+        f"{res.ratio_contact_step_checked_cpu:.2f}x, wall "
+        f"{res.ratio_contact_step_checked_wall:.2f}x; free step cpu "
+        f"{res.ratio_free_step_cpu:.2f}x (CPU use {res.cpu_utilisation:.0%} of wall)"
+    )
+
+
 def main(args: argparse.Namespace) -> int:
+    from robot.sim.tissue import tissue_preset_names
+
     if not 16 <= args.size <= 2048:
         raise InvalidSimOption("--size", args.size, "an int in [16, 2048]")
+    for flag in ("physics", "compare"):
+        value = getattr(args, flag)
+        if value is not None and value not in tissue_preset_names():
+            raise InvalidSimOption(f"--{flag}", value, list(tissue_preset_names()))
+    if args.compare is not None:
+        from robot.cli.bench_compare import compare_presets
+
+        print(
+            f"bench sim: {args.physics} vs {args.compare}, {args.seconds:g} s of sim time ...",
+            file=sys.stderr,
+        )
+        cmp = compare_presets(args.physics, args.compare, args.seconds)
+        if args.json:
+            print(json.dumps(cmp.to_json()))
+        else:
+            _print_compare(cmp)
+        return 0
     print(f"bench sim: {args.seconds:g} s of sim time at {args.size} px ...", file=sys.stderr)
-    res = run_bench(args.seconds, args.size)
+    res = run_bench(args.seconds, args.size, physics=args.physics)
     if args.json:
         print(json.dumps(res.to_json()))
         return 0
-    print(f"physics_steps_per_s  {res.physics_steps_per_s:9.1f}   (nv {res.nv})")
+    print(f"physics_steps_per_s  {res.physics_steps_per_s:9.1f}   (nv {res.nv}, {res.physics})")
     print(
         f"real_time_factor     {res.real_time_factor:9.2f}   (physics + IK + 60 FPS render at "
         f"{res.size_px} px, one thread; CPU use {res.cpu_utilisation:.0%} of wall)"
@@ -220,6 +298,10 @@ def main(args: argparse.Namespace) -> int:
     print(
         f"step_ms              median {res.step_ms.median:6.2f}  p95 {res.step_ms.p95:6.2f}"
         "   (one 5 ms physics step with its checks)"
+    )
+    print(
+        f"  in contact         median {res.contact_step_ms.median:6.2f}  p95 "
+        f"{res.contact_step_ms.p95:6.2f}   (steps with a tool on the tissue)"
     )
     for size, c in res.render_ms.items():
         print(f"render_ms @{size:>4}     median {c.median:6.2f}  p95 {c.p95:6.2f}")

@@ -1,12 +1,19 @@
 """Deformable tissue: a graded full-dof elastic shell on per-vertex foundation springs.
 
-The measured recipe (DESIGN.md section 5, MuJoCo 4.0.1): a `flexcomp type="direct"` 2D shell
-of 15 x 15 vertices, 2.5 mm cells within +-10 mm of the contact site growing x1.7 to a pinned
-border at +-30 mm, two triangles per quad, built-in `<elasticity>` (young 2.85e5 Pa, poisson
-0.45, 3 mm thick), on per-vertex foundation springs (joint stiffness = k_area x the area each
-vertex covers, set after compiling). It gives smooth, monotone, hysteresis-free force-depth
-(~0.1 N at 0.4 mm ... ~5 N at 9 mm) at ~870 steps/s. Keep contacts within ~+-5 mm of the fine
-zone's centre (the shell's local origin).
+A `flexcomp type="direct"` 2D shell with built-in `<elasticity>` (young 2.85e5 Pa, poisson
+0.45, 3 mm thick) pinned at a +-30 mm border, on per-vertex foundation springs (joint
+stiffness = k_area x the area each vertex covers, set after compiling). The default layout
+(`mesh="rings"`, see robot.sim.shell_mesh) is a 5 x 5 block of 2.5 mm cells within +-5 mm of
+the contact site and three square rings of 16 vertices at +-11, +-19 and +-30 mm: 57 free
+vertices (nv 171). It tracks the 2 mm reference shell (`tissue_preset("shell_2mm")`) within
+3 % over 0.5-5 N with a contact step ~2.5x cheaper than the earlier 15 x 15 grid (preset
+"reference"); docs/physics.md has the profile and what was tried. Keep contacts within ~+-4 mm
+of the fine zone's centre (the shell's local origin).
+
+Presets (`tissue_preset(name)`, robot/sim/presets/tissue.toml): ``default`` (the above),
+``reference`` (the 15 x 15 graded grid: 2.5 mm cells within +-10 mm growing x1.7; the
+configuration before the rings) and ``shell_2mm`` (a uniform 31 x 31 grid of 2 mm cells: the
+force-depth ground truth, ~10x slower).
 
 Stiffness can change without recompiling: the foundation springs are `jnt_stiffness` and the
 shell's elastic matrix `flex_stiffness` is linear in Young's modulus (poisson fixed), so both
@@ -16,23 +23,43 @@ are rescaled in place (`TissueHandle.set_stiffness`). Documented range: `YOUNG_R
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import tomllib
+from dataclasses import dataclass, fields, replace
+from functools import cache
+from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 
 from robot.errors import InvalidSimOption
+from robot.sim.shell_mesh import (
+    MESH_LAYOUTS,
+    ShellMesh,
+    graded_axis,
+    grid_mesh,
+    rings_mesh,
+    tributary_lengths,
+)
 
 __all__ = [
     "FOUNDATION_SCALE_RANGE",
+    "PRESETS_PATH",
     "YOUNG_RANGE_PA",
     "TissueConfig",
     "TissueHandle",
     "apply_physics_options",
     "graded_axis_m",
+    "load_tissue_presets",
+    "shell_mesh",
     "texcoord_of",
+    "tissue_preset",
+    "tissue_preset_names",
     "tissue_spec",
 ]
+
+PRESETS_PATH = Path(__file__).with_name("presets") / "tissue.toml"
+"""Named tissue physics presets (TissueConfig fields)."""
 
 YOUNG_RANGE_PA: tuple[float, float] = (2.0e5, 4.0e5)
 """Young's modulus range [Pa] that keeps force-depth sound (0-5 N within ~6-12 mm)."""
@@ -42,16 +69,21 @@ FOUNDATION_SCALE_RANGE: tuple[float, float] = (0.75, 1.25)
 
 @dataclass(frozen=True)
 class TissueConfig:
-    """The graded shell and the solver settings it was measured with (SI units)."""
+    """The graded shell and the solver settings it was measured with (SI units).
 
+    The defaults are preset ``default``; `tissue_preset` gives the others."""
+
+    mesh: str = "rings"
+    """Shell layout: "rings" (fine block + square rings) or "grid" (tensor grid)."""
     half_width_m: float = 0.030
-    fine_half_width_m: float = 0.010
+    fine_half_width_m: float = 0.005
     texture_half_width_m: float = 0.0
     """Half width the texture spans [m] (0: the shell's); wider lets a visual surround (the
     robot scene's wall) continue the same texture seamlessly around the shell."""
     fine_cell_m: float = 0.0025
     coarse_cells: int = 3
-    growth: float = 1.7
+    """Cells (grid) or rings (rings) per side outside the fine zone; 0: all fine (grid only)."""
+    growth: float = 1.35
     young_pa: float = 2.85e5
     poisson: float = 0.45
     thickness_m: float = 0.003
@@ -73,11 +105,14 @@ class TissueConfig:
             if not ok:
                 raise InvalidSimOption(name, getattr(self, name), valid)
 
+        if self.mesh not in MESH_LAYOUTS:
+            raise InvalidSimOption("mesh", self.mesh, list(MESH_LAYOUTS))
         need(self.half_width_m > 0, "half_width_m", "> 0")
         need(
-            0 < self.fine_half_width_m < self.half_width_m,
+            0 < self.fine_half_width_m < self.half_width_m
+            or (self.coarse_cells == 0 and self.fine_half_width_m == self.half_width_m),
             "fine_half_width_m",
-            f"in (0, half_width_m={self.half_width_m})",
+            f"in (0, half_width_m={self.half_width_m}) (= it with coarse_cells 0)",
         )
         need(
             self.texture_half_width_m == 0.0 or self.texture_half_width_m >= self.half_width_m,
@@ -90,7 +125,12 @@ class TissueConfig:
             "fine_cell_m",
             "> 0 and dividing 2 * fine_half_width_m into whole cells",
         )
-        need(1 <= self.coarse_cells <= 10, "coarse_cells", "an int in [1, 10]")
+        need(
+            isinstance(self.coarse_cells, int)
+            and (1 if self.mesh == "rings" else 0) <= self.coarse_cells <= 10,
+            "coarse_cells",
+            "an int in [0, 10] ([1, 10] for rings)",
+        )
         need(1.0 <= self.growth <= 3.0, "growth", "in [1, 3]")
         lo, hi = YOUNG_RANGE_PA
         need(lo <= self.young_pa <= hi, "young_pa", f"in [{lo:.3g}, {hi:.3g}] Pa")
@@ -112,15 +152,54 @@ class TissueConfig:
         need(0 < self.tolerance <= 1e-4, "tolerance", "in (0, 1e-4]")
 
 
+def load_tissue_presets(path: Path) -> dict[str, dict[str, Any]]:
+    """Presets from a TOML file: {name: {TissueConfig field: value}} (lists become tuples).
+
+    Raises InvalidSimOption naming a key that is no TissueConfig field."""
+    with Path(path).open("rb") as f:
+        table = tomllib.load(f)
+    names = {f.name for f in fields(TissueConfig)}
+    for name, values in table.items():
+        for key, value in values.items():
+            if key not in names:
+                raise InvalidSimOption(f"{Path(path).name} [{name}] field", key, sorted(names))
+            if isinstance(value, list):
+                values[key] = tuple(value)
+    return table
+
+
+@cache
+def _presets() -> dict[str, dict[str, Any]]:
+    return load_tissue_presets(PRESETS_PATH)
+
+
+def tissue_preset_names() -> tuple[str, ...]:
+    """Names `tissue_preset` accepts ("default" first)."""
+    return tuple(_presets())
+
+
+def tissue_preset(name: str = "default", **overrides: Any) -> TissueConfig:
+    """The TissueConfig of preset `name` (robot/sim/presets/tissue.toml), with `overrides`."""
+    table = _presets()
+    if name not in table:
+        raise InvalidSimOption("tissue preset", name, list(table))
+    return replace(TissueConfig(**table[name]), **overrides)
+
+
 def graded_axis_m(cfg: TissueConfig) -> np.ndarray:
-    """Vertex coordinates along one axis [m]: uniform fine zone, geometric coarse cells."""
-    n_fine = round(2 * cfg.fine_half_width_m / cfg.fine_cell_m)
-    fine = np.linspace(-cfg.fine_half_width_m, cfg.fine_half_width_m, n_fine + 1)
-    widths = cfg.growth ** np.arange(1, cfg.coarse_cells + 1)
-    widths *= (cfg.half_width_m - cfg.fine_half_width_m) / widths.sum()
-    outer = cfg.fine_half_width_m + np.cumsum(widths)
-    outer[-1] = cfg.half_width_m
-    return np.concatenate([-outer[::-1], fine, outer])
+    """Vertex coordinates along one axis through the centre [m]: uniform fine zone, geometric
+    coarse cells (the grid's lines; the rings' half widths outside the fine block)."""
+    return graded_axis(
+        cfg.half_width_m, cfg.fine_half_width_m, cfg.fine_cell_m, cfg.coarse_cells, cfg.growth
+    )
+
+
+def shell_mesh(cfg: TissueConfig) -> ShellMesh:
+    """The shell's vertices, triangles, pinned border and vertex areas in its plane."""
+    x = graded_axis_m(cfg)
+    if cfg.mesh == "grid":
+        return grid_mesh(x)
+    return rings_mesh(x, round(2 * cfg.fine_half_width_m / cfg.fine_cell_m))
 
 
 def texcoord_of(cfg: TissueConfig, xy_m: np.ndarray) -> np.ndarray:
@@ -129,12 +208,7 @@ def texcoord_of(cfg: TissueConfig, xy_m: np.ndarray) -> np.ndarray:
     return (np.asarray(xy_m, dtype=float) + extent) / (2 * extent)
 
 
-def _tributary_lengths_m(x: np.ndarray) -> np.ndarray:
-    """Length of the axis each vertex covers (half of each adjacent cell) [m]."""
-    length = np.empty_like(x)
-    length[1:-1] = (x[2:] - x[:-2]) / 2
-    length[0], length[-1] = (x[1] - x[0]) / 2, (x[-1] - x[-2]) / 2
-    return length
+_tributary_lengths_m = tributary_lengths  # the name the property tests import
 
 
 def _fmt(values: np.ndarray | list[int]) -> str:
@@ -143,17 +217,10 @@ def _fmt(values: np.ndarray | list[int]) -> str:
 
 
 def _shell_mjcf(cfg: TissueConfig, name: str, material: str) -> str:
-    x = graded_axis_m(cfg)
-    n = len(x)
-    gx, gy = np.meshgrid(x, x, indexing="ij")  # vertex id = i * n + j, i along x
-    points = np.stack([gx.ravel(), gy.ravel(), np.zeros(n * n)], axis=1)
-    elements: list[int] = []
-    for i in range(n - 1):
-        for j in range(n - 1):
-            a, b, c, d = i * n + j, (i + 1) * n + j, (i + 1) * n + j + 1, i * n + j + 1
-            elements += [a, b, c, a, c, d]
-    border = [i * n + j for i in range(n) for j in range(n) if i in (0, n - 1) or j in (0, n - 1)]
-    texcoord = texcoord_of(cfg, points[:, :2])
+    mesh = shell_mesh(cfg)
+    points = np.column_stack([mesh.points_m, np.zeros(len(mesh.points_m))])
+    elements, border = mesh.elements, mesh.pinned
+    texcoord = texcoord_of(cfg, mesh.points_m)
     mass_kg = cfg.areal_density_kg_per_m2 * (2 * cfg.half_width_m) ** 2
     return f"""<mujoco>
   <worldbody>
@@ -243,10 +310,14 @@ class TissueHandle:
             ]
             raise InvalidSimOption("tissue name", name, names or ["(no flex in model)"])
         self.model, self.cfg, self.name, self.flex_id = model, cfg, name, flex_id
-        x = graded_axis_m(cfg)
-        n = len(x)
-        length = _tributary_lengths_m(x)
+        self.mesh = mesh = shell_mesh(cfg)
         adr, num = model.flex_vertadr[flex_id], model.flex_vertnum[flex_id]
+        if num != len(mesh.points_m):
+            raise InvalidSimOption(
+                "cfg",
+                f"a {cfg.mesh} mesh of {len(mesh.points_m)} vertices",
+                f"the config flex {name!r} was built with ({num} vertices)",
+            )
         self.vert_body = np.array(model.flex_vertbodyid[adr : adr + num])
         body_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         self.body_id = body_id
@@ -254,8 +325,7 @@ class TissueHandle:
         for v, b in enumerate(self.vert_body):
             if b == body_id or model.body_jntnum[b] == 0:
                 continue  # pinned border vertex
-            i, j = divmod(v, n)
-            k = cfg.foundation_n_per_m3 * length[i] * length[j]
+            k = cfg.foundation_n_per_m3 * mesh.area_m2[v]
             ja = model.body_jntadr[b]
             for q in range(ja, ja + model.body_jntnum[b]):
                 joints.append(q)
@@ -265,7 +335,7 @@ class TissueHandle:
         # Both elastic blocks are linear in Young's modulus at fixed poisson (checked in tests).
         self.nominal_flex_stiffness = np.array(self._slice("flex_stiffness"))
         self.nominal_flex_bending = np.array(self._slice("flex_bending"))
-        self.centre_vertex = (n // 2) * n + n // 2
+        self.centre_vertex = mesh.centre
         self.young_pa, self.foundation_scale = cfg.young_pa, 1.0
         self.set_stiffness(cfg.young_pa, 1.0)
 
@@ -299,9 +369,8 @@ class TissueHandle:
 
     def rest_vertices_w(self, data: mujoco.MjData) -> np.ndarray:
         """Undeformed vertex positions in world [m] (from the shell body's pose)."""
-        x = graded_axis_m(self.cfg)
-        gx, gy = np.meshgrid(x, x, indexing="ij")
-        local = np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], axis=1)
+        p = self.mesh.points_m
+        local = np.column_stack([p, np.zeros(len(p))])
         R = data.xmat[self.body_id].reshape(3, 3)
         return data.xpos[self.body_id] + local @ R.T
 
