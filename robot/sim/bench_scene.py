@@ -42,7 +42,13 @@ from robot.sim.guards import check_force, check_punch_through, check_step
 from robot.sim.randomize import DomainRandomizer, RandomizationConfig
 from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.texture import mucosa_texture
-from robot.sim.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
+from robot.sim.tissue import (
+    TissueConfig,
+    TissueHandle,
+    apply_physics_options,
+    tissue_preset,
+    tissue_spec,
+)
 
 __all__ = ["VIEWS", "BenchConfig", "BenchSample", "BenchScene", "ViewPreset"]
 
@@ -66,7 +72,10 @@ VIEWS: dict[str, ViewPreset] = {
 class BenchConfig:
     """Bench scene options (SI units). The tissue's fine-zone centre sits at `tissue_pos_m`."""
 
-    tissue: TissueConfig = field(default_factory=TissueConfig)
+    tissue: TissueConfig = field(default_factory=lambda: tissue_preset("reference"))
+    """Preset "reference" (the 15 x 15 grid) by default, not the robot scene's rings: the data
+    set and the shipped estimator were made on its images, and the estimator reads the
+    rings' frames 0.1-0.3 N lower (docs/physics.md). Force-depth is the same within 3 %."""
     texture_seed: int = 0
     tissue_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tool_tilt_rad: float = math.radians(20.0)

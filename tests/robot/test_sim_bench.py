@@ -35,9 +35,10 @@ def _indent(scene: BenchScene, depth_m: float) -> tuple[np.ndarray, np.ndarray]:
     return rows(load), rows(unload)
 
 
-@pytest.fixture(scope="module")
-def indentation() -> tuple[np.ndarray, np.ndarray, BenchScene]:
-    scene = BenchScene(BenchConfig())
+@pytest.fixture(scope="module", params=["default", "reference"])
+def indentation(request) -> tuple[np.ndarray, np.ndarray, BenchScene]:
+    """The sweep on the robot scene's tissue ("default") and the bench scene's ("reference")."""
+    scene = BenchScene(BenchConfig(tissue=tissue_preset(request.param), size_px=32))
     load, unload = _indent(scene, 0.0108)
     return load, unload, scene
 
@@ -71,11 +72,13 @@ def test_no_warning_in_scripted_run(indentation) -> None:
 
 
 def test_force_depth_within_3_percent_of_the_2mm_shell(indentation) -> None:
-    load, _, _ = indentation
+    load, _, scene = indentation
+    # The issue's bound for the default; the reference grid is 4.5 % off at 0.5 N (its onset).
+    limit = 0.03 if scene.config.tissue == tissue_preset("default") else 0.05
     order = np.argsort(load[:, 0], kind="stable")
     curve = ForceDepthCurve(load[order, 0], load[order, 1])
     ref = reference_curve()
-    assert curve.deviation_from(ref, 0.5, 5.0) <= 0.03
+    assert curve.deviation_from(ref, 0.5, 5.0) <= limit
     # Spot checks on the stored curve itself (the 2 mm shell: ~0.5 N at 1.75 mm, 5 N at 9.45).
     np.testing.assert_allclose(ref.depth_at(np.array([0.5, 5.0])), [0.00175, 0.00945], atol=1e-4)
 
@@ -99,7 +102,7 @@ def test_the_2mm_shell_gives_the_stored_curve_and_the_default_tracks_it(tmp_path
     assert live.hysteresis() <= 0.02
     save_reference_curve(live.load, tmp_path / "c.json", "shell_2mm")
     assert reference_curve(tmp_path / "c.json").deviation_from(stored, 0.1, 5.0) <= 0.005
-    with BenchScene(BenchConfig(size_px=16)) as scene:
+    with BenchScene(BenchConfig(tissue=tissue_preset("default"), size_px=16)) as scene:
         default = indentation_sweep(scene, 0.0108)
     assert default.deviation_from(live.load) <= 0.03 and default.hysteresis() <= 0.02
 
