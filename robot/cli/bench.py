@@ -132,15 +132,13 @@ def run_bench(
     sim time, measure."""
     from robot.kinematics.model import load_model
     from robot.kinematics.rcm_ik import RcmIkSolver
-    from robot.sim.scene import SceneConfig, build_scene
+    from robot.sim.scene import build_scene, scene_config
     from robot.sim.scripts import PressAndWobble
     from robot.sim.simulation import SimConfig, Simulation
-    from robot.sim.tissue import tissue_preset
 
     if not 0.1 <= seconds <= 600:
         raise InvalidSimOption("seconds", seconds, "in [0.1, 600] s")
-    tissue = tissue_preset(physics, texture_half_width_m=0.10)
-    cfg = SimConfig(scene=SceneConfig(tissue=tissue), render_size_px=size_px)
+    cfg = SimConfig(scene=scene_config(physics), render_size_px=size_px)
     scene = build_scene(cfg.scene)
     ik = RcmIkSolver(load_model())
     script = PressAndWobble()

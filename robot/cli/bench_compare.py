@@ -110,10 +110,9 @@ def compare_presets(
     from robot.kinematics.model import load_model
     from robot.kinematics.rcm_ik import RcmIkSolver
     from robot.sim.guards import warning_counts
-    from robot.sim.scene import SceneConfig, build_scene
+    from robot.sim.scene import build_scene, scene_config
     from robot.sim.scripts import PressAndWobble
     from robot.sim.simulation import SimConfig, Simulation
-    from robot.sim.tissue import tissue_preset
 
     if not 0.1 <= seconds <= 600:
         raise InvalidSimOption("seconds", seconds, "in [0.1, 600] s")
@@ -122,8 +121,7 @@ def compare_presets(
     names = (preset, reference)
     sims = {}
     for name in names:
-        tissue = tissue_preset(name, texture_half_width_m=0.10)
-        cfg = SimConfig(scene=SceneConfig(tissue=tissue), render_size_px=64)
+        cfg = SimConfig(scene=scene_config(name), render_size_px=64)
         sims[name] = Simulation(cfg, scene=build_scene(cfg.scene))
     dt = {sims[n].dt_s for n in names}
     if len(dt) != 1:

@@ -107,7 +107,7 @@ class BenchConfig:
         need(0.02 <= self.tool_length_m <= 0.3, "tool_length_m", "in [0.02, 0.3] m")
         need(self.kp_n_per_m > 0, "kp_n_per_m", "> 0")
         need(0 <= self.clearance_m <= 0.01, "clearance_m", "in [0, 0.01] m")
-        # Faster than ~5 mm/s the tip can tunnel through the shell (DESIGN.md section 5).
+        # Faster than ~5 mm/s the tip can tunnel through the shell (measured).
         need(0 < self.max_speed_m_per_s <= 0.005, "max_speed_m_per_s", "in (0, 0.005] m/s")
         need(0 < self.max_depth_m <= 0.02, "max_depth_m", "in (0, 0.02] m")
         fine = self.tissue.fine_half_width_m

@@ -37,6 +37,7 @@ from robot.sim.tissue import (
     TissueHandle,
     apply_physics_options,
     texcoord_of,
+    tissue_preset,
     tissue_spec,
 )
 
@@ -47,6 +48,7 @@ __all__ = [
     "SceneModel",
     "build_scene",
     "qpos_from_pinocchio",
+    "scene_config",
 ]
 
 SITE_FRAMES: tuple[str, ...] = (
@@ -270,6 +272,14 @@ def _add_wall(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         group=1,
         mass=0.0,
     )
+
+
+def scene_config(physics: str = "default", **overrides: object) -> SceneConfig:
+    """A SceneConfig whose tissue is preset `physics` (robot/sim/presets/tissue.toml), its
+    texture spanning the wall as the default's does; `overrides` are SceneConfig fields."""
+    wall = overrides.get("wall_half_width_m", SceneConfig.wall_half_width_m)
+    tissue = tissue_preset(physics, texture_half_width_m=wall)
+    return SceneConfig(**{"tissue": tissue, **overrides})  # type: ignore[arg-type]
 
 
 def build_scene(config: SceneConfig | None = None) -> SceneModel:

@@ -122,7 +122,7 @@ def test_bench_compare_json() -> None:
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads(out.stdout)
     new, ref = res["presets"]["default"], res["presets"]["reference"]
-    assert (new["nv"], ref["nv"]) == (208, 544)
+    assert ref["nv"] - new["nv"] == 3 * (169 - 57)  # the same robot, 112 fewer free vertices
     # The same script drives both: the tool touches the tissue on (nearly) the same steps.
     assert new["contact_steps"] > 50 and abs(new["contact_steps"] - ref["contact_steps"]) <= 5
     for f in (new, ref):

@@ -31,7 +31,7 @@ def _compile(cfg: TissueConfig) -> mujoco.MjModel:
 
 
 def test_graded_axis_matches_recipe() -> None:
-    x = graded_axis_m(tissue_preset("reference"))  # the 15 x 15 grid of DESIGN.md
+    x = graded_axis_m(tissue_preset("reference"))  # the earlier 15 x 15 graded grid
     assert len(x) == 15
     assert x[0] == pytest.approx(-0.030) and x[-1] == pytest.approx(0.030)
     cells = np.diff(x)
@@ -112,7 +112,7 @@ def test_compile_options_and_foundation_springs(preset: str, free: int) -> None:
     assert m.jnt_stiffness[h.joint_ids].sum() / 3 == pytest.approx(
         cfg.foundation_n_per_m3 * free_area, rel=1e-9
     )
-    if preset == "reference":  # the grid's tributary areas (DESIGN.md): inner 13 x 13 square
+    if preset == "reference":  # the grid's tributary areas: the inner 13 x 13 square
         x = graded_axis_m(cfg)
         inner = (x[-2] + (x[-1] - x[-2]) / 2) * 2
         assert free_area == pytest.approx(inner**2, rel=1e-12)
