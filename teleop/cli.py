@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "perception.evaluation.cli",
         "evaluate a checkpoint: metrics, plots, stress tests",
     ),
+    "replay": ("teleop.view.cli", "the replay page (self-contained HTML) of a run's output folder"),
 }
 BENCHES: dict[str, tuple[str, str]] = {
     "haptics": ("haptics.bench", "lag/noise of the 5-sample mean vs the Kalman smoother"),
@@ -31,6 +32,7 @@ BENCHES: dict[str, tuple[str, str]] = {
         "perception.evaluation.bench",
         "per-prediction latency at the shipped and 384 px sizes",
     ),
+    "view": ("teleop.view.bench", "what the live view and the replay recorder cost the loop"),
 }
 
 

@@ -1,0 +1,105 @@
+"""Screenshots of a replay page with headless Chromium (Debian's `chromium-headless-shell` or
+`chromium`; `SILSIM_CHROMIUM` names another binary). Used by the tests and for docs/replay.png.
+
+WebGL runs on Chromium's software rasteriser (SwiftShader), so this needs no GPU or display.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from teleop.view.errors import InvalidViewOption, ViewerUnavailable
+
+__all__ = ["CHROMIUM_FLAGS", "CHROMIUM_NAMES", "find_chromium", "screenshot"]
+
+CHROMIUM_NAMES: tuple[str, ...] = (
+    "chromium-headless-shell",
+    "chromium",
+    "chromium-browser",
+    "chrome-headless-shell",
+    "google-chrome",
+)
+CHROMIUM_FLAGS: tuple[str, ...] = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",  # software WebGL: the page is our own, offline
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+)
+
+
+_LOOPBACK = "http://127.0.0.1:"
+
+
+def find_chromium() -> str | None:
+    """The Chromium binary to use, or None when there is none."""
+    env = os.environ.get("SILSIM_CHROMIUM")
+    if env:
+        return env if shutil.which(env) or Path(env).is_file() else None
+    for name in CHROMIUM_NAMES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(
+    page: Path | str,
+    png: Path | str,
+    fragment: str = "",
+    size_px: tuple[int, int] = (1400, 800),
+    budget_ms: int = 5000,
+    timeout_s: float = 120.0,
+) -> Path:
+    """Load `page` (a local HTML file, or a loopback URL such as the live view's;
+    `fragment` after `#`, e.g. "t=4.2&panel=0"), let it run `budget_ms` of virtual time,
+    write the screenshot to `png`. Raises ViewerUnavailable when there is no Chromium or it
+    fails."""
+    binary = find_chromium()
+    if binary is None:
+        raise ViewerUnavailable(
+            f"no Chromium found (tried {', '.join(CHROMIUM_NAMES)}; apt-get install "
+            "chromium-headless-shell, or set SILSIM_CHROMIUM)"
+        )
+    png = Path(png).resolve()
+    if isinstance(page, str) and page.startswith(_LOOPBACK):
+        url = page
+    else:
+        page = Path(page).resolve()
+        if not page.is_file():
+            raise InvalidViewOption("page", str(page), f"an existing HTML file or {_LOOPBACK}...")
+        url = page.as_uri()
+    w, h = size_px
+    if not (64 <= w <= 4096 and 64 <= h <= 4096):
+        raise InvalidViewOption("size_px", size_px, "two ints in [64, 4096]")
+    url += f"#{fragment}" if fragment else ""
+    png.parent.mkdir(parents=True, exist_ok=True)
+    if png.exists():
+        png.unlink()
+    with tempfile.TemporaryDirectory(prefix="silsim-chromium-") as profile:
+        cmd = [
+            binary,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--window-size={w},{h}",
+            f"--virtual-time-budget={budget_ms}",
+            f"--screenshot={png}",
+            url,
+        ]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise ViewerUnavailable(f"{binary} failed: {exc}") from exc
+    if proc.returncode != 0 or not png.is_file():
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
+        raise ViewerUnavailable(f"{binary} exited {proc.returncode}: {' | '.join(tail)}")
+    return png
