@@ -5,14 +5,15 @@ ticks with the observer over the median without, minus one.
 
 The loop is `teleop.view.demo.DemoRun` (simulation, RCM IK, oracle estimate, haptic mapping;
 no rendering, so the loop is fast and the observer's share is the largest it gets). The live
-view's server starts before the timed part; no browser is connected.
+view's processes start before the timed part; no browser is connected. `cpu_s` is this
+process's CPU time (the loop's and the observers' threads); `live_viewer_processes_cpu_s`
+that of the live view's drawing process and meshcat's server, start-up included.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
 import time
 
@@ -28,14 +29,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _server_cpu_s(view: object) -> float:
-    """CPU time of the live view's meshcat server process so far [s] (Linux /proc; 0 else)."""
-    proc = getattr(getattr(getattr(view, "_vis", None), "window", None), "server_proc", None)
-    try:
-        fields = open(f"/proc/{proc.pid}/stat").read().rsplit(")", 1)[1].split()  # type: ignore[union-attr]
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    except (AttributeError, OSError, IndexError, ValueError):
-        return 0.0
+def _children_cpu_s() -> float:
+    """CPU time of this process's finished children (and theirs) [s]."""
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def _timed(run: object, observers: list) -> tuple[float, float]:
@@ -78,10 +77,10 @@ def main(args: argparse.Namespace) -> int:
                 if mode == "none":
                     wall, cpu = _timed(run, [])
                 elif mode == "live":
+                    c0 = _children_cpu_s()
                     with LiveView(faces=grid_faces(225), config=cfg) as view:
-                        s0 = _server_cpu_s(view)
                         wall, cpu = _timed(run, [view])
-                        server_cpu.append(_server_cpu_s(view) - s0)
+                    server_cpu.append(_children_cpu_s() - c0)
                     live_stats.append(view.stats)
                 else:
                     rec = ReplayRecorder(tmp, config=cfg)
@@ -97,7 +96,7 @@ def main(args: argparse.Namespace) -> int:
         "replay_rate_hz": cfg.replay_rate_hz,
         "wall_s": walls,
         "cpu_s": cpus,
-        "live_server_cpu_s": server_cpu,
+        "live_viewer_processes_cpu_s": server_cpu,
         "live_cost": statistics.median(walls["live"]) / base - 1.0,
         "record_cost": statistics.median(walls["record"]) / base - 1.0,
         "live_cpu_cost": (statistics.median(cpus["live"]) - statistics.median(cpus["none"])) / base,

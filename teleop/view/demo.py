@@ -156,7 +156,7 @@ class DemoRun:
                     on_frame = getattr(obs, "on_frame", None)
                     if on_frame is not None:
                         for fr in frames:
-                            on_frame(fr.image, fr.t_exposure_s)
+                            on_frame(fr)
                 frames.clear()
                 n += 1
         finally:

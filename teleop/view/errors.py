@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from teleop.errors import TeleopError
+from teleop.errors import ConfigError, TeleopError
 
 __all__ = [
     "InvalidViewOption",
@@ -17,12 +17,13 @@ class ViewError(TeleopError):
     """Root of the view's errors."""
 
 
-class InvalidViewOption(ViewError):
-    """A view option (config field, page option, argument) is out of range."""
+class InvalidViewOption(ViewError, ConfigError):
+    """A view option (config field, page option, argument, or a value breaking the loop's
+    contract) is out of range: teleop's ConfigError(field, value, valid); `name` = field."""
 
-    def __init__(self, name: str, value: object, valid: str) -> None:
-        self.name, self.value, self.valid = name, value, valid
-        super().__init__(f"{name}={value!r} is invalid: valid is {valid}")
+    def __init__(self, name: str, value: object, valid: object) -> None:
+        ConfigError.__init__(self, name, value, valid)
+        self.name = name
 
 
 class ReplayNotFound(ViewError):

@@ -3,8 +3,7 @@ writes `replay.npz` into the run's output folder (and the replay page, if asked)
 
     rec = ReplayRecorder(out_dir, faces=flex_faces(sim.model), html_path=out_dir / "replay.html")
     loop.run(observers=[rec, ...])      # the loop calls rec.on_tick(state) every control tick
-    # and, for each endoscope frame it renders, rec.on_frame(frame.image, frame.t_exposure_s)
-    # rec.close() (the loop's) writes the files
+    # and rec.on_frame(frame) for each endoscope frame it renders; rec.close() writes the files
 
 Per tick it copies a few numbers; the robot configuration and the tissue vertices are kept at
 `ViewConfig.replay_rate_hz` of simulated time, frames at `frame_rate_hz` (JPEG, scaled to at
@@ -116,8 +115,10 @@ class ReplayRecorder:
         self._verts.append(np.array(verts, dtype=np.float32))
         self._display_tick.append(len(self._tick_t) - 1)
 
-    def on_frame(self, image: np.ndarray, t_s: float) -> None:
-        """An endoscope frame (RGB uint8) of simulated time t_s [s]; kept at frame_rate_hz."""
+    def on_frame(self, frame: object) -> None:
+        """An endoscope frame (robot.sim.render.Frame: `image` RGB uint8, `t_exposure_s`
+        [s]), as the loop hands each one it renders; kept at most at frame_rate_hz."""
+        image, t_s = frame.image, float(frame.t_exposure_s)  # type: ignore[attr-defined]
         if t_s < self._next_frame_s - 1e-9:
             return
         cfg = self.config

@@ -5,6 +5,7 @@ import math
 
 import pytest
 
+import teleop
 from teleop.tick import InstrumentTick
 from teleop.view import InvalidViewOption, ViewConfig, cue_of
 
@@ -77,4 +78,5 @@ def test_band_outside_the_contract_is_rejected():
 def test_config_rejects_out_of_range(field, value):
     with pytest.raises(InvalidViewOption) as err:
         ViewConfig(**{field: value})
-    assert err.value.name == field and "valid is" in str(err.value)
+    assert err.value.name == err.value.field == field and "valid:" in str(err.value)
+    assert isinstance(err.value, teleop.ConfigError)

@@ -11,6 +11,17 @@ from teleop.view.demo import SyntheticRun
 from teleop.view.mesh import grid_faces
 
 
+def _listening(port):
+    """Local addresses listening on TCP `port` (Linux /proc/net/tcp)."""
+    out = []
+    for line in open("/proc/net/tcp").read().splitlines()[1:]:
+        local, state = line.split()[1], line.split()[3]
+        addr, p = local.split(":")
+        if state == "0A" and int(p, 16) == port:
+            out.append(".".join(str(int(addr[i : i + 2], 16)) for i in (6, 4, 2, 0)))
+    return out
+
+
 @pytest.fixture(scope="module")
 def states():
     return list(SyntheticRun(seconds=1.0, control_rate_hz=50.0).ticks())
@@ -49,8 +60,10 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
     red_moment = states[: len(states) // 2 + 1]  # ends at the right force's peak: Red
     with view:
         assert view.web_url.startswith("http://127.0.0.1:")
-        assert view._vis.window.zmq_url.startswith("tcp://127.0.0.1:")
-        proc = view._vis.window.server_proc
+        proc = view._proc
+        port = int(view.web_url.split(":")[2].split("/")[0])
+        listening = _listening(port)
+        assert listening and set(listening) == {"127.0.0.1"}  # not on every interface
         for s in red_moment:
             view.on_tick(s)
         assert view.flush(30.0)
@@ -60,7 +73,7 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
 
             png = screenshot(view.web_url, tmp_path / "live.png", size_px=(700, 500))
             img = cv2.imread(str(png))[:, :, ::-1].astype(int)
-    assert proc.poll() is not None  # the server is gone
+    assert proc.poll() is not None  # the drawing process (and with it the server) is gone
     stats = view.stats
     assert view.error is None
     assert stats.drawn >= 1 and stats.taken == stats.drawn + stats.replaced
@@ -73,7 +86,7 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
 def test_a_bad_state_stops_the_view_not_the_run(states):
     with LiveView(faces=grid_faces(225), config=ViewConfig(live_rate_hz=50.0)) as view:
         view.on_tick(states[0]._replace(q=np.zeros(3)))
-    assert view.error is not None and "q shape" in str(view.error)
+    assert view.error is not None and "q shape" in view.error
 
 
 def test_meshcat_missing_is_a_clear_error(monkeypatch):

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from robot.sim.render import Frame
 from teleop.view import (
     REPLAY_NAME,
     InvalidViewOption,
@@ -30,7 +31,7 @@ def recorded(tmp_path_factory):
     rng = np.random.default_rng(0)
     for state in SyntheticRun(seconds=2.0, control_rate_hz=50.0).ticks():
         rec.on_tick(state)
-        rec.on_frame(rng.integers(0, 255, (300, 200, 3), dtype=np.uint8), state.t_s)
+        rec.on_frame(Frame(rng.integers(0, 255, (300, 200, 3), dtype=np.uint8), state.t_s, 0))
     rec.close()
     return out, rec
 

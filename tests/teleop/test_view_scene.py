@@ -122,3 +122,17 @@ def test_q_from_mujoco_inverts_qpos_from_pinocchio(sim_scene):
     q = sim_scene.home.q
     qpos = qpos_from_pinocchio(sim_scene.model, robot.model, q)
     np.testing.assert_allclose(q_from_mujoco(sim_scene.model, robot.model, qpos), q, atol=1e-12)
+
+
+def test_demo_run_feeds_observers_states_of_the_simulation(tmp_path):
+    from teleop.view import ReplayRecorder, load_replay
+    from teleop.view.demo import DemoRun
+
+    rec = ReplayRecorder(tmp_path)
+    n = DemoRun(seconds=0.1, frame_size_px=32).run([rec])
+    assert n == 10
+    d = load_replay(tmp_path)
+    assert d.tissue_vertices_m.shape[1:] == (225, 3) and d.q.shape[1] == 38
+    assert len(d.frames_jpeg) >= 1  # the recorder got on_frame calls
+    tip = d.series["right_tip_pos_m"][-1]
+    assert -0.11 < tip[2] < -0.08  # the right tip above the tissue, near the press site
