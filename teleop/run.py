@@ -65,8 +65,13 @@ def run_scenario(
     trainee: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     keep_solutions: bool = False,
+    viz: bool = False,
+    html: str | os.PathLike | None = None,
 ) -> RunReport:
-    """Run one scenario (a Scenario, a shipped name or a .toml path) and measure it."""
+    """Run one scenario (a Scenario, a shipped name or a .toml path) and measure it.
+
+    `viz`: show it live in meshcat (served on 127.0.0.1, teleop.view.LiveView); `html`: write
+    the replay page there and replay.npz into `out` (or beside the page) (teleop.view)."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     if estimator not in ESTIMATORS:
         from teleop.errors import UnknownChoice
@@ -77,6 +82,10 @@ def run_scenario(
     if seconds is not None and not (math.isfinite(seconds) and 0 < seconds <= 3600):
         raise ConfigError("seconds", seconds, "in (0, 3600] s")
     check_model(model)
+    if html is not None:
+        from teleop.view.page import check_html_path
+
+        check_html_path(html)
     od = OutputDir(out).prepare() if out is not None else None
     est = make_estimator(estimator, seed=seed, checkpoint=model, oracle=sc.oracle)
     observers = []
@@ -86,10 +95,26 @@ def run_scenario(
 
         recorder = StripRecorder()
         observers.append(recorder)
+    replay = None
+    if html is not None:
+        from teleop.view import ReplayRecorder
+
+        replay_dir = od.path if od is not None else Path(html).parent
+        replay = ReplayRecorder(replay_dir, html_path=html, title=sc.name, write_on_close=False)
+        observers.append(replay)
     loop = LockstepLoop(
         sc, est, seed=seed, seconds=seconds, observers=observers, masters=masters,
         keep_solutions=keep_solutions,
     )  # fmt: skip
+    if replay is not None or viz:
+        from teleop.view import LiveView, flex_faces
+
+        faces = flex_faces(loop.sim.model, loop.sim.scene.tissue.flex_id)
+        if replay is not None:
+            replay.faces = faces
+        if viz:  # no on_frame: joining after the loop's set-up changes nothing it decided
+            loop.observers.append(LiveView(faces=faces))
+            loop.observers[-1].connect()
     total = loop.n_ticks
     try:
         res = loop.run(None if progress is None else (lambda k: progress(k, total)))
@@ -135,8 +160,14 @@ def run_scenario(
             )
             if recorder is not None:
                 summary["view_strip"] = recorder.write(od)
+            if replay is not None:
+                summary["replay"] = str(replay.write())
+                summary["replay_html"] = str(html)
             od.write_json("summary.json", summary)
         except BaseException:
             od.discard()
             raise
+    if od is None and replay is not None:
+        summary["replay"] = str(replay.write())
+        summary["replay_html"] = str(html)
     return RunReport(summary, res, sc)

@@ -33,6 +33,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seconds", type=float, default=None, help="simulated seconds (default: the scenario's)"
     )
     parser.add_argument("--strip", action="store_true", help="also write view_strip.png")
+    parser.add_argument(
+        "--viz", action="store_true",
+        help="show the run live in meshcat (served on 127.0.0.1; the address goes to stderr)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--html", metavar="FILE", default=None,
+        help="write the replay page (one self-contained HTML file) and replay.npz (into --out)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -101,6 +109,8 @@ def main(args: argparse.Namespace) -> int:
             out=args.out,
             strip=args.strip,
             progress=update,
+            viz=args.viz,
+            html=args.html,
         )
     finally:
         if close is not None:

@@ -88,5 +88,11 @@ def write_report(od: OutputDir, report: SessionReport) -> None:
         parts.append("</table>")
         for png in ("forces.png", "haptics.png", "rcm.png"):
             parts.append(_img(od, f"{s.scenario}/{png}"))
+        if (od.path / s.scenario / "replay.html").is_file():  # teleop.view's replay page
+            link = html.escape(f"{s.scenario}/replay.html", quote=True)
+            parts.append(
+                f"<p><a href='{link}'>Replay of this run</a>: the robot, the tissue and the "
+                "force cue in 3D, the endoscope frames and the force plot (opens offline).</p>"
+            )
     parts.append("</body></html>")
     od.write_text("report.html", "\n".join(parts))

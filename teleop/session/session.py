@@ -77,6 +77,7 @@ def run_session(
             seconds=length,
             model=model,
             out=None if od is None else od.path / sc.name,
+            html=None if od is None else od.path / sc.name / "replay.html",
             masters=trainee_masters(profile, hands),
             trainee=profile.name,
         )

@@ -2,6 +2,8 @@
 `chromium`; `SILSIM_CHROMIUM` names another binary). Used by the tests and for docs/replay.png.
 
 WebGL runs on Chromium's software rasteriser (SwiftShader), so this needs no GPU or display.
+The network is cut (names resolve to nothing, other hosts go to a dead proxy): a page that
+renders here needs nothing from outside.
 """
 
 from __future__ import annotations
@@ -93,6 +95,9 @@ def screenshot(
             f"--window-size={w},{h}",
             f"--virtual-time-budget={budget_ms}",
             f"--screenshot={png}",
+            # offline: no name resolves and every non-loopback request goes to a dead proxy
+            "--proxy-server=http://127.0.0.1:9",
+            "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
             url,
         ]
         try:

@@ -6,16 +6,17 @@ loopback only (meshcat's zmq and web servers bound to 127.0.0.1).
         loop.run(observers=[view])
 
 The drawing runs in its own process (`teleop.view.live_draw`, which starts meshcat's server,
-teleop.view.meshcat_server),
-so the loop's process keeps its GIL: in the loop's thread `on_tick` only copies the state
-and, at most `live_rate_hz` times per wall-clock second, sends it down a pipe when the
-drawing process is free (else the next due state goes when it is: the loop never waits for
-the viewer; events of the ticks in between are kept). `flush` / `close` send the last one.
+teleop.view.meshcat_server, both niced), so the loop's process keeps its GIL and its CPU:
+in the loop's thread `on_tick` only copies the state and, at most `live_rate_hz` times per
+wall-clock second, puts it in an outbox; a sender thread pickles it down a pipe and waits
+for the drawing to finish (a newer state replaces one still in the outbox, its events kept:
+the loop never waits for the viewer). `flush` / `close` hand over the last one.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from typing import NamedTuple
 
@@ -29,7 +30,9 @@ __all__ = ["LiveStats", "LiveView"]
 
 
 class LiveStats(NamedTuple):
-    """What the live view did: states taken from the loop, drawn, replaced before drawing."""
+    """What the live view did: states sent to the drawing process (`taken`), drawn, replaced
+    in the outbox by a newer one before they were sent; the drawing time and the time spent
+    in on_tick (the loop's thread) [s]."""
 
     taken: int
     drawn: int
@@ -54,7 +57,11 @@ class LiveView:
         self._start_timeout_s = start_timeout_s
         self._proc: object | None = None
         self._conn: object | None = None
-        self._ready = False
+        self._cond = threading.Condition()
+        self._outbox: tuple[TickState, list[tuple[float, str]]] | None = None
+        self._in_flight = False
+        self._stop = False
+        self._sender: threading.Thread | None = None
         self._period_s = 1.0 / self.config.live_rate_hz
         self._next_wall = 0.0
         self._pending_events: list[tuple[float, str]] = []
@@ -102,7 +109,12 @@ class LiveView:
         if kind != "ready":
             self._kill()
             raise ViewerUnavailable(text)
-        self.web_url, self._ready = text, True
+        self.web_url = text
+        self._stop = False
+        self._sender = threading.Thread(
+            target=self._send_loop, name="silsim-live-send", daemon=True
+        )
+        self._sender.start()
         print(f"silsim: live view at {self.web_url}", file=sys.stderr)
         return self.web_url
 
@@ -118,6 +130,12 @@ class LiveView:
         if self._proc is None:
             return
         self.flush(30.0)
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+        if self._sender is not None:
+            self._sender.join(30.0)
+            self._sender = None
         try:
             self._conn.send(("stop",))  # type: ignore[attr-defined]
         except (BrokenPipeError, OSError):
@@ -150,8 +168,8 @@ class LiveView:
             self._pending_events.extend((state.t_s, e) for e in state.events)
         if self._proc is None or self.error is not None:
             return
-        # a copy of the latest state (the loop may reuse its arrays): sent when due and the
-        # drawing process is free, or at the end (flush / close)
+        # a copy of the latest state (the loop may reuse its arrays): handed over when due,
+        # or at the end (flush / close)
         self._latest = TickState(
             state.t_s,
             np.array(state.q, dtype=float),
@@ -161,59 +179,67 @@ class LiveView:
         )
         if t0 >= self._next_wall:
             self._next_wall = t0 + self._period_s
-            self._poll()
-            if self._ready:
-                self._send()
-            else:
-                self._replaced += 1
+            self._submit()
         self._on_tick_s += time.perf_counter() - t0
 
-    def _poll(self, timeout_s: float = 0.0) -> None:
-        """Read the drawing process's answers (waiting up to timeout_s for the first)."""
-        conn = self._conn
-        try:
-            while conn.poll(timeout_s):  # type: ignore[attr-defined]
-                kind, value = conn.recv()  # type: ignore[attr-defined]
-                timeout_s = 0.0
-                if kind == "done":
-                    self._ready = True
-                    self._drawn += 1
-                    self._draw_s += value
-                elif kind == "error" and self.error is None:
-                    self.error = value
-                    print(f"silsim view: the live view stopped: {value}", file=sys.stderr)
-        except (EOFError, OSError):
-            if self.error is None:
-                self.error = "the drawing process exited"
-
-    def _send(self) -> None:
+    def _submit(self) -> None:
+        """Put the latest state (and the events since the last) in the sender's outbox; one
+        still waiting there is replaced (its events kept)."""
         snap, self._latest = self._latest, None
         if snap is None:
             return
         events, self._pending_events = self._pending_events, []
-        snap = snap._replace(events=tuple(e for _, e in events))
-        try:
-            self._conn.send(("draw", snap, events))  # type: ignore[attr-defined]
-        except (BrokenPipeError, OSError):
-            self.error = self.error or "the drawing process exited"
-            return
-        self._ready = False
-        self._taken += 1
+        with self._cond:
+            if self._outbox is not None:
+                self._replaced += 1
+                events = self._outbox[1] + events
+            self._outbox = (snap._replace(events=tuple(e for _, e in events)), events)
+            self._cond.notify_all()
+
+    # -- the sender thread: the only user of the pipe while the view runs ------------------
+
+    def _send_loop(self) -> None:
+        conn = self._conn
+        while True:
+            with self._cond:
+                while self._outbox is None and not self._stop:
+                    self._cond.wait()
+                if self._outbox is None:
+                    return
+                item, self._outbox = self._outbox, None
+                self._in_flight = True
+            answer: tuple[str, object]
+            try:
+                conn.send(("draw", *item))  # type: ignore[attr-defined]
+                answer = conn.recv()  # type: ignore[attr-defined]
+            except (EOFError, OSError):
+                answer = ("error", "the drawing process exited")
+            with self._cond:
+                self._taken += 1
+                kind, value = answer
+                if kind == "done":
+                    self._drawn += 1
+                    self._draw_s += value  # type: ignore[operator]
+                elif self.error is None:
+                    self.error = str(value)
+                    print(f"silsim view: the live view stopped: {value}", file=sys.stderr)
+                self._in_flight = False
+                self._cond.notify_all()
+                if self.error is not None:
+                    self._outbox = None
+                    return
 
     def flush(self, timeout_s: float = 10.0) -> bool:
-        """Send the latest state now and wait until it is drawn; False on timeout or error."""
+        """Hand over the latest state now and wait until it is drawn; False on timeout or
+        error."""
         if self._proc is None:
             return False
+        self._submit()
         end = time.perf_counter() + timeout_s
-        for _ in range(2):  # wait for the state in flight, send the latest, wait for it
-            while not self._ready and self.error is None:
+        with self._cond:
+            while (self._outbox is not None or self._in_flight) and self.error is None:
                 left = end - time.perf_counter()
-                if left <= 0:
+                if left <= 0 or self._sender is None or not self._sender.is_alive():
                     return False
-                self._poll(left)
-            if self.error is not None:
-                return False
-            if self._latest is None:
-                return True
-            self._send()
-        return self.error is None and self._ready
+                self._cond.wait(left)
+        return self.error is None

@@ -29,7 +29,10 @@ from teleop.view.config import ViewConfig
 from teleop.view.cue import CUE_RGB, cue_of
 from teleop.view.mesh import check_faces, grid_faces
 
-__all__ = ["LiveDrawer", "serve"]
+__all__ = ["NICENESS", "LiveDrawer", "serve"]
+
+NICENESS = 10
+"""The drawing process (and meshcat's server, its child) run this much nicer than the loop."""
 
 
 def _status_text(side: str, state: TickState, cfg: ViewConfig) -> str:
@@ -150,6 +153,8 @@ def serve(conn: object) -> None:
         sys.exit(0)
 
     signal.signal(signal.SIGTERM, on_term)
+    with contextlib.suppress(OSError):  # the loop first: the viewer gets the CPU it leaves
+        os.nice(NICENESS)
     try:
         try:
             _, config, faces, zmq_url = conn.recv()  # type: ignore[attr-defined]
@@ -157,7 +162,7 @@ def serve(conn: object) -> None:
 
             if zmq_url is None:
                 server, zmq_url = start_server()
-            with contextlib.redirect_stdout(sys.stderr):  # meshcat prints its URL on stdout
+            with contextlib.redirect_stdout(None):  # meshcat prints its URL (the parent does)
                 vis = meshcat.Visualizer(zmq_url=zmq_url)
             drawer = LiveDrawer(vis, config, faces)
         except Exception as exc:

@@ -24,7 +24,7 @@ from teleop.view.errors import InvalidViewOption
 from teleop.view.mesh import vertex_normals
 from teleop.view.replay_data import SIDES, ReplayData
 
-__all__ = ["PageInfo", "build_page", "write_page"]
+__all__ = ["PageInfo", "build_page", "check_html_path", "write_page"]
 
 _PLOT_POINTS = 6000
 
@@ -156,13 +156,19 @@ def build_page(data: ReplayData, config: ViewConfig | None = None, title: str = 
     return html[:end] + body + html[end + len("</body>") :]
 
 
+def check_html_path(path: Path | str) -> Path:
+    """The page's path, which must end in .html (or .htm); raises InvalidViewOption."""
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise InvalidViewOption("html path", str(path), "a file name ending in .html")
+    return path
+
+
 def write_page(
     data: ReplayData, path: Path | str, config: ViewConfig | None = None, title: str = ""
 ) -> PageInfo:
     """Write the page (atomically: a temporary file renamed into place)."""
-    path = Path(path)
-    if path.suffix.lower() not in (".html", ".htm"):
-        raise InvalidViewOption("html path", str(path), "a file name ending in .html")
+    path = check_html_path(path)
     cfg = config or ViewConfig()
     html = build_page(data, cfg, title)
     path.parent.mkdir(parents=True, exist_ok=True)

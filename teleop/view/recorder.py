@@ -54,12 +54,19 @@ class ReplayRecorder:
         config: ViewConfig | None = None,
         html_path: Path | str | None = None,
         title: str = "",
+        write_on_close: bool = True,
     ) -> None:
+        """`faces`: the tissue's triangles (None: the square grid's; settable until close);
+        `write_on_close` False: close only ends the recording and `write()` writes (so a run
+        that fails after its loop leaves no replay looking complete)."""
         self.out_dir = Path(out_dir)
         self.config = config or ViewConfig()
         self.html_path = Path(html_path) if html_path is not None else None
         self.title = title
-        self._faces = faces
+        self.faces = faces
+        self.write_on_close = write_on_close
+        import cv2  # noqa: F401  (the frames' JPEG encoder: imported now, not on the first frame)
+
         self._period_s = 1.0 / self.config.replay_rate_hz
         self._frame_period_s = 1.0 / self.config.frame_rate_hz
         self._next_s = -math.inf
@@ -142,7 +149,7 @@ class ReplayRecorder:
             verts.append(np.array(lv, dtype=np.float32))
             ticks.append(len(self._tick_t) - 1)
         v = np.stack(verts)
-        faces = self._faces if self._faces is not None else grid_faces(v.shape[1])
+        faces = self.faces if self.faces is not None else grid_faces(v.shape[1])
         faces = check_faces(faces, v.shape[1])
         series = {}
         for key, values in self._series.items():
@@ -169,15 +176,23 @@ class ReplayRecorder:
         )
 
     def close(self) -> None:
-        """Write replay.npz (and the page); a run without ticks writes nothing. Idempotent."""
+        """End the recording; writes replay.npz (and the page) unless write_on_close is
+        False. A run without ticks writes nothing. Idempotent."""
         if self._closed:
             return
         self._closed = True
+        if self.write_on_close:
+            self.write()
+
+    def write(self) -> Path | None:
+        """Write out_dir/replay.npz and, if html_path was given, the page; returns the npz's
+        path (None when no tick was recorded)."""
         if not self._tick_t:
-            return
+            return None
         self.data = self.recording()
-        self.data.save(self.replay_path)
+        path = self.data.save(self.replay_path)
         if self.html_path is not None:
             from teleop.view.page import write_page
 
             self.page_bytes = write_page(self.data, self.html_path, self.config, self.title).bytes
+        return path

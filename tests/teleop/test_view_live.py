@@ -76,8 +76,8 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
     assert proc.poll() is not None  # the drawing process (and with it the server) is gone
     stats = view.stats
     assert view.error is None
-    assert stats.drawn >= 1 and stats.taken == stats.drawn + stats.replaced
-    assert stats.taken <= len(red_moment)
+    assert stats.drawn >= 1 and stats.taken == stats.drawn  # every state sent was drawn
+    assert stats.taken + stats.replaced <= len(red_moment) + 1  # at most one a tick (+ flush)
     if img is not None:
         r, g, b = img[..., 0], img[..., 1], img[..., 2]
         assert ((r > 150) & (g < 70) & (b < 70)).sum() > 200  # the right arrow, red
