@@ -2,7 +2,7 @@
 
 Defaults: the `traction` scenario on the shipped CNN. Prints a short summary (or one JSON
 object with --json); with --out DIR writes trace.csv, estimates.csv, forces.png,
-haptics.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
+haptic_cmd.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
 """
 
 from __future__ import annotations
@@ -44,7 +44,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def print_summary(s: dict, file=sys.stdout) -> None:
+def print_summary(s: dict, file=None) -> None:
+    """The short human summary of a run (to stdout unless `file`)."""
+    file = sys.stdout if file is None else file
+
     def f(v, fmt="{:.3f}"):
         return "-" if v is None else fmt.format(v)
 
