@@ -6,7 +6,7 @@ import argparse
 import json
 import time
 
-from perception.data.generation import PROTOCOLS, generate_dataset
+from perception.data.generation import PROTOCOLS, REGIMES, generate_dataset
 
 __all__ = ["add_arguments", "main"]
 
@@ -27,6 +27,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="paper",
         help="sequence timing: paper (~250 frames/seq) or tiny (tests)",
     )
+    parser.add_argument(
+        "--regime",
+        choices=REGIMES,
+        default="specimen",
+        help="tissue: specimen (nominal stiffness every sequence, the study's bench; default) "
+        "or cross-specimen (stiffness drawn per sequence over the documented range)",
+    )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
@@ -38,6 +45,7 @@ def main(args: argparse.Namespace) -> int:
         seed=args.seed,
         protocol=args.protocol,
         size_px=args.size,
+        regime=args.regime,
     )
     figures = {**result._asdict(), "wall_s": round(time.perf_counter() - t0, 1)}
     if args.json:

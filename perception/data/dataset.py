@@ -4,12 +4,19 @@ Layout (the paper's, section 2.2, plus what sequence splits need)::
 
     ROOT/
       labels.csv        filename,force_n,path,sequence_id,view,t_s  (one row per frame)
+                        [,tool,tip_u_px,tip_v_px,tip_visible,depth_m]  (optional columns)
       manifest.json     format id, complete sequences, generator metadata
       2.35/seq0003_frontal_00012.png   one folder per force value (2 decimals) [N]
 
 `path` is relative to ROOT; `t_s` is the frame's simulated mid-exposure time [s]; images are
-8-bit RGB PNG. The loader checks every row (columns, finite non-negative force, files exist);
-image shape/dtype is checked when an image is read. No torch here.
+8-bit RGB PNG. The optional columns label one instrument of the frame: `tool` (its name,
+"left"/"right" in the robot scene), the projected tip position [px] (u right, v down, from
+the image's top-left corner), whether the tip is visible (1/0) and its indentation depth [m]
+(> 0 into the tissue; what the depth-oracle floor reads). A frame showing two instruments has
+one row per instrument, each in its own force folder (the second file a hard link of the
+first where the file system allows). The loader checks every row (columns, finite
+non-negative force, files exist); image shape/dtype is checked when an image is read.
+Datasets without the optional columns load with their defaults. No torch here.
 """
 
 from __future__ import annotations
@@ -35,8 +42,10 @@ from perception.errors import (
 )
 
 __all__ = [
+    "ALL_COLUMNS",
     "COLUMNS",
     "FORMAT_ID",
+    "OPTIONAL_COLUMNS",
     "DatasetWriter",
     "ForceDataset",
     "FrameRecord",
@@ -46,12 +55,15 @@ __all__ = [
 
 FORMAT_ID = "silsim-force-dataset/1"
 COLUMNS = ("filename", "force_n", "path", "sequence_id", "view", "t_s")
+OPTIONAL_COLUMNS = ("tool", "tip_u_px", "tip_v_px", "tip_visible", "depth_m")
+ALL_COLUMNS = COLUMNS + OPTIONAL_COLUMNS
 LABELS = "labels.csv"
 MANIFEST = "manifest.json"
 
 
 class FrameRecord(NamedTuple):
-    """One labelled frame: file name, force [N], path relative to root, sequence, view, time [s]."""
+    """One labelled frame: file name, force [N], path relative to root, sequence, view, time [s],
+    and (optional) the instrument, its projected tip [px], visibility and depth [m]."""
 
     filename: str
     force_n: float
@@ -59,6 +71,19 @@ class FrameRecord(NamedTuple):
     sequence_id: str
     view: str
     t_s: float
+    tool: str = ""
+    tip_u_px: float = math.nan
+    """Projected tip, pixels right of the image's left edge (nan: unknown)."""
+    tip_v_px: float = math.nan
+    """Projected tip, pixels below the image's top edge (nan: unknown)."""
+    tip_visible: bool = True
+    depth_m: float = math.nan
+    """Tip indentation depth [m], > 0 into the tissue (nan: not recorded)."""
+
+    @property
+    def has_tip(self) -> bool:
+        """True when the tip's pixel position is recorded."""
+        return math.isfinite(self.tip_u_px) and math.isfinite(self.tip_v_px)
 
 
 def read_image(path: str, expected_size_px: int | None = None) -> np.ndarray:
@@ -82,6 +107,8 @@ class ForceDataset:
     root: str
     records: tuple[FrameRecord, ...]
     manifest: dict
+    optional_columns: tuple[str, ...] = ()
+    """The optional columns labels.csv holds (the others take their defaults)."""
 
     def __len__(self) -> int:
         return len(self.records)
@@ -90,6 +117,11 @@ class ForceDataset:
     def forces_n(self) -> np.ndarray:
         """Force labels (n,) [N]."""
         return np.array([r.force_n for r in self.records], dtype=np.float64)
+
+    @property
+    def depths_m(self) -> np.ndarray:
+        """Indentation depths (n,) [m] (nan where not recorded)."""
+        return np.array([r.depth_m for r in self.records], dtype=np.float64)
 
     @property
     def sequence_ids(self) -> list[str]:
@@ -125,6 +157,7 @@ def load_dataset(root: str | os.PathLike, check_files: bool = True) -> ForceData
         if missing:
             raise LabelsColumnMissing(labels, missing, COLUMNS)
         reader.fieldnames = header
+        optional = [c for c in OPTIONAL_COLUMNS if c in header]
         for row_no, row in enumerate(reader, start=2):  # row 1 is the header
             filename = (row.get("filename") or "").strip()
             raw_force = (row.get("force_n") or "").strip()
@@ -147,11 +180,36 @@ def load_dataset(root: str | os.PathLike, check_files: bool = True) -> ForceData
                 raise InvalidLabelField(labels, row_no, "path", rel, "a path relative to root")
             if check_files and not os.path.isfile(os.path.join(root, rel)):
                 raise ImageFileMissing(labels, row_no, rel)
+            extra = _optional_fields(row, labels, row_no) if optional else {}
             records.append(
-                FrameRecord(filename, force, rel, seq, (row.get("view") or "").strip(), t_s)
+                FrameRecord(
+                    filename, force, rel, seq, (row.get("view") or "").strip(), t_s, **extra
+                )
             )
-    manifest = _read_manifest(root)
-    return ForceDataset(root, tuple(records), manifest)
+    return ForceDataset(root, tuple(records), _read_manifest(root), tuple(optional))
+
+
+def _optional_fields(row: dict, labels: str, row_no: int) -> dict[str, object]:
+    out: dict[str, object] = {}
+    if "tool" in row:
+        out["tool"] = (row.get("tool") or "").strip()
+    for name in ("tip_u_px", "tip_v_px", "depth_m"):
+        if name not in row:
+            continue
+        text = (row.get(name) or "").strip()
+        try:  # empty or "nan": not known
+            value = math.nan if text in ("", "nan") else _parse_float(text)
+        except ValueError:
+            raise InvalidLabelField(
+                labels, row_no, name, text, "a finite number or empty"
+            ) from None
+        out[name] = value
+    if "tip_visible" in row:
+        text = (row.get("tip_visible") or "").strip()
+        if text not in ("0", "1", ""):
+            raise InvalidLabelField(labels, row_no, "tip_visible", text, "1, 0 or empty")
+        out["tip_visible"] = text != "0"
+    return out
 
 
 def _read_manifest(root: str) -> dict:
@@ -196,7 +254,7 @@ class DatasetWriter:
         self._file = open(self._labels, "a", newline="")  # closed in close()
         self._csv = csv.writer(self._file)
         if not kept:
-            self._csv.writerow(COLUMNS)
+            self._csv.writerow(ALL_COLUMNS)
             self._file.flush()
 
     def _drop_incomplete(self) -> list[FrameRecord]:
@@ -214,7 +272,7 @@ class DatasetWriter:
             with open(self._labels, "w", newline="") as f:
                 w = csv.writer(f)
                 if kept:
-                    w.writerow(COLUMNS)
+                    w.writerow(ALL_COLUMNS)
                     w.writerows(_row(r) for r in kept)
             if not kept:
                 os.remove(self._labels)
@@ -234,9 +292,25 @@ class DatasetWriter:
         self._write_manifest()
 
     def add(
-        self, image_rgb_uint8: np.ndarray, force_n: float, sequence_id: str, view: str, t_s: float
+        self,
+        image_rgb_uint8: np.ndarray,
+        force_n: float,
+        sequence_id: str,
+        view: str,
+        t_s: float,
+        *,
+        tool: str = "",
+        tip_px: tuple[float, float] | None = None,
+        tip_visible: bool = True,
+        depth_m: float = math.nan,
+        same_image_as: FrameRecord | None = None,
     ) -> FrameRecord:
-        """Write one frame (RGB uint8 (H, W, 3)) with its force [N] and time [s]; its record."""
+        """Write one frame (RGB uint8 (H, W, 3)) with its force [N] and time [s]; its record.
+
+        `tool`, `tip_px` (u, v) [px], `tip_visible` and `depth_m` [m] label one instrument;
+        `same_image_as` (a record of this frame for the other instrument) links that file
+        instead of encoding the image again.
+        """
         img = np.asarray(image_rgb_uint8)
         if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
             raise ImageFormatError(
@@ -260,21 +334,48 @@ class DatasetWriter:
             )
         if self.is_complete(sequence_id):
             raise DatasetWriteError(self.root, f"sequence {sequence_id!r} is already complete")
+        if tool and any(c in tool for c in ',/\\"\n'):
+            raise DatasetWriteError(self.root, f'tool {tool!r} must not hold , / \\ " or newlines')
+        u, v = (math.nan, math.nan) if tip_px is None else (float(tip_px[0]), float(tip_px[1]))
         index = self._counts.get(sequence_id, 0)
-        filename = f"{sequence_id}_{view}_{index:05d}.png"
+        name = f"{view}_{tool}" if tool else view
+        filename = f"{sequence_id}_{name}_{index:05d}.png"
         if filename in self._filenames:
             raise DatasetWriteError(self.root, f"duplicate file name {filename!r}")
         folder = force_folder(force_n)
         os.makedirs(os.path.join(self.root, folder), exist_ok=True)
         rel = f"{folder}/{filename}"
-        if not cv2.imwrite(os.path.join(self.root, rel), cv2.cvtColor(img, cv2.COLOR_RGB2BGR)):
-            raise DatasetWriteError(self.root, f"cannot write {rel}")
-        record = FrameRecord(filename, float(force_n), rel, sequence_id, view, float(t_s))
+        self._write_image(img, rel, same_image_as)
+        record = FrameRecord(
+            filename,
+            float(force_n),
+            rel,
+            sequence_id,
+            view,
+            float(t_s),
+            tool,
+            u,
+            v,
+            bool(tip_visible),
+            float(depth_m),
+        )
         self._csv.writerow(_row(record))
         self._file.flush()
         self._counts[sequence_id] = index + 1
         self._filenames.add(filename)
         return record
+
+    def _write_image(self, img: np.ndarray, rel: str, same_as: FrameRecord | None) -> None:
+        dst = os.path.join(self.root, rel)
+        if same_as is not None:
+            src = os.path.join(self.root, same_as.path)
+            try:
+                os.link(src, dst)
+                return
+            except OSError:
+                pass  # no hard links here: write the image again
+        if not cv2.imwrite(dst, cv2.cvtColor(img, cv2.COLOR_RGB2BGR)):
+            raise DatasetWriteError(self.root, f"cannot write {rel}")
 
     def mark_complete(self, sequence_id: str) -> None:
         """Record that every frame of `sequence_id` is written (survives a resume)."""
@@ -303,5 +404,21 @@ class DatasetWriter:
         self.close()
 
 
+def _num(x: float) -> str:
+    return "" if not math.isfinite(x) else repr(x)
+
+
 def _row(r: FrameRecord) -> list[str]:
-    return [r.filename, repr(r.force_n), r.path, r.sequence_id, r.view, repr(r.t_s)]
+    return [
+        r.filename,
+        repr(r.force_n),
+        r.path,
+        r.sequence_id,
+        r.view,
+        repr(r.t_s),
+        r.tool,
+        _num(r.tip_u_px),
+        _num(r.tip_v_px),
+        "1" if r.tip_visible else "0",
+        _num(r.depth_m),
+    ]

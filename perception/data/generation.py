@@ -1,11 +1,21 @@
 """Render a labelled force dataset from the bench indentation scene (the paper's protocol).
 
 Each sequence ("video") is one specimen seen from one view (frontal, lateral, oblique) under
-its own randomisation (camera jitter, light 40-150 %, tissue colour/specularity, stiffness).
+its own randomisation (camera jitter, light 40-150 %, tissue colour/specularity; stiffness
+too in the `cross-specimen` regime).
 The tip hovers, then presses and holds one force level in each 1 N bin of 0-5 N (visited in
 a random order, closed loop on depth), drags tangentially while pressed (traction) at one of
 them, and unloads. Frames are kept at `record_rate_hz` of the 60 FPS stream; each is
-labelled with the true tip-tissue contact force at its mid-exposure time.
+labelled with the true tip-tissue contact force at its mid-exposure time, the tip's projected
+pixel position and visibility, and the indentation depth along the tool axis.
+
+Tissue regimes (`REGIMES`): `specimen` (default) is one tissue preparation, as the study's
+bench: stiffness at the documented nominal values (`TissueConfig.young_pa`, foundation x1) in
+every sequence, everything else varies. `cross-specimen` draws stiffness per sequence over
+the documented range (`robot.sim.randomize`: Young 2.0e5-4.0e5 Pa, foundation x0.75-1.25):
+stiffness is not visible in a frame, which sets a floor under any image-only estimator
+(`perception.evaluation.oracle_floor`). The regime and each sequence's stiffness are in the
+manifest's metadata.
 
 Deterministic: sequence k depends only on (seed, k), so an interrupted run resumes by
 regenerating exactly the sequences that were not complete.
@@ -22,9 +32,20 @@ import numpy as np
 from tqdm import tqdm
 
 from perception.data.dataset import DatasetWriter, load_dataset
-from perception.errors import DatasetWriteError
+from perception.data.projection import capsule_end_w, tip_pixel
+from perception.errors import DatasetWriteError, UnknownChoice
 
-__all__ = ["PROTOCOLS", "GenerationResult", "Protocol", "generate_dataset", "sequence_plan"]
+__all__ = [
+    "PROTOCOLS",
+    "REGIMES",
+    "GenerationResult",
+    "Protocol",
+    "generate_dataset",
+    "sequence_plan",
+]
+
+REGIMES = ("specimen", "cross-specimen")
+"""Tissue regimes: one preparation (nominal stiffness) or stiffness drawn per sequence."""
 
 SPECIMENS = 6
 """Distinct tissue textures ("specimens"); sequence k uses specimen k mod SPECIMENS."""
@@ -127,6 +148,10 @@ class _Recorder:
         self.scene, self.writer, self.plan, self.every = scene, writer, plan, every
         self.frames = 0
         self._seen = 0
+        m = scene.model
+        self._cam = m.camera(plan.view).id
+        self._tip_geom = m.geom("tip").id
+        self._tip_radius_m = float(m.geom_size[self._tip_geom, 0])
 
     def run(self, seconds: float) -> None:
         for _ in range(max(1, round(seconds / self.scene.model.opt.timestep))):
@@ -136,13 +161,27 @@ class _Recorder:
         sample = self.scene.step()[0]
         if self.scene.frame_due():
             if self._seen % self.every == 0:
-                frame = self.scene.render(self.plan.view)
+                frame = self.scene.render(self.plan.view)  # updates the camera pose too
+                m, d = self.scene.model, self.scene.data
+                tip = tip_pixel(
+                    m,
+                    d,
+                    self._cam,
+                    capsule_end_w(d, self._tip_geom, m),
+                    frame.image.shape[1],
+                    self._tip_radius_m,
+                    (self._tip_geom,),
+                )
                 self.writer.add(
                     frame.image,
                     max(sample.force_n, 0.0),
                     self.plan.sequence_id,
                     self.plan.view,
                     frame.t_exposure_s,
+                    tool="tip",
+                    tip_px=(tip.u_px, tip.v_px),
+                    tip_visible=tip.visible,
+                    depth_m=sample.depth_m,
                 )
                 self.frames += 1
             self._seen += 1
@@ -158,12 +197,20 @@ class _Recorder:
                 return
 
 
-def _render_sequence(writer: DatasetWriter, plan: SequencePlan, protocol: Protocol) -> int:
+def _render_sequence(
+    writer: DatasetWriter, plan: SequencePlan, protocol: Protocol, regime: str
+) -> tuple[int, dict[str, float]]:
     from robot.sim.bench_scene import BenchConfig, BenchScene
 
     config = BenchConfig(texture_seed=plan.specimen, size_px=protocol.size_px)
     with BenchScene(config) as scene:
-        scene.randomizer().apply(plan.randomization_seed)  # before contact: stiffness too
+        # Before contact (stiffness changes physics). The stiffness draw is made either way,
+        # so both regimes see the same lights, colours and camera jitter for a seed.
+        scene.randomizer().apply(plan.randomization_seed, stiffness=regime == "cross-specimen")
+        stiffness = {
+            "young_pa": float(scene.tissue.young_pa),
+            "foundation_scale": float(scene.tissue.foundation_scale),
+        }
         every = max(1, round(config.frame_rate_hz / protocol.record_rate_hz))
         rec = _Recorder(scene, writer, plan, every)
         scene.set_target(depth_m=-protocol.hover_height_m)  # hover above the surface
@@ -180,7 +227,7 @@ def _render_sequence(writer: DatasetWriter, plan: SequencePlan, protocol: Protoc
         scene.hold_force(None)
         scene.set_target(depth_m=-protocol.hover_height_m)
         rec.run(protocol.unload_s)
-    return rec.frames
+    return rec.frames, stiffness
 
 
 def generate_dataset(
@@ -190,10 +237,13 @@ def generate_dataset(
     protocol: Protocol | str = "paper",
     size_px: int | None = None,
     progress: bool = True,
+    regime: str = "specimen",
 ) -> GenerationResult:
     """Render `sequences` sequences into out_dir (resumable); returns what is on disk."""
     from robot.sim.bench_scene import VIEWS
 
+    if regime not in REGIMES:
+        raise UnknownChoice("regime", regime, REGIMES)
     if isinstance(protocol, str):
         if protocol not in PROTOCOLS:
             raise DatasetWriteError(
@@ -208,12 +258,12 @@ def generate_dataset(
     views = tuple(VIEWS)
     with DatasetWriter(out_dir, image_size_px=protocol.size_px) as writer:
         meta = writer.manifest.get("meta")
-        wanted = {"seed": seed, "protocol": asdict(protocol)}
+        wanted = {"seed": seed, "protocol": asdict(protocol), "regime": regime}
         if meta and any(meta.get(k) != v for k, v in wanted.items()):
             raise DatasetWriteError(
                 os.fspath(out_dir),
                 "folder holds a dataset of another "
-                f"seed/protocol ({ {k: meta.get(k) for k in wanted} }); "
+                f"seed/protocol/regime ({ {k: meta.get(k) for k in wanted} }); "
                 "use a new --out or the same options",
             )
         writer.set_meta(
@@ -221,15 +271,20 @@ def generate_dataset(
             sequences=sequences,
             views=list(views),
             specimens=SPECIMENS,
+            scene="bench",
             generator="perception.data.generation",
             labels="true tip-tissue contact force magnitude at frame mid-exposure [N]",
         )
+        stiffness_of = dict(writer.manifest["meta"].get("sequence_stiffness", {}))
         todo = [k for k in range(sequences) if not writer.is_complete(f"seq{k:04d}")]
         frames = 0
         bar = tqdm(todo, desc="sequences", unit="seq", file=sys.stderr, disable=not progress)
         for k in bar:
             plan = sequence_plan(seed, k, protocol, views)
-            frames += _render_sequence(writer, plan, protocol)
+            n, stiffness = _render_sequence(writer, plan, protocol, regime)
+            frames += n
+            stiffness_of[plan.sequence_id] = stiffness
+            writer.set_meta(sequence_stiffness=stiffness_of)
             writer.mark_complete(plan.sequence_id)
             bar.set_postfix(frames=frames)
     total = len(load_dataset(out_dir, check_files=False))

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from perception.data.augment import AugmentConfig, augment
-from perception.data.dataset import COLUMNS, DatasetWriter, load_dataset, read_image
+from perception.data.dataset import (
+    ALL_COLUMNS,
+    COLUMNS,
+    OPTIONAL_COLUMNS,
+    DatasetWriter,
+    load_dataset,
+    read_image,
+)
 from perception.data.splits import make_split, split_by_frame, split_by_sequence
 from perception.errors import (
     DatasetNotFound,
@@ -48,8 +55,61 @@ def test_layout_and_loader(tiny_dataset):
     img = ds.image(5)
     assert img.shape == (48, 48, 3) and img.dtype == np.uint8
     with open(os.path.join(tiny_dataset, "labels.csv")) as f:
-        assert f.readline().strip().split(",") == list(COLUMNS)
+        header = f.readline().strip().split(",")
+    assert header[: len(COLUMNS)] == list(COLUMNS)  # the study's columns first, in order
+    assert header[len(COLUMNS) :] == list(OPTIONAL_COLUMNS)
     assert ds.manifest["meta"]["seed"] == 0
+    assert ds.optional_columns == OPTIONAL_COLUMNS
+
+
+def test_instrument_columns_roundtrip_and_link(tmp_path):
+    img = np.full((16, 16, 3), 90, np.uint8)
+    with DatasetWriter(tmp_path, image_size_px=16) as w:
+        a = w.add(img, 1.25, "s0", "endoscope", 0.1, tool="left", tip_px=(3.5, 9.0), depth_m=0.002)
+        b = w.add(
+            img, 3.5, "s0", "endoscope", 0.1, tool="right", tip_visible=False, same_image_as=a
+        )
+        w.mark_complete("s0")
+    ds = load_dataset(tmp_path)
+    ra, rb = ds.records
+    assert (ra.tool, ra.tip_u_px, ra.tip_v_px, ra.tip_visible, ra.depth_m) == (
+        "left",
+        3.5,
+        9.0,
+        True,
+        0.002,
+    )
+    assert ra.has_tip and not rb.has_tip and not rb.tip_visible and np.isnan(rb.depth_m)
+    assert ra.filename == "s0_endoscope_left_00000.png" and rb.path.startswith("3.50/")
+    assert os.path.samefile(ds.image_path(0), ds.image_path(1)) or np.array_equal(
+        ds.image(0), ds.image(1)
+    )
+    assert a == ra and b == rb
+
+
+def test_legacy_labels_without_optional_columns_load(tiny_dataset, tmp_path):
+    root = _copy(tiny_dataset, tmp_path)
+    _rewrite(root, lambda rows: [row[: len(COLUMNS)] for row in rows])
+    ds = load_dataset(root)
+    assert ds.optional_columns == () and len(ds) == 64
+    assert not ds.records[0].has_tip and ds.records[0].tip_visible and ds.records[0].tool == ""
+    assert np.isnan(ds.depths_m).all()
+
+
+@pytest.mark.parametrize(
+    ("column", "bad"), [("tip_visible", "yes"), ("tip_u_px", "left"), ("depth_m", "inf")]
+)
+def test_bad_instrument_field(tiny_dataset, tmp_path, column, bad):
+    root = _copy(tiny_dataset, tmp_path)
+
+    def edit(rows):
+        rows[2][list(ALL_COLUMNS).index(column)] = bad
+        return rows
+
+    _rewrite(root, edit)
+    with pytest.raises(InvalidLabelField, match=column) as err:
+        load_dataset(root)
+    assert err.value.row == 3 and err.value.value == bad
 
 
 def test_missing_column(tiny_dataset, tmp_path):

@@ -5,12 +5,20 @@ import os
 import subprocess
 import sys
 
+import cv2
 import numpy as np
 import pytest
 
 from perception.data.dataset import load_dataset
-from perception.data.generation import PROTOCOLS, Protocol, generate_dataset, sequence_plan
-from perception.errors import DatasetWriteError
+from perception.data.generation import (
+    PROTOCOLS,
+    REGIMES,
+    Protocol,
+    generate_dataset,
+    sequence_plan,
+)
+from perception.errors import DatasetWriteError, UnknownChoice
+from robot.sim.tissue import YOUNG_RANGE_PA, TissueConfig
 
 
 @pytest.fixture(scope="module")
@@ -65,10 +73,44 @@ def test_same_seed_same_labels_and_resume_adds_only_missing(tiny, tmp_path):
     np.testing.assert_array_equal(a.forces_n, b.forces_n)
 
 
-def test_other_seed_in_same_folder_is_refused(tiny):
+def test_other_seed_or_regime_in_same_folder_is_refused(tiny):
     root, _ = tiny
     with pytest.raises(DatasetWriteError, match="another seed/protocol"):
         generate_dataset(root, sequences=3, seed=8, protocol="tiny", progress=False)
+    with pytest.raises(DatasetWriteError, match="regime"):
+        generate_dataset(root, sequences=3, seed=7, protocol="tiny", regime="cross-specimen")
+    with pytest.raises(UnknownChoice, match="cross-specimen") as err:
+        generate_dataset(root, sequences=3, seed=7, protocol="tiny", regime="bench")
+    assert err.value.choices == list(REGIMES)
+
+
+def test_specimen_regime_keeps_nominal_stiffness_and_cross_specimen_draws_it(tiny, tmp_path):
+    root, _ = tiny
+    meta = load_dataset(root).manifest["meta"]
+    assert meta["regime"] == "specimen" and meta["scene"] == "bench"
+    nominal = {"young_pa": TissueConfig().young_pa, "foundation_scale": 1.0}
+    assert list(meta["sequence_stiffness"].values()) == [nominal] * 3
+    cross = generate_dataset(
+        tmp_path, sequences=2, seed=7, protocol="tiny", progress=False, regime="cross-specimen"
+    )
+    meta = load_dataset(cross.root).manifest["meta"]
+    drawn = list(meta["sequence_stiffness"].values())
+    assert meta["regime"] == "cross-specimen" and len(drawn) == 2 and drawn[0] != drawn[1]
+    lo, hi = YOUNG_RANGE_PA
+    assert all(lo <= d["young_pa"] <= hi and d != nominal for d in drawn)
+
+
+def test_tip_pixel_visibility_and_depth_are_labelled(tiny):
+    root, _ = tiny
+    ds = load_dataset(root)
+    assert all(r.has_tip and r.tool == "tip" and r.tip_visible for r in ds.records)
+    depth, force = ds.depths_m, ds.forces_n
+    assert depth[force == 0].max() < 0.0005 and depth[force > 1].min() > 0.001  # pressed: > 1 mm
+    for i in range(0, len(ds), 37):  # the pixel shows the grey tool, not the pink tissue
+        r = ds.records[i]
+        hsv = cv2.cvtColor(ds.image(i), cv2.COLOR_RGB2HSV)
+        sat_tip = hsv[int(r.tip_v_px), int(r.tip_u_px), 1]
+        assert sat_tip < np.median(hsv[..., 1]), r
 
 
 def test_unknown_protocol_and_bad_fields_are_refused(tmp_path):
