@@ -170,3 +170,15 @@ class UnknownChoice(PerceptionError):
     def __init__(self, what: str, value: object, choices: Sequence[str]) -> None:
         self.what, self.value, self.choices = what, value, list(choices)
         super().__init__(f"unknown {what} {value!r}; valid choices: {', '.join(self.choices)}")
+
+
+class ResumeMismatch(PerceptionError):
+    """`--resume` with options that differ from the run being continued."""
+
+    def __init__(self, path: str, differences: dict[str, tuple[object, object]]) -> None:
+        self.path, self.differences = path, dict(differences)
+        shown = "; ".join(f"{k}: saved {a!r}, now {b!r}" for k, (a, b) in self.differences.items())
+        super().__init__(
+            f"cannot resume {path}: {shown} (only epochs, max_train_s and threads may change; "
+            "use the first run's options or train without --resume)"
+        )

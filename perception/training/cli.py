@@ -65,6 +65,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--optuna-storage", default=None, help="Optuna RDB URL (default sqlite:///CKPT_optuna.db)"
     )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run whose state is beside --out (CKPT.state.pt, written every "
+        "epoch): same options, --epochs/--max-minutes/--threads may change",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON summary on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -112,7 +118,7 @@ def main(args: argparse.Namespace) -> int:
             "study": res.study_name,
         }
     else:
-        r = train(args.data, args.out, cfg, progress=progress)
+        r = train(args.data, args.out, cfg, progress=progress, resume=args.resume)
         summary = {
             "checkpoint": r.checkpoint_path,
             "curve_png": r.curve_png,

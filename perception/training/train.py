@@ -35,6 +35,7 @@ from perception.errors import InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import save_checkpoint
 from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
 from perception.runtime.uncertainty import head_weights, mc_head
+from perception.training.resume import load_train_state, save_train_state, state_path
 
 __all__ = ["EpochRecord", "TrainConfig", "TrainResult", "predict_embeddings", "train"]
 
@@ -123,6 +124,20 @@ def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> Dat
     return DataLoader(ds, batch_size=batch, shuffle=shuffle, generator=g, drop_last=drop_last)
 
 
+def _rng_state(train_loader: DataLoader, train_ds: FrameTensorDataset) -> dict:
+    return {
+        "torch": torch.get_rng_state(),
+        "loader": train_loader.generator.get_state(),
+        "augment": train_ds.rng.bit_generator.state,
+    }
+
+
+def _set_rng_state(state: dict, train_loader: DataLoader, train_ds: FrameTensorDataset) -> None:
+    torch.set_rng_state(state["torch"])
+    train_loader.generator.set_state(state["loader"])
+    train_ds.rng.bit_generator.state = state["augment"]
+
+
 @torch.no_grad()
 def predict_embeddings(
     model: ForceRegressor, ds: FrameTensorDataset, batch: int = 64
@@ -167,10 +182,15 @@ def train(
     config: TrainConfig | None = None,
     progress: bool = True,
     on_epoch: Callable[[EpochRecord], None] | None = None,
+    resume: bool = False,
 ) -> TrainResult:
     """Train on `data_root`, write the checkpoint to `out_path` and its curve PNG beside it.
 
-    `on_epoch` is called after each epoch (Optuna pruning hooks in there).
+    After every epoch the full training state goes to `CKPT.state.pt` beside the checkpoint
+    (perception.training.resume); `resume=True` continues from it (same options; `epochs`,
+    `max_train_s` and `threads` may change), so a run longer than one session goes on where
+    it stopped. `max_train_s` counts the time of this call only. `on_epoch` is called after
+    each epoch (Optuna pruning hooks in there).
     """
     cfg = config or TrainConfig()
     t_start = time.perf_counter()
@@ -181,13 +201,13 @@ def train(
     # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
     torch.set_flush_denormal(True)
     try:
-        return _train(data_root, out_path, cfg, progress, on_epoch, t_start)
+        return _train(data_root, out_path, cfg, progress, on_epoch, t_start, resume)
     finally:
         torch.set_flush_denormal(False)
 
 
 def _train(
-    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
+    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float, resume: bool
 ) -> TrainResult:
     from perception.evaluation.plots import plot_training_curve
 
@@ -221,7 +241,25 @@ def _train(
     history: list[EpochRecord] = []
     best_loss, best_epoch, best_state, wait = math.inf, 0, None, 0
     stopped_early = False
-    for epoch in range(1, cfg.epochs + 1):
+    state_file = state_path(out_path)
+    elapsed_before_s, first_epoch = 0.0, 1
+    if resume:
+        st = load_train_state(state_file, cfg)
+        model.load_state_dict(st["model"])
+        opt.load_state_dict(st["optimizer"])
+        sched.load_state_dict(st["scheduler"])
+        history = [EpochRecord(*r) for r in st["history"]]
+        best_loss, best_epoch, wait = float(st["best_loss"]), int(st["best_epoch"]), int(st["wait"])
+        best_state = st["best_state"]
+        stopped_early = bool(st["stopped_early"])
+        elapsed_before_s = float(st["elapsed_s"])
+        first_epoch = int(st["epoch"]) + 1
+        _set_rng_state(st["rng"], train_loader, train_ds)
+        if progress:
+            print(f"resuming after epoch {st['epoch']} from {state_file}", file=sys.stderr)
+    for epoch in range(first_epoch, cfg.epochs + 1):
+        if stopped_early:
+            break
         t0 = time.perf_counter()
         tr_loss, tr_mae = _run_epoch(model, train_loader, opt, progress, f"epoch {epoch} train")
         va_loss, va_mae = _run_epoch(model, val_loader, None, progress, f"epoch {epoch} val")
@@ -244,6 +282,25 @@ def _train(
             on_epoch(rec)
         if wait >= cfg.early_stop_patience_epochs:
             stopped_early = True
+        save_train_state(
+            state_file,
+            {
+                "config": asdict(cfg),
+                "epoch": epoch,
+                "model": model.state_dict(),
+                "optimizer": opt.state_dict(),
+                "scheduler": sched.state_dict(),
+                "history": [list(r) for r in history],
+                "best_loss": best_loss,
+                "best_epoch": best_epoch,
+                "best_state": best_state,
+                "wait": wait,
+                "stopped_early": stopped_early,
+                "elapsed_s": elapsed_before_s + time.perf_counter() - t_start,
+                "rng": _rng_state(train_loader, train_ds),
+            },
+        )
+        if stopped_early:
             break
         if cfg.max_train_s and time.perf_counter() - t_start > cfg.max_train_s:
             break
@@ -262,7 +319,7 @@ def _train(
         test_err = test_pred - test_ds.forces_n()
     test_mae = float(np.abs(test_err).mean()) if test_err.size else math.nan
     test_rmse = float(np.sqrt((test_err**2).mean())) if test_err.size else math.nan
-    train_time = time.perf_counter() - t_start
+    train_time = elapsed_before_s + time.perf_counter() - t_start
 
     out_path = os.fspath(out_path)
     recs = dataset.records

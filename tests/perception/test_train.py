@@ -235,3 +235,39 @@ def test_early_stopping_restores_best_and_plateau_halves_lr(tiny_dataset, tmp_pa
     restored = load_checkpoint(res.checkpoint_path).model.state_dict()
     assert all(torch.equal(restored[k], v) for k, v in states[1].items())  # epoch 2's weights
     assert not all(torch.equal(restored[k], v) for k, v in states[4].items())
+
+
+def test_resumed_one_plus_one_epochs_equal_two_epochs(tiny_dataset, tmp_path):
+    """Bit for bit on one thread: optimizer, scheduler, best weights and every RNG restored."""
+    import perception.training.train as T
+    from perception.training.resume import state_path
+
+    cfg = TrainConfig(
+        input_size_px=32, epochs=2, batch_size=8, seed=3, threads=1, fp16_weights=False
+    )  # augmentation on: its generator must be restored too
+    whole = T.train(tiny_dataset, tmp_path / "whole.pt", cfg, progress=False)
+    one = dataclasses.replace(cfg, epochs=1)
+    T.train(tiny_dataset, tmp_path / "split.pt", one, progress=False)
+    assert os.path.isfile(state_path(tmp_path / "split.pt"))
+    resumed = T.train(tiny_dataset, tmp_path / "split.pt", cfg, progress=False, resume=True)
+    assert len(resumed.history) == 2 and resumed.best_epoch == whole.best_epoch
+    for a, b in zip(whole.history, resumed.history, strict=True):
+        assert a[:6] == b[:6]  # losses, MAEs and lr equal; only wall times differ
+    wa = load_checkpoint(whole.checkpoint_path).model.state_dict()
+    wb = load_checkpoint(resumed.checkpoint_path).model.state_dict()
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert resumed.sigma_p95_n == whole.sigma_p95_n
+
+
+def test_resume_refuses_other_options_or_a_missing_state(tiny_dataset, tmp_path):
+    import perception.training.train as T
+    from perception.errors import ResumeMismatch
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1)
+    with pytest.raises(CheckpointError, match="no training state"):
+        T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False, resume=True)
+    T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+    other = dataclasses.replace(cfg, lr=1e-4, epochs=2)
+    with pytest.raises(ResumeMismatch, match=r"lr: saved 0\.0005, now 0\.0001") as err:
+        T.train(tiny_dataset, tmp_path / "m.pt", other, progress=False, resume=True)
+    assert set(err.value.differences) == {"lr"}
