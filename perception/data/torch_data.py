@@ -1,4 +1,5 @@
-"""torch Dataset over a ForceDataset subset: resize, optional augmentation, [0, 1] CHW float."""
+"""torch Dataset over a ForceDataset subset: resize (or a tip-centred ROI crop), optional
+augmentation, [0, 1] CHW float."""
 
 from __future__ import annotations
 
@@ -10,9 +11,16 @@ from torch.utils.data import Dataset
 
 from perception.data.augment import AugmentConfig, augment
 from perception.data.dataset import ForceDataset
+from perception.errors import InvalidConfig
 from perception.runtime.preprocess import resize_rgb
+from perception.runtime.roi import RoiConfig, crop_roi, roi_side_px
 
-__all__ = ["FrameTensorDataset"]
+__all__ = ["FrameTensorDataset", "select_estimable"]
+
+
+def select_estimable(dataset: ForceDataset, indices: Sequence[int]) -> list[int]:
+    """The indices whose tip position is recorded and visible (what a ROI model can see)."""
+    return [i for i in indices if dataset.records[i].has_tip and dataset.records[i].tip_visible]
 
 
 class FrameTensorDataset(Dataset):
@@ -20,7 +28,10 @@ class FrameTensorDataset(Dataset):
 
     Resized uint8 frames are cached in memory (S*S*3 bytes each) on first use, so epochs after
     the first read no PNG. Augmentation (training only) draws from a generator seeded with
-    `seed`, advanced per sample, so an epoch sequence is reproducible.
+    `seed`, advanced per sample, so an epoch sequence is reproducible. With
+    `roi_side_fraction` > 0 each item is the runtime's ROI crop (perception.runtime.roi)
+    around the record's tip pixel instead of the whole frame; every record must then have a
+    tip position (`select_estimable` keeps those that do and are visible).
     """
 
     def __init__(
@@ -31,10 +42,21 @@ class FrameTensorDataset(Dataset):
         augment_config: AugmentConfig | None = None,
         seed: int = 0,
         cache: bool = True,
+        roi_side_fraction: float = 0.0,
     ) -> None:
         self.dataset = dataset
         self.indices = list(indices)
         self.size_px = size_px
+        self.roi = RoiConfig(roi_side_fraction) if roi_side_fraction > 0 else None
+        if self.roi is not None:
+            bad = [i for i in self.indices if not dataset.records[i].has_tip]
+            if bad:
+                raise InvalidConfig(
+                    "roi_side_fraction",
+                    roi_side_fraction,
+                    f"0 for this dataset: {len(bad)} frame(s) have no tip_u_px/tip_v_px "
+                    f"(first: {dataset.records[bad[0]].filename!r})",
+                )
         self.augment_config = augment_config
         self.rng = np.random.default_rng(seed)
         self._cache: dict[int, np.ndarray] | None = {} if cache else None
@@ -47,7 +69,13 @@ class FrameTensorDataset(Dataset):
         i = self.indices[k]
         if self._cache is not None and i in self._cache:
             return self._cache[i]
-        img = resize_rgb(self.dataset.image(i), self.size_px)
+        full = self.dataset.image(i)
+        if self.roi is None:
+            img = resize_rgb(full, self.size_px)
+        else:
+            r = self.dataset.records[i]
+            side = roi_side_px(full.shape, self.roi)
+            img = crop_roi(full, r.tip_u_px, r.tip_v_px, side, self.size_px)
         if self._cache is not None:
             self._cache[i] = img
         return img

@@ -5,6 +5,11 @@ Backends: "onnx" (onnxruntime on the exported backbone; ~2x faster than eager to
 export is unavailable; `fallback_reason` says why). The head runs in one code path for both
 (perception.runtime.uncertainty.mc_head, torch engine, masks drawn by numpy), so MC sampling is
 identical; backends agree within 1e-4 N (tested).
+
+One estimate per instrument: `estimate_tips(frame, {side: TipView}, t)` cuts a region of
+interest around each visible tip (perception.runtime.roi, at the size the checkpoint was
+trained on) and runs all of them in one batch; a tip that is occluded or out of view gets an
+Unknown estimate (NaN force and sigma, withheld), never a number.
 """
 
 from __future__ import annotations
@@ -13,17 +18,18 @@ import hashlib
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from perception.errors import InvalidConfig, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
-from perception.runtime.guardrails import ForceEstimate, GuardrailConfig, apply_guardrails
-from perception.runtime.preprocess import preprocess_frame
+from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
+from perception.runtime.preprocess import check_frame, preprocess_frame
+from perception.runtime.roi import RoiConfig, TipStatus, TipView, crop_roi, roi_side_px, tip_status
 from perception.runtime.uncertainty import head_weights, mc_head
 
-__all__ = ["BACKENDS", "ForceEstimator", "onnx_path_for"]
+__all__ = ["BACKENDS", "ForceEstimator", "onnx_path_for", "unknown_estimate"]
 
 BACKENDS = ("auto", "onnx", "torch")
 
@@ -38,6 +44,11 @@ def onnx_path_for(checkpoint_path: str) -> str:
     digest = hashlib.sha1(os.path.abspath(checkpoint_path).encode()).hexdigest()[:16]
     name = f"silsim_{digest}.onnx"
     return os.path.join(tempfile.gettempdir(), name)
+
+
+def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
+    """The estimate of a tip that cannot be seen: no number (NaN), withheld, High/Unknown."""
+    return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
 
 
 class ForceEstimator:
@@ -138,6 +149,49 @@ class ForceEstimator:
             apply_guardrails(f, s, t, self.guardrails)
             for f, s, t in zip(res.force_n, res.sigma_n, t_exposure_s, strict=True)
         ]
+
+    @property
+    def roi(self) -> RoiConfig | None:
+        """The ROI the checkpoint was trained on; None for a full-frame model."""
+        f = self.checkpoint.roi_side_fraction
+        return RoiConfig(f) if f > 0 else None
+
+    def tip_crops(
+        self, frame: np.ndarray, tips: Mapping[str, TipView]
+    ) -> tuple[dict[str, np.ndarray], dict[str, TipStatus]]:
+        """The network input of each estimable tip (ROI crop at the input size) and every
+        tip's status. A full-frame model (no ROI in its checkpoint) gets the whole frame."""
+        img = check_frame(frame, "frame")
+        roi = self.roi
+        status = {side: tip_status(tip, img.shape) for side, tip in tips.items()}
+        crops: dict[str, np.ndarray] = {}
+        for side, tip in tips.items():
+            if status[side] is not TipStatus.OK:
+                continue
+            if roi is None:
+                crops[side] = img
+            else:
+                side_px = roi_side_px(img.shape, roi)
+                crops[side] = crop_roi(img, tip.u_px, tip.v_px, side_px, self.size_px)
+        return crops, status
+
+    def estimate_tips(
+        self, frame: np.ndarray, tips: Mapping[str, TipView], t_exposure_s: float
+    ) -> dict[str, ForceEstimate]:
+        """One guarded estimate per instrument from one frame (RGB (H, W, 3)).
+
+        `tips` maps a side ("left", "right") to its `TipView` (projected pixel [px],
+        visibility); `t_exposure_s` is the frame's mid-exposure time [s]. The visible tips'
+        crops go through the network in one batch. A tip that is not visible, out of the
+        frame or without a finite position gives `unknown_estimate` (withheld, NaN).
+        """
+        crops, _ = self.tip_crops(frame, tips)
+        out = {side: unknown_estimate(t_exposure_s) for side in tips}
+        if crops:
+            sides = list(crops)
+            got = self.estimate_batch([crops[s] for s in sides], [t_exposure_s] * len(sides))
+            out.update(zip(sides, got, strict=True))
+        return out
 
     def raw(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]) (evaluation)."""

@@ -30,10 +30,11 @@ from torch.utils.data import DataLoader
 from perception.data.augment import AugmentConfig
 from perception.data.dataset import load_dataset
 from perception.data.splits import SPLIT_KINDS, make_split
-from perception.data.torch_data import FrameTensorDataset
+from perception.data.torch_data import FrameTensorDataset, select_estimable
 from perception.errors import InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import save_checkpoint
 from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
+from perception.runtime.roi import RoiConfig
 from perception.runtime.uncertainty import head_weights, mc_head
 from perception.training.resume import load_train_state, save_train_state, state_path
 
@@ -62,6 +63,7 @@ class TrainConfig:
     fp16_weights: bool = True
     pretrained_backbone: str = ""  # local state-dict file, "" for none
     max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
+    roi_side_fraction: float = 0.0  # tip-centred ROI (perception.runtime.roi); 0: full frames
 
     def __post_init__(self) -> None:
         ints = {
@@ -87,6 +89,8 @@ class TrainConfig:
             raise InvalidConfig("split", self.split, f"one of {', '.join(SPLIT_KINDS)}")
         if self.threads < 0 or self.max_train_s < 0:
             raise InvalidConfig("threads/max_train_s", (self.threads, self.max_train_s), ">= 0")
+        if self.roi_side_fraction:
+            RoiConfig(self.roi_side_fraction)
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
 
@@ -214,10 +218,19 @@ def _train(
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AugmentConfig() if cfg.augment else None
-    size = cfg.input_size_px
-    train_ds = FrameTensorDataset(dataset, split.train, size, aug, seed=cfg.seed)
-    val_ds = FrameTensorDataset(dataset, split.val, size)
-    test_ds = FrameTensorDataset(dataset, split.test, size)
+    size, roi = cfg.input_size_px, cfg.roi_side_fraction
+    parts = [list(p) for p in split]
+    if roi and "tip_u_px" not in dataset.optional_columns:
+        raise InvalidConfig(
+            "roi_side_fraction", roi, "0 for this dataset: labels.csv has no tip_u_px/tip_v_px"
+        )
+    if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
+        parts = [select_estimable(dataset, p) for p in parts]
+    train_ds = FrameTensorDataset(
+        dataset, parts[0], size, aug, seed=cfg.seed, roi_side_fraction=roi
+    )
+    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_side_fraction=roi)
+    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_side_fraction=roi)
     if len(train_ds) < 2 or len(val_ds) < 1:
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 
@@ -349,7 +362,15 @@ def _train(
         "sigma_p95_n": sigma_p95,
     }
     save_checkpoint(
-        out_path, model, size, sigma_p95, cfg.mc_samples, training, metrics, fp16=cfg.fp16_weights
+        out_path,
+        model,
+        size,
+        sigma_p95,
+        cfg.mc_samples,
+        training,
+        metrics,
+        fp16=cfg.fp16_weights,
+        roi_side_fraction=roi,
     )
     curve = os.path.splitext(out_path)[0] + "_curve.png"
     plot_training_curve(history, curve)

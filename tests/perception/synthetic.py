@@ -38,7 +38,20 @@ def write_synthetic(
             peak = rng.uniform(1.0, 5.0)
             for k in range(frames_per_sequence):
                 force = peak * k / max(1, frames_per_sequence - 1)
-                writer.add(disc_image(force, size_px, rng, view), force, seq, view, k / 6.0)
+                u = (
+                    size_px / 2
+                    + {"frontal": 0.0, "lateral": 0.08, "oblique": -0.08}[view] * size_px
+                )
+                writer.add(
+                    disc_image(force, size_px, rng, view),
+                    force,
+                    seq,
+                    view,
+                    k / 6.0,
+                    tool="tip",
+                    tip_px=(int(u) + 0.5, size_px // 2 + 0.5),  # the disc's centre pixel
+                    depth_m=0.002 * force,
+                )
             writer.mark_complete(seq)
             ids.append(seq)
     return ids

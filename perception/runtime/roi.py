@@ -1,0 +1,94 @@
+"""Regions of interest around each instrument tip: one crop per tip, cut from the full frame.
+
+The loop knows where each tip is (its kinematics and the camera model) and hands the
+estimator a `TipView` per instrument: the tip's projected pixel position (u right of the
+left edge, v below the top edge [px], in the frame's own pixels) and whether it is visible.
+The ROI is a square of `side_fraction` x the frame's shorter side centred on the tip,
+resized (area filter) to the network's input size; where it reaches past the frame the
+missing pixels are black (as an endoscope's dark surround), so the tip stays at the crop's
+centre. Training crops the recorded frames with this same function (perception.data).
+
+A tip that is not visible, projects outside the frame, or has a non-finite position has no
+crop: `tip_status` says why, and the estimator reports it as Unknown, never a number.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import NamedTuple
+
+import cv2
+import numpy as np
+
+from perception.errors import InvalidConfig
+from perception.runtime.preprocess import resize_rgb
+
+__all__ = ["RoiConfig", "TipStatus", "TipView", "crop_roi", "roi_side_px", "tip_status"]
+
+
+class TipView(NamedTuple):
+    """Where an instrument tip is in the frame [px] and whether the camera sees it."""
+
+    u_px: float
+    v_px: float
+    visible: bool = True
+
+
+class TipStatus(StrEnum):
+    """Whether a tip can be estimated; anything but OK gives an Unknown estimate."""
+
+    OK = "ok"
+    NOT_VISIBLE = "not_visible"  # occluded (its own shaft, the other instrument, ...)
+    OUT_OF_VIEW = "out_of_view"  # projects outside the frame or behind the lens
+    NO_POSITION = "no_position"  # position not finite
+
+
+@dataclass(frozen=True)
+class RoiConfig:
+    """ROI side as a fraction of the frame's shorter side (1.0: a crop as large as the frame)."""
+
+    side_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0.05 <= self.side_fraction <= 1.0:
+            raise InvalidConfig("side_fraction", self.side_fraction, "in [0.05, 1.0]")
+
+
+def roi_side_px(frame_shape: tuple[int, ...], config: RoiConfig) -> int:
+    """ROI side [px] in a frame of shape (H, W, ...): at least 8 px."""
+    return max(8, round(config.side_fraction * min(frame_shape[0], frame_shape[1])))
+
+
+def tip_status(tip: TipView, frame_shape: tuple[int, ...]) -> TipStatus:
+    """OK when the tip is visible and its pixel lies inside a frame of shape (H, W, ...)."""
+    u, v = float(tip.u_px), float(tip.v_px)
+    if not (math.isfinite(u) and math.isfinite(v)):
+        return TipStatus.NO_POSITION
+    if not (0.0 <= u < frame_shape[1] and 0.0 <= v < frame_shape[0]):
+        return TipStatus.OUT_OF_VIEW
+    return TipStatus.OK if tip.visible else TipStatus.NOT_VISIBLE
+
+
+def crop_roi(frame: np.ndarray, u_px: float, v_px: float, side_px: int, out_px: int) -> np.ndarray:
+    """The `side_px` square centred on (u, v) of an (H, W, 3) frame, resized to `out_px`.
+
+    Pixels beyond the frame are 0 (black). Same dtype as the frame.
+    """
+    if side_px < 1:
+        raise InvalidConfig("side_px", side_px, ">= 1")
+    h, w = frame.shape[:2]
+    x0 = math.floor(u_px - side_px / 2.0 + 0.5)
+    y0 = math.floor(v_px - side_px / 2.0 + 0.5)
+    x1, y1 = x0 + side_px, y0 + side_px
+    inner = frame[max(y0, 0) : min(y1, h), max(x0, 0) : min(x1, w)]
+    if inner.size == 0:  # the square misses the frame altogether
+        return np.zeros((out_px, out_px, 3), frame.dtype)
+    if inner.shape[:2] != (side_px, side_px):
+        top, left = max(0, -y0), max(0, -x0)
+        bottom, right = side_px - top - inner.shape[0], side_px - left - inner.shape[1]
+        inner = cv2.copyMakeBorder(
+            np.ascontiguousarray(inner), top, bottom, left, right, cv2.BORDER_CONSTANT, value=0
+        )
+    return resize_rgb(np.ascontiguousarray(inner), out_px)
