@@ -4,18 +4,20 @@ Layout (the paper's, section 2.2, plus what sequence splits need)::
 
     ROOT/
       labels.csv        filename,force_n,path,sequence_id,view,t_s  (one row per frame)
-                        [,tool,tip_u_px,tip_v_px,tip_visible,depth_m]  (optional columns)
+                   [,tool,tip_u_px,tip_v_px,tip_visible,tip_px_per_m,depth_m]  (optional)
       manifest.json     format id, complete sequences, generator metadata
       2.35/seq0003_frontal_00012.png   one folder per force value (2 decimals) [N]
 
 `path` is relative to ROOT; `t_s` is the frame's simulated mid-exposure time [s]; images are
 8-bit RGB PNG. The optional columns label one instrument of the frame: `tool` (its name,
 "left"/"right" in the robot scene), the projected tip position [px] (u right, v down, from
-the image's top-left corner), whether the tip is visible (1/0) and its indentation depth [m]
-(> 0 into the tissue; what the depth-oracle floor reads). A frame showing two instruments has
-one row per instrument, each in its own force folder (the second file a hard link of the
-first where the file system allows). The loader checks every row (columns, finite
-non-negative force, files exist); image shape/dtype is checked when an image is read.
+the image's top-left corner), whether the tip is visible (1/0), the image scale at the tip's
+depth [px/m] (focal length / distance along the optical axis: what sizes its ROI) and its
+indentation depth [m] (> 0 into the tissue; what the depth-oracle floor reads). A frame
+showing two instruments has one row per instrument, each in its own force folder (the
+second file a hard link of the first where the file system allows). The loader checks every
+row (columns, finite non-negative force, files exist); image shape/dtype is checked when an
+image is read.
 Datasets without the optional columns load with their defaults. No torch here.
 """
 
@@ -55,7 +57,7 @@ __all__ = [
 
 FORMAT_ID = "silsim-force-dataset/1"
 COLUMNS = ("filename", "force_n", "path", "sequence_id", "view", "t_s")
-OPTIONAL_COLUMNS = ("tool", "tip_u_px", "tip_v_px", "tip_visible", "depth_m")
+OPTIONAL_COLUMNS = ("tool", "tip_u_px", "tip_v_px", "tip_visible", "tip_px_per_m", "depth_m")
 ALL_COLUMNS = COLUMNS + OPTIONAL_COLUMNS
 LABELS = "labels.csv"
 MANIFEST = "manifest.json"
@@ -77,13 +79,15 @@ class FrameRecord(NamedTuple):
     tip_v_px: float = math.nan
     """Projected tip, pixels below the image's top edge (nan: unknown)."""
     tip_visible: bool = True
+    tip_px_per_m: float = math.nan
+    """Image scale at the tip's depth [px/m] (nan: unknown)."""
     depth_m: float = math.nan
     """Tip indentation depth [m], > 0 into the tissue (nan: not recorded)."""
 
     @property
     def has_tip(self) -> bool:
-        """True when the tip's pixel position is recorded."""
-        return math.isfinite(self.tip_u_px) and math.isfinite(self.tip_v_px)
+        """True when the tip's pixel position and image scale are recorded."""
+        return all(math.isfinite(x) for x in (self.tip_u_px, self.tip_v_px, self.tip_px_per_m))
 
 
 def read_image(path: str, expected_size_px: int | None = None) -> np.ndarray:
@@ -193,7 +197,7 @@ def _optional_fields(row: dict, labels: str, row_no: int) -> dict[str, object]:
     out: dict[str, object] = {}
     if "tool" in row:
         out["tool"] = (row.get("tool") or "").strip()
-    for name in ("tip_u_px", "tip_v_px", "depth_m"):
+    for name in ("tip_u_px", "tip_v_px", "tip_px_per_m", "depth_m"):
         if name not in row:
             continue
         text = (row.get(name) or "").strip()
@@ -302,12 +306,14 @@ class DatasetWriter:
         tool: str = "",
         tip_px: tuple[float, float] | None = None,
         tip_visible: bool = True,
+        tip_px_per_m: float = math.nan,
         depth_m: float = math.nan,
         same_image_as: FrameRecord | None = None,
     ) -> FrameRecord:
         """Write one frame (RGB uint8 (H, W, 3)) with its force [N] and time [s]; its record.
 
-        `tool`, `tip_px` (u, v) [px], `tip_visible` and `depth_m` [m] label one instrument;
+        `tool`, `tip_px` (u, v) [px], `tip_visible`, `tip_px_per_m` and `depth_m` [m] label
+        one instrument;
         `same_image_as` (a record of this frame for the other instrument) links that file
         instead of encoding the image again.
         """
@@ -357,6 +363,7 @@ class DatasetWriter:
             u,
             v,
             bool(tip_visible),
+            float(tip_px_per_m),
             float(depth_m),
         )
         self._csv.writerow(_row(record))
@@ -420,5 +427,6 @@ def _row(r: FrameRecord) -> list[str]:
         _num(r.tip_u_px),
         _num(r.tip_v_px),
         "1" if r.tip_visible else "0",
+        _num(r.tip_px_per_m),
         _num(r.depth_m),
     ]

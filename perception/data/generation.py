@@ -181,6 +181,7 @@ class _Recorder:
                     tool="tip",
                     tip_px=(tip.u_px, tip.v_px),
                     tip_visible=tip.visible,
+                    tip_px_per_m=tip.px_per_m,
                     depth_m=sample.depth_m,
                 )
                 self.frames += 1

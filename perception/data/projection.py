@@ -25,6 +25,8 @@ class TipPixel(NamedTuple):
     v_px: float
     depth_m: float
     """Distance along the optical axis (> 0: in front of the camera) [m]."""
+    px_per_m: float
+    """Image scale at that depth: focal length [px] / depth [m] (nan behind the lens)."""
     in_image: bool
     visible: bool
     """In the image, in front of the lens and not hidden behind another geom."""
@@ -74,9 +76,11 @@ def tip_pixel(
     tissue is not ray-cast: a tip pressing into the surface stays visible, as from above.
     """
     u, v, depth = project_point(model, data, camera_id, point_w, size_px)
+    f_px = 0.5 * size_px / math.tan(math.radians(float(model.cam_fovy[camera_id])) / 2.0)
+    scale = f_px / depth if depth > 1e-9 else math.nan
     inside = depth > 0 and 0.0 <= u < size_px and 0.0 <= v < size_px
     if not inside:
-        return TipPixel(u, v, depth, False, False)
+        return TipPixel(u, v, depth, scale, False, False)
     origin = data.cam_xpos[camera_id].copy()
     vec = np.asarray(point_w, np.float64) - origin
     dist = float(np.linalg.norm(vec))
@@ -86,4 +90,4 @@ def tip_pixel(
     visible = (
         hit < 0 or hit >= dist - radius_m - 1e-4 or (int(geom[0]) in set(own_geoms) and near_tip)
     )
-    return TipPixel(u, v, depth, True, bool(visible))
+    return TipPixel(u, v, depth, scale, True, bool(visible))

@@ -13,7 +13,7 @@ from perception.data.augment import AugmentConfig, augment
 from perception.data.dataset import ForceDataset
 from perception.errors import InvalidConfig
 from perception.runtime.preprocess import resize_rgb
-from perception.runtime.roi import RoiConfig, crop_roi, roi_side_px
+from perception.runtime.roi import RoiConfig, TipView, crop_roi, roi_side_px
 
 __all__ = ["FrameTensorDataset", "select_estimable"]
 
@@ -29,9 +29,9 @@ class FrameTensorDataset(Dataset):
     Resized uint8 frames are cached in memory (S*S*3 bytes each) on first use, so epochs after
     the first read no PNG. Augmentation (training only) draws from a generator seeded with
     `seed`, advanced per sample, so an epoch sequence is reproducible. With
-    `roi_side_fraction` > 0 each item is the runtime's ROI crop (perception.runtime.roi)
+    `roi_half_width_m` > 0 each item is the runtime's ROI crop (perception.runtime.roi)
     around the record's tip pixel instead of the whole frame; every record must then have a
-    tip position (`select_estimable` keeps those that do and are visible).
+    tip position and scale (`select_estimable` keeps those that do and are visible).
     """
 
     def __init__(
@@ -42,20 +42,20 @@ class FrameTensorDataset(Dataset):
         augment_config: AugmentConfig | None = None,
         seed: int = 0,
         cache: bool = True,
-        roi_side_fraction: float = 0.0,
+        roi_half_width_m: float = 0.0,
     ) -> None:
         self.dataset = dataset
         self.indices = list(indices)
         self.size_px = size_px
-        self.roi = RoiConfig(roi_side_fraction) if roi_side_fraction > 0 else None
+        self.roi = RoiConfig(roi_half_width_m) if roi_half_width_m > 0 else None
         if self.roi is not None:
             bad = [i for i in self.indices if not dataset.records[i].has_tip]
             if bad:
                 raise InvalidConfig(
-                    "roi_side_fraction",
-                    roi_side_fraction,
-                    f"0 for this dataset: {len(bad)} frame(s) have no tip_u_px/tip_v_px "
-                    f"(first: {dataset.records[bad[0]].filename!r})",
+                    "roi_half_width_m",
+                    roi_half_width_m,
+                    f"0 for this dataset: {len(bad)} frame(s) have no tip_u_px/tip_v_px/"
+                    f"tip_px_per_m (first: {dataset.records[bad[0]].filename!r})",
                 )
         self.augment_config = augment_config
         self.rng = np.random.default_rng(seed)
@@ -74,8 +74,8 @@ class FrameTensorDataset(Dataset):
             img = resize_rgb(full, self.size_px)
         else:
             r = self.dataset.records[i]
-            side = roi_side_px(full.shape, self.roi)
-            img = crop_roi(full, r.tip_u_px, r.tip_v_px, side, self.size_px)
+            tip = TipView(r.tip_u_px, r.tip_v_px, r.tip_visible, r.tip_px_per_m)
+            img = crop_roi(full, r.tip_u_px, r.tip_v_px, roi_side_px(tip, self.roi), self.size_px)
         if self._cache is not None:
             self._cache[i] = img
         return img

@@ -4,7 +4,7 @@ A checkpoint is a `torch.save`d dict (loaded with `weights_only=True`, so no cod
 format id, architecture id, input size [px], input normalisation, network config, weights
 (fp16 for shipping, or fp32), the validation sigma 95th percentile [N] (the uncertainty gate),
 MC-dropout sample count, training metadata and metrics; optionally the ROI a tip-centred
-model was trained on (`roi_side_fraction`, perception.runtime.roi; absent: full frames) and
+model was trained on (`roi_half_width_m`, perception.runtime.roi; absent: full frames) and
 the calibrated uncertainty (`uncertainty`, perception.runtime.calibrated). Loading one of
 another format, architecture or input size raises CheckpointMismatch.
 """
@@ -49,8 +49,8 @@ class Checkpoint:
     mc_samples: int
     training: dict[str, Any] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
-    roi_side_fraction: float = 0.0
-    """ROI side / frame's shorter side the model was trained on (0: full frames)."""
+    roi_half_width_m: float = 0.0
+    """Half width [m] of the tip-centred ROI the model was trained on (0: full frames)."""
     uncertainty: dict[str, Any] = field(default_factory=dict)
     """Calibrated uncertainty parameters (empty: the raw MC-dropout sigma and p95 gate)."""
 
@@ -64,7 +64,7 @@ def save_checkpoint(
     training: dict[str, Any] | None = None,
     metrics: dict[str, Any] | None = None,
     fp16: bool = False,
-    roi_side_fraction: float = 0.0,
+    roi_half_width_m: float = 0.0,
     uncertainty: dict[str, Any] | None = None,
 ) -> None:
     """Write a checkpoint (atomically: a crash never leaves half a file)."""
@@ -87,7 +87,7 @@ def save_checkpoint(
         "mc_samples": int(mc_samples),
         "training": _plain(training or {}),
         "metrics": _plain(metrics or {}),
-        "roi_side_fraction": float(roi_side_fraction),
+        "roi_half_width_m": float(roi_half_width_m),
         "uncertainty": uncertainty or {},
     }
     path = os.fspath(path)
@@ -170,6 +170,6 @@ def load_checkpoint(
         mc_samples=mc_samples,
         training=dict(payload.get("training", {})),
         metrics=dict(payload.get("metrics", {})),
-        roi_side_fraction=float(payload.get("roi_side_fraction", 0.0)),
+        roi_half_width_m=float(payload.get("roi_half_width_m", 0.0)),
         uncertainty=dict(payload.get("uncertainty") or {}),
     )

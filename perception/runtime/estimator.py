@@ -151,28 +151,25 @@ class ForceEstimator:
         ]
 
     @property
-    def roi(self) -> RoiConfig | None:
-        """The ROI the checkpoint was trained on; None for a full-frame model."""
-        f = self.checkpoint.roi_side_fraction
-        return RoiConfig(f) if f > 0 else None
+    def roi(self) -> RoiConfig:
+        """The ROI the checkpoint was trained on; a model trained on whole bench frames gets
+        the bench views' framing (`BENCH_ROI_HALF_WIDTH_M`)."""
+        half = self.checkpoint.roi_half_width_m
+        return RoiConfig(half) if half > 0 else RoiConfig()
 
     def tip_crops(
         self, frame: np.ndarray, tips: Mapping[str, TipView]
     ) -> tuple[dict[str, np.ndarray], dict[str, TipStatus]]:
-        """The network input of each estimable tip (ROI crop at the input size) and every
-        tip's status. A full-frame model (no ROI in its checkpoint) gets the whole frame."""
+        """The network input of each estimable tip (its ROI crop at the input size) and every
+        tip's status (perception.runtime.roi.tip_status)."""
         img = check_frame(frame, "frame")
         roi = self.roi
         status = {side: tip_status(tip, img.shape) for side, tip in tips.items()}
-        crops: dict[str, np.ndarray] = {}
-        for side, tip in tips.items():
-            if status[side] is not TipStatus.OK:
-                continue
-            if roi is None:
-                crops[side] = img
-            else:
-                side_px = roi_side_px(img.shape, roi)
-                crops[side] = crop_roi(img, tip.u_px, tip.v_px, side_px, self.size_px)
+        crops = {
+            side: crop_roi(img, tip.u_px, tip.v_px, roi_side_px(tip, roi), self.size_px)
+            for side, tip in tips.items()
+            if status[side] is TipStatus.OK
+        }
         return crops, status
 
     def estimate_tips(

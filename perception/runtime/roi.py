@@ -2,11 +2,14 @@
 
 The loop knows where each tip is (its kinematics and the camera model) and hands the
 estimator a `TipView` per instrument: the tip's projected pixel position (u right of the
-left edge, v below the top edge [px], in the frame's own pixels) and whether it is visible.
-The ROI is a square of `side_fraction` x the frame's shorter side centred on the tip,
-resized (area filter) to the network's input size; where it reaches past the frame the
-missing pixels are black (as an endoscope's dark surround), so the tip stays at the crop's
-centre. Training crops the recorded frames with this same function (perception.data).
+left edge, v below the top edge [px], in the frame's own pixels), whether it is visible, and
+the image scale at the tip's depth (`px_per_m` = focal length [px] / depth [m]). The ROI is
+a square of 2 x `half_width_m` of tissue at the tip's depth (so the dent has the same size
+in the crop wherever the camera module is), centred on the tip and resized (area filter) to
+the network's input size; where it reaches past the frame the missing pixels are black (as an
+endoscope's dark surround), so the tip stays at the crop's centre. The default half width
+is the bench views' framing (cameras ~35 mm from the contact, 70 deg field): what a model
+trained on whole bench frames saw. Training crops recorded frames with this same function.
 
 A tip that is not visible, projects outside the frame, or has a non-finite position has no
 crop: `tip_status` says why, and the estimator reports it as Unknown, never a number.
@@ -25,15 +28,28 @@ import numpy as np
 from perception.errors import InvalidConfig
 from perception.runtime.preprocess import resize_rgb
 
-__all__ = ["RoiConfig", "TipStatus", "TipView", "crop_roi", "roi_side_px", "tip_status"]
+__all__ = [
+    "BENCH_ROI_HALF_WIDTH_M",
+    "RoiConfig",
+    "TipStatus",
+    "TipView",
+    "crop_roi",
+    "roi_side_px",
+    "tip_status",
+]
+
+BENCH_ROI_HALF_WIDTH_M = 0.035 * math.tan(math.radians(35.0))
+"""Half the field of the bench views at the contact [m] (~24.5 mm)."""
 
 
 class TipView(NamedTuple):
-    """Where an instrument tip is in the frame [px] and whether the camera sees it."""
+    """Where an instrument tip is in the frame [px], whether the camera sees it, and the image
+    scale at its depth [px/m] (focal length [px] / distance along the optical axis [m])."""
 
     u_px: float
     v_px: float
     visible: bool = True
+    px_per_m: float = math.nan
 
 
 class TipStatus(StrEnum):
@@ -42,29 +58,29 @@ class TipStatus(StrEnum):
     OK = "ok"
     NOT_VISIBLE = "not_visible"  # occluded (its own shaft, the other instrument, ...)
     OUT_OF_VIEW = "out_of_view"  # projects outside the frame or behind the lens
-    NO_POSITION = "no_position"  # position not finite
+    NO_POSITION = "no_position"  # position or image scale not finite (or scale <= 0)
 
 
 @dataclass(frozen=True)
 class RoiConfig:
-    """ROI side as a fraction of the frame's shorter side (1.0: a crop as large as the frame)."""
+    """Half width of the ROI at the tip's depth [m]."""
 
-    side_fraction: float = 0.5
+    half_width_m: float = BENCH_ROI_HALF_WIDTH_M
 
     def __post_init__(self) -> None:
-        if not 0.05 <= self.side_fraction <= 1.0:
-            raise InvalidConfig("side_fraction", self.side_fraction, "in [0.05, 1.0]")
+        if not 0.002 <= self.half_width_m <= 0.1:
+            raise InvalidConfig("half_width_m", self.half_width_m, "in [0.002, 0.1] m")
 
 
-def roi_side_px(frame_shape: tuple[int, ...], config: RoiConfig) -> int:
-    """ROI side [px] in a frame of shape (H, W, ...): at least 8 px."""
-    return max(8, round(config.side_fraction * min(frame_shape[0], frame_shape[1])))
+def roi_side_px(tip: TipView, config: RoiConfig) -> int:
+    """ROI side [px] for a tip: 2 x half width [m] x image scale [px/m], at least 8 px."""
+    return max(8, round(2.0 * config.half_width_m * float(tip.px_per_m)))
 
 
 def tip_status(tip: TipView, frame_shape: tuple[int, ...]) -> TipStatus:
     """OK when the tip is visible and its pixel lies inside a frame of shape (H, W, ...)."""
-    u, v = float(tip.u_px), float(tip.v_px)
-    if not (math.isfinite(u) and math.isfinite(v)):
+    u, v, scale = float(tip.u_px), float(tip.v_px), float(tip.px_per_m)
+    if not (math.isfinite(u) and math.isfinite(v) and math.isfinite(scale) and scale > 0):
         return TipStatus.NO_POSITION
     if not (0.0 <= u < frame_shape[1] and 0.0 <= v < frame_shape[0]):
         return TipStatus.OUT_OF_VIEW

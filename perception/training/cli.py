@@ -44,13 +44,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument(
-        "--roi",
+        "--roi-mm",
         type=float,
         default=0.0,
-        metavar="FRACTION",
-        help="train on tip-centred crops of this side / the frame's shorter side (the "
-        "robot view's one-estimate-per-instrument path; needs the tip_u_px/tip_v_px "
-        "columns); 0: full frames (default)",
+        metavar="HALF_WIDTH",
+        help="train on tip-centred crops of this half width [mm] of tissue at the tip's depth "
+        "(the robot view's one-estimate-per-instrument path; needs the tip_u_px/tip_v_px/"
+        "tip_px_per_m columns); 0: full frames (default)",
     )
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: every core)")
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
@@ -105,7 +105,7 @@ def main(args: argparse.Namespace) -> int:
         fp16_weights=not args.fp32,
         pretrained_backbone=args.pretrained_backbone,
         max_train_s=60.0 * args.max_minutes,
-        roi_side_fraction=args.roi,
+        roi_half_width_m=args.roi_mm / 1000.0,
     )
     progress = not args.quiet
     if args.optuna_trials:

@@ -63,7 +63,7 @@ class TrainConfig:
     fp16_weights: bool = True
     pretrained_backbone: str = ""  # local state-dict file, "" for none
     max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
-    roi_side_fraction: float = 0.0  # tip-centred ROI (perception.runtime.roi); 0: full frames
+    roi_half_width_m: float = 0.0  # tip-centred ROI (perception.runtime.roi) [m]; 0: full frames
 
     def __post_init__(self) -> None:
         ints = {
@@ -89,8 +89,8 @@ class TrainConfig:
             raise InvalidConfig("split", self.split, f"one of {', '.join(SPLIT_KINDS)}")
         if self.threads < 0 or self.max_train_s < 0:
             raise InvalidConfig("threads/max_train_s", (self.threads, self.max_train_s), ">= 0")
-        if self.roi_side_fraction:
-            RoiConfig(self.roi_side_fraction)
+        if self.roi_half_width_m:
+            RoiConfig(self.roi_half_width_m)
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
 
@@ -218,19 +218,19 @@ def _train(
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AugmentConfig() if cfg.augment else None
-    size, roi = cfg.input_size_px, cfg.roi_side_fraction
+    size, roi = cfg.input_size_px, cfg.roi_half_width_m
     parts = [list(p) for p in split]
-    if roi and "tip_u_px" not in dataset.optional_columns:
+    if roi and "tip_px_per_m" not in dataset.optional_columns:
         raise InvalidConfig(
-            "roi_side_fraction", roi, "0 for this dataset: labels.csv has no tip_u_px/tip_v_px"
+            "roi_half_width_m",
+            roi,
+            "0 for this dataset: labels.csv has no tip_u_px/tip_v_px/tip_px_per_m",
         )
     if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
         parts = [select_estimable(dataset, p) for p in parts]
-    train_ds = FrameTensorDataset(
-        dataset, parts[0], size, aug, seed=cfg.seed, roi_side_fraction=roi
-    )
-    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_side_fraction=roi)
-    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_side_fraction=roi)
+    train_ds = FrameTensorDataset(dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi)
+    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_half_width_m=roi)
+    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_half_width_m=roi)
     if len(train_ds) < 2 or len(val_ds) < 1:
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 
@@ -370,7 +370,7 @@ def _train(
         training,
         metrics,
         fp16=cfg.fp16_weights,
-        roi_side_fraction=roi,
+        roi_half_width_m=roi,
     )
     curve = os.path.splitext(out_path)[0] + "_curve.png"
     plot_training_curve(history, curve)

@@ -8,6 +8,8 @@ import numpy as np
 from perception.data.dataset import DatasetWriter
 
 VIEWS = ("frontal", "lateral", "oblique")
+PX_PER_M = 1000.0
+"""Image scale of every synthetic frame [px/m]: a 24.5 mm half-width ROI is 49 px."""
 
 
 def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str) -> np.ndarray:
@@ -50,6 +52,7 @@ def write_synthetic(
                     k / 6.0,
                     tool="tip",
                     tip_px=(int(u) + 0.5, size_px // 2 + 0.5),  # the disc's centre pixel
+                    tip_px_per_m=PX_PER_M,
                     depth_m=0.002 * force,
                 )
             writer.mark_complete(seq)

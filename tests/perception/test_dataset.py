@@ -65,18 +65,29 @@ def test_layout_and_loader(tiny_dataset):
 def test_instrument_columns_roundtrip_and_link(tmp_path):
     img = np.full((16, 16, 3), 90, np.uint8)
     with DatasetWriter(tmp_path, image_size_px=16) as w:
-        a = w.add(img, 1.25, "s0", "endoscope", 0.1, tool="left", tip_px=(3.5, 9.0), depth_m=0.002)
+        a = w.add(
+            img,
+            1.25,
+            "s0",
+            "endoscope",
+            0.1,
+            tool="left",
+            tip_px=(3.5, 9.0),
+            tip_px_per_m=900.0,
+            depth_m=0.002,
+        )
         b = w.add(
             img, 3.5, "s0", "endoscope", 0.1, tool="right", tip_visible=False, same_image_as=a
         )
         w.mark_complete("s0")
     ds = load_dataset(tmp_path)
     ra, rb = ds.records
-    assert (ra.tool, ra.tip_u_px, ra.tip_v_px, ra.tip_visible, ra.depth_m) == (
+    assert (ra.tool, ra.tip_u_px, ra.tip_v_px, ra.tip_visible, ra.tip_px_per_m, ra.depth_m) == (
         "left",
         3.5,
         9.0,
         True,
+        900.0,
         0.002,
     )
     assert ra.has_tip and not rb.has_tip and not rb.tip_visible and np.isnan(rb.depth_m)
@@ -84,7 +95,7 @@ def test_instrument_columns_roundtrip_and_link(tmp_path):
     assert os.path.samefile(ds.image_path(0), ds.image_path(1)) or np.array_equal(
         ds.image(0), ds.image(1)
     )
-    assert a == ra and b == rb
+    assert repr(a) == repr(ra) and repr(b) == repr(rb)  # repr: NaN fields compare equal
 
 
 def test_legacy_labels_without_optional_columns_load(tiny_dataset, tmp_path):
