@@ -5,6 +5,14 @@ the held-out sequences are exactly those never trained on; `all` evaluates every
 separate held-out dataset). Estimates are the runtime's: preprocess, backbone, MC head,
 clipped to [0, 5] N; metrics use that number even when the gate withholds it (the withheld
 fraction is reported beside). Baselines are fitted on the training part of the same split.
+
+Top level of metrics.json (the contract): `mae_n`, `r2`, `miss_red`, `false_red`,
+`median_seq_mae_n`, `regime` (the data set's tissue regime) and, for `cross-specimen`,
+`oracle_floor_mae_n` (the depth-oracle floor on the same frames,
+perception.evaluation.oracle_floor) beside them; `ci95` holds 1 s block-bootstrap intervals
+of MAE, RMSE, R2 and bias. A model trained on tip-centred crops is fed the runtime's ROI
+crops; frames whose tip it cannot see are not estimated (Unknown) and are counted apart
+(`unknown_frames`).
 """
 
 from __future__ import annotations
@@ -25,12 +33,23 @@ from perception.data.splits import make_split
 from perception.errors import InvalidConfig, SplitError
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
+from perception.evaluation.bootstrap import block_bootstrap_ci
+from perception.evaluation.oracle_floor import oracle_floor
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import GREEN_MAX_N, RED_MIN_N, apply_guardrails
 from perception.runtime.preprocess import preprocess_frame
+from perception.runtime.roi import TipStatus, TipView
 
-__all__ = ["PARTS", "EvaluateConfig", "EvaluationReport", "evaluate", "summarise", "to_jsonable"]
+__all__ = [
+    "PARTS",
+    "EvaluateConfig",
+    "EvaluationReport",
+    "dataset_regime",
+    "evaluate",
+    "summarise",
+    "to_jsonable",
+]
 
 PARTS = ("test", "val", "train", "all")
 
@@ -127,6 +146,45 @@ def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) ->
     }
 
 
+def dataset_regime(ds: ForceDataset) -> str:
+    """The tissue regime a data set was made in ("specimen", "cross-specimen", "unknown").
+
+    Bench sets made before the regime option drew stiffness per sequence: cross-specimen.
+    """
+    meta = ds.manifest.get("meta", {})
+    if "regime" in meta:
+        return str(meta["regime"])
+    if meta.get("generator") == "perception.data.generation":
+        return "cross-specimen"
+    return "unknown"
+
+
+def _tip_view(r) -> TipView:
+    return TipView(r.tip_u_px, r.tip_v_px, r.tip_visible, r.tip_px_per_m)
+
+
+def _iter_inputs(est: ForceEstimator, ds: ForceDataset, idx: list[int], roi: bool):
+    """(index, network input or None when its tip is Unknown) for each frame, lazily."""
+    for i in idx:
+        if not roi:
+            yield i, ds.image(i)
+            continue
+        crops, status = est.tip_crops(ds.image(i), {"tip": _tip_view(ds.records[i])})
+        yield i, crops["tip"] if status["tip"] is TipStatus.OK else None
+
+
+def _inputs(est: ForceEstimator, ds: ForceDataset, idx: list[int], roi: bool, progress: bool):
+    """(estimated indices, their network inputs, indices whose tip is Unknown)."""
+    keep, images, unknown = [], [], []
+    for i, im in _progress(_iter_inputs(est, ds, idx, roi), len(idx), "read", progress):
+        if im is None:
+            unknown.append(i)
+        else:
+            keep.append(i)
+            images.append(im)
+    return keep, images, unknown
+
+
 def _progress(it, total: int, desc: str, on: bool):
     from tqdm import tqdm
 
@@ -184,18 +242,31 @@ def evaluate(
     idx, train_idx, split_info = _part_indices(ds, ck, cfg.part)
     est = ForceEstimator(ck, cfg.backend, seed=cfg.seed, threads=cfg.threads)
     os.makedirs(out_dir, exist_ok=True)
-    images = [ds.image(i) for i in _progress(idx, len(idx), "read", cfg.progress)]
+    roi = ck.roi_half_width_m > 0
+    idx, images, unknown = _inputs(est, ds, idx, roi, cfg.progress)
+    if not idx:
+        raise SplitError(f"no frame of the {cfg.part} part shows its tip (all Unknown)")
     rec = [ds.records[i] for i in idx]
     y = np.array([r.force_n for r in rec])
     t = np.array([r.t_s for r in rec])
     seq = np.array([r.sequence_id for r in rec])
     p, sigma, withheld = _predict(est, images, cfg.batch_size, "estimate", cfg.progress)
     cnn = summarise(t, y, p, seq)
+    regime = dataset_regime(ds)
     out: dict[str, Any] = {
+        "mae_n": cnn["regression"].mae,
+        "r2": cnn["regression"].r2,
+        "miss_red": cnn["bands"].miss_red.rate,
+        "false_red": cnn["bands"].false_red.rate,
+        "median_seq_mae_n": cnn["median_across_sequences"]["mae_n"],
+        "regime": regime,
+        "ci95": block_bootstrap_ci(t, seq, y, p, seed=cfg.seed),
         "checkpoint": os.path.abspath(checkpoint_path),
         "dataset": os.path.abspath(data_root),
         "split": split_info,
         "n_frames": len(idx),
+        "unknown_frames": len(unknown),
+        "roi_half_width_m": ck.roi_half_width_m,
         "backend": est.backend,
         "input_size_px": ck.input_size_px,
         "sigma_gate_n": ck.sigma_p95_n,
@@ -203,16 +274,26 @@ def evaluate(
         "sigma_median_n": float(np.median(sigma)),
         "cnn": cnn,
     }
+    floor = _oracle_floor(ds, train_idx, idx)
+    if floor is not None:
+        out["oracle_floor"] = floor
+        if regime == "cross-specimen":
+            out["oracle_floor_mae_n"] = floor.mae_n
     if cfg.baselines and train_idx:
         size = cfg.baseline_size_px
-        f_train = np.array(
-            [
-                image_features(ds.image(i), size)
-                for i in _progress(train_idx, len(train_idx), "baseline features", cfg.progress)
-            ]
-        )
+        fit = [
+            (i, image_features(im, size))
+            for i, im in _progress(
+                _iter_inputs(est, ds, train_idx, roi),
+                len(train_idx),
+                "baseline features",
+                cfg.progress,
+            )
+            if im is not None
+        ]
+        f_train = np.array([f for _, f in fit])
         f_eval = np.array([image_features(im, size) for im in images])
-        y_train = np.array([ds.records[i].force_n for i in train_idx])
+        y_train = np.array([ds.records[i].force_n for i, _ in fit])
         out["baselines"] = {}
         for name, degree in BASELINES.items():
             model = fit_baseline(f_train, y_train, degree)
@@ -241,6 +322,20 @@ def evaluate(
     with open(path, "w") as f:
         json.dump(data, f, indent=1, allow_nan=False)
     return EvaluationReport(path, figs, data)
+
+
+def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
+    """The depth-oracle floor on the evaluated frames, fitted on the training part (on the
+    evaluated frames themselves for `--split all`); None without a depth column."""
+    depth = ds.depths_m
+    if not np.isfinite(depth[eval_idx]).any():
+        return None
+    fit = fit_idx if fit_idx and np.isfinite(depth[fit_idx]).sum() >= 2 else eval_idx
+    force = ds.forces_n
+    floor = oracle_floor(depth[fit], force[fit], depth[eval_idx], force[eval_idx])
+    if fit is eval_idx:
+        floor = floor._replace(method=floor.method.replace("the training part", "these frames"))
+    return floor
 
 
 def _stress(

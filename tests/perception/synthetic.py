@@ -27,14 +27,25 @@ def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str
 
 
 def write_synthetic(
-    root, n_sequences: int = 8, frames_per_sequence: int = 8, size_px: int = 48, seed: int = 0
+    root,
+    n_sequences: int = 8,
+    frames_per_sequence: int = 8,
+    size_px: int = 48,
+    seed: int = 0,
+    regime: str | None = None,
 ) -> list[str]:
-    """Write sequences of a force ramp held at levels in 0-5 N; returns the sequence ids."""
+    """Write sequences of a force ramp held at levels in 0-5 N; returns the sequence ids.
+
+    Depth is 2 mm/N; with `regime="cross-specimen"` each sequence gets its own stiffness
+    (depth per newton x0.7-1.3), as the generator's regime would.
+    """
     rng = np.random.default_rng(seed)
     ids = []
     with DatasetWriter(root, image_size_px=size_px) as writer:
-        writer.set_meta(generator="tests.perception.synthetic", seed=seed)
+        meta = {"generator": "tests.perception.synthetic", "seed": seed}
+        writer.set_meta(**meta, **({"regime": regime} if regime else {}))
         for s in range(n_sequences):
+            compliance = rng.uniform(0.7, 1.3) if regime == "cross-specimen" else 1.0
             seq = f"seq{s:03d}"
             view = VIEWS[s % len(VIEWS)]
             peak = rng.uniform(1.0, 5.0)
@@ -53,7 +64,7 @@ def write_synthetic(
                     tool="tip",
                     tip_px=(int(u) + 0.5, size_px // 2 + 0.5),  # the disc's centre pixel
                     tip_px_per_m=PX_PER_M,
-                    depth_m=0.002 * force,
+                    depth_m=0.002 * compliance * force,
                 )
             writer.mark_complete(seq)
             ids.append(seq)

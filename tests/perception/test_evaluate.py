@@ -91,3 +91,25 @@ def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
         ]
     )
     assert rc == 2
+
+
+def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_path):
+    from tests.perception.synthetic import write_synthetic
+
+    cfg = EvaluateConfig(baselines=False, progress=False, threads=1, backend="torch")
+    m = evaluate(tiny_dataset, trained.checkpoint_path, tmp_path / "a", cfg).metrics
+    assert m["mae_n"] == m["cnn"]["regression"]["mae"] and m["r2"] == m["cnn"]["regression"]["r2"]
+    assert m["miss_red"] == m["cnn"]["bands"]["miss_red"]["rate"]
+    assert m["false_red"] == m["cnn"]["bands"]["false_red"]["rate"]
+    assert m["regime"] == "unknown" and "oracle_floor_mae_n" not in m
+    assert m["oracle_floor"]["mae_n"] < 0.05  # one stiffness: depth tells the force
+    ci = m["ci95"]["mae_n"]
+    assert ci["low"] <= m["mae_n"] <= ci["high"] and ci["block_s"] == 1.0
+    cross = tmp_path / "cross"
+    write_synthetic(
+        cross, n_sequences=8, frames_per_sequence=8, size_px=48, regime="cross-specimen"
+    )
+    m = evaluate(cross, trained.checkpoint_path, tmp_path / "b", cfg).metrics
+    assert m["regime"] == "cross-specimen"
+    assert 0.05 < m["oracle_floor_mae_n"] == m["oracle_floor"]["mae_n"]
+    assert m["oracle_floor"]["n_frames"] == m["n_frames"] == 16

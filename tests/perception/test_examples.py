@@ -1,6 +1,7 @@
 """The perception examples run headless and print what they promise."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ def test_stiffness_floor_example_reports_a_positive_floor():
         capture_output=True,
         text=True,
         timeout=120,
+        env={**os.environ, "PYTHONPATH": str(EXAMPLES.parent)},  # this checkout's packages
     )
     assert res.returncode == 0, res.stderr
     floor = json.loads(res.stdout)

@@ -1,0 +1,62 @@
+"""1 s block-bootstrap intervals and the paired Wilcoxon comparison of per-sequence MAE."""
+
+import numpy as np
+import pytest
+
+from perception.errors import InvalidConfig
+from perception.evaluation.bootstrap import block_bootstrap_ci, block_ids
+from perception.evaluation.compare import paired_wilcoxon
+
+
+def test_block_ids_cut_each_sequence_into_1s_blocks():
+    t = np.r_[np.arange(0, 2.5, 0.5), np.arange(10, 11.5, 0.6)]
+    seq = ["a"] * 5 + ["b"] * 3
+    assert block_ids(t, seq).tolist() == [0, 0, 1, 1, 2, 3, 3, 4]
+    with pytest.raises(InvalidConfig, match="block_s"):
+        block_ids(t, seq, 0.0)
+
+
+def _series(rng, n_seq=8, n=60, dt=1 / 7.5, correlated=True):
+    t, seq, y, p = [], [], [], []
+    for s in range(n_seq):
+        ts = np.arange(n) * dt
+        truth = 2.5 + 2 * np.sin(ts)
+        # correlated error: slow drift (whole blocks err together); iid otherwise
+        err = (
+            np.repeat(rng.normal(0, 0.3, n // 8 + 1), 8)[:n]
+            if correlated
+            else rng.normal(0, 0.3, n)
+        )
+        t.append(ts), seq.append([f"s{s}"] * n), y.append(truth), p.append(truth + err)
+    return [np.concatenate(x) for x in (t, seq, y, p)]
+
+
+def test_interval_holds_the_estimate_repeats_and_widens_under_autocorrelation():
+    rng = np.random.default_rng(1)
+    t, seq, y, p = _series(rng)
+    ci = block_bootstrap_ci(t, seq, y, p, seed=3)
+    for name in ("mae_n", "rmse_n", "r2", "bias_n"):
+        assert ci[name].low <= ci[name].estimate <= ci[name].high
+    assert ci["mae_n"].estimate == pytest.approx(np.mean(np.abs(p - y)))
+    assert ci["r2"].estimate == pytest.approx(
+        1 - np.sum((p - y) ** 2) / np.sum((y - y.mean()) ** 2)
+    )
+    assert block_bootstrap_ci(t, seq, y, p, seed=3) == ci  # seeded
+    # the same errors in 1 s blocks vs one frame per block: blocks give the honest, wider CI
+    iid = block_bootstrap_ci(t, seq, y, p, block_s=1e-3, seed=3)
+    assert iid["bias_n"].n_blocks == len(t) > ci["bias_n"].n_blocks
+    width = ci["bias_n"].high - ci["bias_n"].low
+    assert width > 1.5 * (iid["bias_n"].high - iid["bias_n"].low)
+
+
+def test_paired_wilcoxon_on_per_sequence_mae():
+    a = {f"s{i}": 0.2 + 0.01 * i for i in range(10)}
+    b = {f"s{i}": 0.5 + 0.02 * i for i in range(10)}  # b errs more on every sequence
+    res = paired_wilcoxon(a, b)
+    assert res.n_sequences == 10 and res.median_difference_n < 0
+    assert res.p_value == pytest.approx(2 / 2**10)  # exact: all 10 signs agree
+    assert res.effect_r > 0.8
+    same = paired_wilcoxon(a, dict(a))
+    assert same.p_value == 1.0 and same.effect_r == 0.0
+    with pytest.raises(InvalidConfig, match="sequences"):
+        paired_wilcoxon({"s0": 0.1}, {"s0": 0.2, "s1": 0.3})
