@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from perception.errors import InvalidConfig
+from perception.errors import InvalidConfig, InvalidTimestamp
 from perception.model.checkpoint import load_checkpoint, save_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import Band
@@ -96,6 +96,8 @@ def test_hidden_or_out_of_view_tip_is_unknown_never_a_number(roi_estimator):
     for e in out.values():
         assert e.withheld and e.band == Band.HIGH_UNKNOWN and e.t_exposure_s == 0.5
         assert math.isnan(e.force_n) and math.isnan(e.sigma_n) and math.isnan(e.raw_force_n)
+    with pytest.raises(InvalidTimestamp):  # stamped even when no tip can be estimated
+        roi_estimator.estimate_tips(frame, tips, math.nan)
     both = {"left": tips["left"], "r": TipView(72, 48, True, 2000.0)}
     one = roi_estimator.estimate_tips(frame, both, 0.5)
     assert one["left"].withheld and math.isnan(one["left"].force_n)
