@@ -37,13 +37,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
     parser.add_argument("--no-baselines", action="store_true", help="skip the classical baselines")
+    parser.add_argument(
+        "--comparators",
+        default="",
+        help="comma list of the study's comparators to score beside the CNN on the same "
+        "split: flow_ridge, contour_ridge, tcn5 (or 'all'); writes metrics.json['comparators']",
+    )
+    parser.add_argument(
+        "--comparator-seeds", type=int, default=5, help="seeds of TCN-5 (default 5)"
+    )
     parser.add_argument("--json", action="store_true", help="print the summary table as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def main(args: argparse.Namespace) -> int:
+    from perception.evaluation.comparators import COMPARATORS
     from perception.evaluation.evaluate import EvaluateConfig, evaluate
 
+    names = tuple(c for c in args.comparators.split(",") if c)
+    if names == ("all",):
+        names = COMPARATORS
     cfg = EvaluateConfig(
         part=args.split,
         perturb=args.perturb,
@@ -53,12 +66,17 @@ def main(args: argparse.Namespace) -> int:
         baselines=not args.no_baselines,
         progress=not args.quiet,
         threads=args.threads,
+        comparators=names,
+        comparator_seeds=args.comparator_seeds,
     )
     rep = evaluate(args.data, args.model, args.out, cfg)
     summary = {
         "metrics": rep.metrics_path,
         "plots": rep.plots,
         "table": rep.metrics["table"],
+        "regime": rep.metrics["regime"],
+        "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
+        "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [
             {k: r[k] for k in ("kind", "level", "mae_n")}
             for r in rep.metrics.get("perturbations", [])
@@ -72,6 +90,11 @@ def main(args: argparse.Namespace) -> int:
     print("  ".join(f"{c:>10}" for c in cols))
     for row in rep.metrics["table"]:
         print("  ".join(f"{_fmt(row[c]):>10}" for c in cols))
+    for r in summary["comparators"]:
+        print(
+            f"{r['model']:>14}: median MAE across sequences {_fmt(r['median_seq_mae_n'])} N, "
+            f"Wilcoxon vs CNN p {_fmt(r['wilcoxon_p'])}, r {_fmt(r['effect_r'])}"
+        )
     for r in summary["perturbations"]:
         print(f"{r['kind']:>12} {r['level']:>5g}: MAE {_fmt(r['mae_n'])} N")
     return 0

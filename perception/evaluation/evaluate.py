@@ -67,6 +67,8 @@ class EvaluateConfig:
     perturb_max_frames: int = 0  # 0: every frame of the part
     baselines: bool = True
     baseline_size_px: int = 128
+    comparators: tuple[str, ...] = ()  # perception.evaluation.comparators.COMPARATORS
+    comparator_seeds: int = 5
     progress: bool = True
     threads: int = 0  # 0: every core
 
@@ -300,6 +302,8 @@ def evaluate(
             model = fit_baseline(f_train, y_train, degree)
             pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
             out["baselines"][name] = summarise(t, y, pb, seq)
+    if cfg.comparators:
+        out["comparators"] = _comparators(est, ds, ck, cfg, idx, p, roi)
     figs = [
         plots.plot_pred_vs_true(y, p, os.path.join(out_dir, "pred_vs_true.png")),
         plots.plot_calibration(cnn["calibration"], os.path.join(out_dir, "calibration.png")),
@@ -323,6 +327,27 @@ def evaluate(
     with open(path, "w") as f:
         json.dump(data, f, indent=1, allow_nan=False)
     return EvaluationReport(path, figs, data)
+
+
+def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bool):
+    """The study's comparators on the same split (fitted on train/val, scored on `idx`)."""
+    from perception.evaluation.comparators import ComparatorConfig, run_comparators
+
+    if cfg.part != "test":
+        raise InvalidConfig("split", cfg.part, "test (comparators fit on the training part)")
+    sp = ck.training.get("split", {})
+    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    parts = {"train": list(split.train), "val": list(split.val), "test": idx}
+
+    def inputs(indices):
+        return ((i, im) for i, im in _iter_inputs(est, ds, indices, roi) if im is not None)
+
+    ccfg = ComparatorConfig(
+        which=cfg.comparators, seeds=cfg.comparator_seeds, seed=cfg.seed, progress=cfg.progress
+    )
+    return run_comparators(
+        est, ds.records, parts, inputs, dict(zip(idx, p, strict=True)), ccfg, roi
+    )
 
 
 def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
