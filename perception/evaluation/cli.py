@@ -46,6 +46,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--comparator-seeds", type=int, default=5, help="seeds of TCN-5 (default 5)"
     )
+    parser.add_argument(
+        "--ood-data",
+        default="",
+        help="another data set whose frames are out of distribution for the model (e.g. the "
+        "bench set for a robot-view model): the gate's catch rate there",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary table as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -67,6 +73,7 @@ def main(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         threads=args.threads,
         comparators=names,
+        ood_data=args.ood_data,
         comparator_seeds=args.comparator_seeds,
     )
     rep = evaluate(args.data, args.model, args.out, cfg)
@@ -75,6 +82,7 @@ def main(args: argparse.Namespace) -> int:
         "plots": rep.plots,
         "table": rep.metrics["table"],
         "regime": rep.metrics["regime"],
+        "uncertainty": rep.metrics["uncertainty"],
         "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [

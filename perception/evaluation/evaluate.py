@@ -35,6 +35,7 @@ from perception.errors import InvalidConfig, SplitError
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.evaluation.bootstrap import block_bootstrap_ci
+from perception.evaluation.calibrate import gate_report
 from perception.evaluation.oracle_floor import oracle_floor
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
@@ -69,6 +70,8 @@ class EvaluateConfig:
     baseline_size_px: int = 128
     comparators: tuple[str, ...] = ()  # perception.evaluation.comparators.COMPARATORS
     comparator_seeds: int = 5
+    ood_data: str = ""  # another data set whose frames are out of distribution for the model
+    tolerance_n: float = 0.5  # |error| the gate should catch [N]
     progress: bool = True
     threads: int = 0  # 0: every core
 
@@ -302,6 +305,12 @@ def evaluate(
             model = fit_baseline(f_train, y_train, degree)
             pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
             out["baselines"][name] = summarise(t, y, pb, seq)
+    out["uncertainty"] = {
+        "method": "conformal-cues/1" if est.calibrated is not None else "mc-dropout-p95",
+        "held_out": _gate(est, p, sigma, y, cfg),
+    }
+    if cfg.ood_data:
+        out["uncertainty"]["ood"] = _ood(est, cfg, roi)
     if cfg.comparators:
         out["comparators"] = _comparators(est, ds, ck, cfg, idx, p, roi)
     figs = [
@@ -327,6 +336,27 @@ def evaluate(
     with open(path, "w") as f:
         json.dump(data, f, indent=1, allow_nan=False)
     return EvaluationReport(path, figs, data)
+
+
+def _gate(est: ForceEstimator, p, sigma, y, cfg: EvaluateConfig):
+    level = est.calibrated.level if est.calibrated is not None else 0.9
+    return gate_report(
+        p, sigma, y, est.guardrails.sigma_gate_n, est.interval_z, level, cfg.tolerance_n
+    )
+
+
+def _ood(est: ForceEstimator, cfg: EvaluateConfig, roi: bool) -> dict[str, Any]:
+    """The gate on every frame of another data set (out of distribution for this model)."""
+    other = load_dataset(cfg.ood_data)
+    idx, images, unknown = _inputs(est, other, list(range(len(other))), roi, cfg.progress)
+    p, sigma, _ = _predict(est, images, cfg.batch_size, "ood", cfg.progress)
+    y = np.array([other.records[i].force_n for i in idx])
+    return {
+        "dataset": os.path.abspath(cfg.ood_data),
+        "unknown_frames": len(unknown),
+        "mae_n": float(np.mean(np.abs(p - y))) if len(y) else math.nan,
+        "gate": _gate(est, p, sigma, y, cfg),
+    }
 
 
 def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bool):
@@ -374,9 +404,10 @@ def _stress(
         for l_i, level in enumerate(levels):
             rng = np.random.default_rng([cfg.seed, k_i, l_i])
             pert = [perturb(images[i], kind, level, rng) for i in pick]
-            p, _, withheld = _predict(
+            p, sig, withheld = _predict(
                 est, [q.image for q in pert], cfg.batch_size, f"{kind} {level:g}", cfg.progress
             )
+            gate = _gate(est, p, sig, y[pick], cfg)
             reg = M.regression_metrics(y[pick], p)
             bands = M.band_metrics(y[pick], p)
             rows.append(
@@ -392,6 +423,9 @@ def _stress(
                     "miss_red": bands.miss_red.rate,
                     "false_red": bands.false_red.rate,
                     "withheld_fraction": float(withheld.mean()),
+                    "coverage": gate.coverage,
+                    "caught_error_above_tolerance": gate.caught.rate,
+                    "n_error_above_tolerance": gate.n_error_above_tolerance,
                 }
             )
     return rows

@@ -24,6 +24,7 @@ import numpy as np
 
 from perception.errors import InvalidConfig, InvalidTimestamp, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
+from perception.runtime.calibrated import CalibratedUncertainty
 from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
 from perception.runtime.preprocess import check_frame, preprocess_frame
 from perception.runtime.roi import RoiConfig, TipStatus, TipView, crop_roi, roi_side_px, tip_status
@@ -78,7 +79,15 @@ class ForceEstimator:
         self.mc_samples = checkpoint.mc_samples if mc_samples is None else int(mc_samples)
         if self.mc_samples < 0:
             raise InvalidConfig("mc_samples", mc_samples, ">= 0 (0 or 1: no sigma)")
-        gate = checkpoint.sigma_p95_n if checkpoint.sigma_p95_n > 0 else math.inf
+        self.calibrated = (
+            CalibratedUncertainty.from_payload(checkpoint.uncertainty, checkpoint.path)
+            if checkpoint.uncertainty
+            else None
+        )
+        if self.calibrated is not None:
+            gate = self.calibrated.sigma_gate_n
+        else:
+            gate = checkpoint.sigma_p95_n if checkpoint.sigma_p95_n > 0 else math.inf
         self.guardrails = guardrails or GuardrailConfig(sigma_gate_n=gate)
         self.threads = threads or (os.cpu_count() or 1)
         torch.set_num_threads(self.threads)
@@ -160,10 +169,10 @@ class ForceEstimator:
         batch = np.stack(
             [preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)]
         )
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
+        force, sigma = self.raw(batch)
         return [
             apply_guardrails(f, s, t, self.guardrails)
-            for f, s, t in zip(res.force_n, res.sigma_n, times, strict=True)
+            for f, s, t in zip(force, sigma, times, strict=True)
         ]
 
     @property
@@ -214,6 +223,16 @@ class ForceEstimator:
         return out
 
     def raw(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]) (evaluation)."""
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
-        return res.force_n, res.sigma_n
+        """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]): the calibrated
+        sigma when the checkpoint carries one (perception.runtime.calibrated), else the raw
+        MC-dropout spread."""
+        emb = self.embed(batch)
+        res = mc_head(emb, self.head, self.mc_samples, self.rng, self.head_engine)
+        if self.calibrated is None:
+            return res.force_n, res.sigma_n
+        return res.force_n, self.calibrated.sigma_n(emb, res.sigma_n)
+
+    @property
+    def interval_z(self) -> float:
+        """z of the +- z sigma interval at the calibrated level (1.645 = 90 % uncalibrated)."""
+        return self.calibrated.z if self.calibrated is not None else 1.6448536269514722

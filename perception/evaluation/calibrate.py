@@ -1,0 +1,283 @@
+"""Fit and measure the calibrated uncertainty (perception.runtime.calibrated).
+
+`calibrate_checkpoint` embeds the training part (principal components of the embedding) and
+the validation part of a checkpoint's split, fits the cue model on half of the validation
+sequences and the conformal factor on the other half, and writes a copy of the checkpoint
+that carries the parameters (the estimator then reports the calibrated sigma and gates on
+it). `gate_report` measures what matters on any set of estimates: the coverage of the
++- z sigma intervals, the share withheld, and the share of estimates with |error| > the
+tolerance that the gate withholds (with its Wilson interval).
+
+    python -m perception.evaluation.calibrate --model IN.pt --data DATA --out OUT.pt \\
+        [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from statistics import NormalDist
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from perception.errors import InvalidConfig, UnknownChoice
+from perception.evaluation.metrics import Proportion, wilson_interval
+from perception.runtime.calibrated import CUES, CalibratedUncertainty, embedding_distances
+from perception.runtime.guardrails import RED_MIN_N
+
+__all__ = [
+    "GateReport",
+    "calibrate_checkpoint",
+    "conformal_quantile",
+    "fit_calibration",
+    "gate_report",
+    "main",
+]
+
+
+def conformal_quantile(scores: np.ndarray, level: float) -> float:
+    """The ceil((n + 1) level)-th smallest score (split-conformal), inf if n is too small."""
+    s = np.sort(np.asarray(scores, np.float64))
+    k = math.ceil((s.size + 1) * level)
+    return float(s[k - 1]) if 1 <= k <= s.size else math.inf
+
+
+def fit_calibration(
+    train_emb: np.ndarray,
+    fit: tuple[np.ndarray, np.ndarray, np.ndarray],
+    cal: tuple[np.ndarray, np.ndarray, np.ndarray],
+    level: float = 0.9,
+    tolerance_n: float = 0.5,
+    components: int = 32,
+    cues: Sequence[str] = CUES,
+    ood_margin: float = 1.25,
+    catch_target: float = 0.95,
+) -> CalibratedUncertainty:
+    """Fit the cue model on `fit` = (embeddings, MC sigma [N], error [N]) and the conformal
+    factor and gate on `cal` (same layout); principal components from `train_emb`. `cues`
+    picks which cues the model may use (the others get weight 0). The gate withholds
+    `catch_target` of the calibration errors above `tolerance_n` (at least)."""
+    from scipy.optimize import nnls
+
+    if not 0.5 <= level < 1.0:
+        raise InvalidConfig("level", level, "in [0.5, 1)")
+    if not tolerance_n > 0:
+        raise InvalidConfig("tolerance_n", tolerance_n, "> 0 [N]")
+    bad = [c for c in cues if c not in CUES]
+    if bad or not cues:
+        raise UnknownChoice("cue", bad[0] if bad else "", CUES)
+    x = np.asarray(train_emb, np.float64)
+    if x.shape[0] > 4000:  # the components of a few thousand embeddings are stable
+        x = x[np.random.default_rng(0).permutation(x.shape[0])[:4000]]
+    mean = x.mean(0)
+    _, sv, vt = np.linalg.svd(x - mean, full_matrices=False)
+    k = int(min(components, vt.shape[0]))
+    comps, var = vt[:k], np.maximum(sv[:k] ** 2 / max(x.shape[0] - 1, 1), 1e-12)
+    maha_tr, resid_tr = embedding_distances(x, mean, comps, var)
+    cue_scale = np.array([1.0, np.median(maha_tr), max(np.median(resid_tr), 1e-9)])
+    proto = CalibratedUncertainty(
+        mean, comps, var, cue_scale, np.zeros(3), 0.0, 1.0, level, 1.0, tolerance_n, math.inf, 0.0
+    )
+    use = np.array([c in cues for c in CUES])
+    c_fit = proto.cues(fit[0], fit[1])
+    design = np.column_stack([c_fit[:, use], np.ones(len(c_fit))])
+    w, _ = nnls(design, np.abs(np.asarray(fit[2], np.float64)))
+    coef = np.zeros(3)
+    coef[use] = w[:-1]
+    intercept = float(max(w[-1], 1e-3))
+    c_cal = proto.cues(cal[0], cal[1])
+    scale_cal = np.maximum(c_cal @ coef + intercept, 1e-6)
+    err_cal = np.abs(np.asarray(cal[2], np.float64))
+    q = conformal_quantile(err_cal / scale_cal, level)
+    if not math.isfinite(q):
+        n = err_cal.size
+        raise InvalidConfig("level", level, f"<= {n / (n + 1):.3f} for {n} calibration frames")
+    z = NormalDist().inv_cdf(0.5 + level / 2.0)
+    ood = ood_margin * float(max(np.max(maha_tr / cue_scale[1]), np.max(c_cal[:, 1])))
+    # the gate: the scale that all but (1 - catch_target) of the large errors exceed
+    # (conformal: the floor((n + 1)(1 - target))-th smallest of their scales), never above
+    # the scale whose interval reaches the tolerance; with too few large errors to certify
+    # the target (k < 1) the tolerance rule alone
+    big = np.sort(scale_cal[err_cal > tolerance_n])
+    k = math.floor((big.size + 1) * (1.0 - catch_target))
+    by_tolerance = tolerance_n / q if q > 0 else 1e6
+    gate = min(float(big[k - 1]), by_tolerance) if k >= 1 else by_tolerance
+    gate = max(gate, 1e-9)
+    return CalibratedUncertainty(
+        mean, comps, var, cue_scale, coef, intercept, q, level, z, tolerance_n, ood, gate
+    )
+
+
+class GateReport(NamedTuple):
+    """Coverage of the intervals and what the gate withholds, on one set of estimates."""
+
+    n: int
+    level: float
+    coverage: float
+    """Share with |error| <= z sigma (nominal: `level`)."""
+    withheld_share: float
+    """Share withheld by the guardrails (sigma gate or >= 4.5 N)."""
+    n_error_above_tolerance: int
+    caught: Proportion
+    """Estimates with |error| > tolerance that are withheld (rate with Wilson 95 % CI)."""
+    caught_by_sigma: Proportion
+    """The same, counting only the sigma gate (not the >= 4.5 N rule)."""
+
+
+def gate_report(
+    force_n: np.ndarray,
+    sigma_n: np.ndarray,
+    y_true_n: np.ndarray,
+    sigma_gate_n: float,
+    z: float,
+    level: float,
+    tolerance_n: float = 0.5,
+) -> GateReport:
+    """Measure intervals and gate on clipped estimates [N], their sigma [N] and the truth [N]."""
+    p = np.asarray(force_n, np.float64)
+    s = np.asarray(sigma_n, np.float64)
+    y = np.asarray(y_true_n, np.float64)
+    err = np.abs(p - y)
+    by_sigma = ~(s <= sigma_gate_n)  # NaN/inf sigma: withheld
+    withheld = by_sigma | (p >= RED_MIN_N)
+    big = err > tolerance_n
+    return GateReport(
+        int(p.size),
+        float(level),
+        float(np.mean(err <= z * s)) if p.size else math.nan,
+        float(np.mean(withheld)) if p.size else math.nan,
+        int(big.sum()),
+        wilson_interval(int((big & withheld).sum()), int(big.sum())),
+        wilson_interval(int((big & by_sigma).sum()), int(big.sum())),
+    )
+
+
+def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc: str):
+    """Embeddings, MC sigma [N], clipped estimates [N] and truth [N] of the estimable frames."""
+    from tqdm import tqdm
+
+    from perception.evaluation.evaluate import _iter_inputs
+    from perception.runtime.preprocess import preprocess_frame
+    from perception.runtime.uncertainty import mc_head
+
+    embs, ys, seqs = [], [], []
+    batch: list[np.ndarray] = []
+
+    def flush() -> None:
+        if batch:
+            embs.append(est.embed(np.stack(batch)))
+            batch.clear()
+
+    for i, im in tqdm(
+        _iter_inputs(est, ds, indices, roi), total=len(indices), desc=desc, file=sys.stderr,
+        disable=not progress, leave=False,
+    ):  # fmt: skip
+        if im is None:
+            continue
+        batch.append(preprocess_frame(im, est.size_px))
+        ys.append(ds.records[i].force_n)
+        seqs.append(ds.records[i].sequence_id)
+        if len(batch) == 32:
+            flush()
+    flush()
+    emb = np.concatenate(embs) if embs else np.zeros((0, 1280), np.float32)
+    res = mc_head(emb, est.head, est.mc_samples, est.rng, est.head_engine)
+    return emb, res.sigma_n, np.clip(res.force_n, 0.0, 5.0), np.array(ys), np.array(seqs)
+
+
+def calibrate_checkpoint(
+    model_path: str,
+    data_root: str,
+    out_path: str,
+    level: float = 0.9,
+    tolerance_n: float = 0.5,
+    cues: Sequence[str] = CUES,
+    seed: int = 0,
+    threads: int = 1,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Fit on the checkpoint's own train/val parts; write OUT with the parameters; figures."""
+    import torch
+
+    from perception.data.dataset import load_dataset
+    from perception.data.splits import make_split
+    from perception.model.checkpoint import load_checkpoint
+    from perception.runtime.estimator import ForceEstimator
+
+    ck = load_checkpoint(model_path)
+    ds = load_dataset(data_root)
+    sp = ck.training.get("split", {})
+    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
+    roi = ck.roi_half_width_m > 0
+    train_emb = _embed_part(est, ds, list(split.train), roi, progress, "train embeddings")[0]
+    emb, sigma, p, y, seq = _embed_part(est, ds, list(split.val), roi, progress, "val")
+    names = sorted(set(seq.tolist()))
+    order = np.random.default_rng(seed).permutation(len(names))
+    half = {names[k] for k in order[: len(names) // 2]}
+    a = np.array([s in half for s in seq])
+    if a.all() or not a.any():
+        raise InvalidConfig("val sequences", len(names), ">= 2 (one half fits, one calibrates)")
+    cal = fit_calibration(
+        train_emb,
+        (emb[a], sigma[a], p[a] - y[a]),
+        (emb[~a], sigma[~a], p[~a] - y[~a]),
+        level,
+        tolerance_n,
+        cues=cues,
+    )
+    payload = torch.load(model_path, map_location="cpu", weights_only=True)
+    payload["uncertainty"] = cal.to_payload()
+    tmp = out_path + ".tmp"
+    torch.save(payload, tmp)
+    import os
+
+    os.replace(tmp, out_path)
+    return {
+        "checkpoint": out_path,
+        "cues": list(cues),
+        "coef": cal.coef.tolist(),
+        "intercept_n": cal.intercept_n,
+        "q": cal.q,
+        "sigma_gate_n": cal.sigma_gate_n,
+        "gate_scale_n": cal.gate_scale_n,
+        "gate_basis": "catch_target"
+        if cal.gate_scale_n < cal.tolerance_n / cal.q - 1e-12
+        else "tolerance (too few large errors to certify the catch target, or it is looser)",
+        "ood_distance": cal.ood_distance,
+        "val_frames_fit": int(a.sum()),
+        "val_frames_calibrate": int((~a).sum()),
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", required=True)
+    parser.add_argument("--data", required=True)
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--level", type=float, default=0.9)
+    parser.add_argument("--tolerance", type=float, default=0.5, help="gate tolerance [N]")
+    parser.add_argument("--cues", default=",".join(CUES))
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    res = calibrate_checkpoint(
+        args.model,
+        args.data,
+        args.out,
+        args.level,
+        args.tolerance,
+        tuple(c for c in args.cues.split(",") if c),
+        threads=args.threads,
+        progress=not args.json,
+    )
+    print(json.dumps(res) if args.json else "\n".join(f"{k}: {v}" for k, v in res.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

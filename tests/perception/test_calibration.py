@@ -1,0 +1,90 @@
+"""Calibrated uncertainty: conformal coverage, the gate on large errors, OOD, the checkpoint."""
+
+import math
+
+import numpy as np
+import pytest
+
+from perception.errors import CheckpointError, InvalidConfig, UnknownChoice
+from perception.evaluation.calibrate import (
+    calibrate_checkpoint,
+    conformal_quantile,
+    fit_calibration,
+    gate_report,
+)
+from perception.runtime.calibrated import CalibratedUncertainty
+
+
+def _synthetic(rng, n, d=16):
+    """15 % of frames lie off the training cloud and err by ~0.8 N, the rest by ~0.05 N; the
+    MC spread does not tell them apart (as on out-of-distribution frames)."""
+    emb = rng.normal(size=(n, d))
+    hard = rng.random(n) < 0.15
+    emb[hard, :4] += 4.0  # 8 standard deviations off the cloud
+    err = rng.normal(size=n) * np.where(hard, 0.8, 0.05)
+    sigma = 0.05 + 0.01 * rng.random(n)
+    return emb, sigma, err
+
+
+def test_conformal_quantile():
+    s = np.arange(1, 10, dtype=float)  # n = 9, level 0.9: the ceil(10 * 0.9) = 9th smallest
+    assert conformal_quantile(s, 0.9) == 9.0
+    assert conformal_quantile(s, 0.5) == 5.0
+    assert math.isinf(conformal_quantile(s[:3], 0.9))  # too few to certify 90 %
+
+
+def test_coverage_holds_on_fresh_data_and_the_gate_catches_large_errors():
+    rng = np.random.default_rng(0)
+    train = rng.normal(size=(3000, 16))
+    cal = fit_calibration(train, _synthetic(rng, 1500), _synthetic(rng, 1500), level=0.9,
+                          components=8)  # fmt: skip
+    emb, mc, err = _synthetic(rng, 4000)
+    sigma = cal.sigma_n(emb, mc)
+    assert np.mean(np.abs(err) <= cal.z * sigma) == pytest.approx(0.9, abs=0.02)
+    assert cal.coef[1] > 0  # the distance cue carries the error scale, not the MC spread
+    p = 2.0 + err  # estimates with these errors around a 2 N truth
+    rep = gate_report(p, sigma, np.full(len(p), 2.0), cal.sigma_gate_n, cal.z, 0.9, 0.5)
+    assert rep.coverage == pytest.approx(0.9, abs=0.02)
+    assert rep.n_error_above_tolerance > 200 and rep.caught.rate >= 0.95
+    assert rep.withheld_share < 0.2  # mostly the hard 15 %
+    far = cal.sigma_n(np.full((1, 16), 30.0), np.array([0.05]))  # nothing like training
+    assert far[0] == pytest.approx(10 * cal.sigma_gate_n)
+    back = CalibratedUncertainty.from_payload(cal.to_payload())
+    np.testing.assert_allclose(back.sigma_n(emb[:5], mc[:5]), sigma[:5])
+
+
+def test_bad_calibration_options_and_payloads():
+    rng = np.random.default_rng(1)
+    part = _synthetic(rng, 50)
+    with pytest.raises(InvalidConfig, match="level"):
+        fit_calibration(part[0], part, part, level=1.0)
+    with pytest.raises(UnknownChoice, match="mahalanobis"):
+        fit_calibration(part[0], part, part, cues=("depth",))
+    with pytest.raises(CheckpointError, match="unknown uncertainty method"):
+        CalibratedUncertainty.from_payload({"method": "ensemble/9"})
+    with pytest.raises(CheckpointError, match="malformed"):
+        CalibratedUncertainty.from_payload({"method": "conformal-cues/1", "mean": [0.0]})
+
+
+def test_calibrated_checkpoint_drives_the_estimator_and_evaluation(tiny_dataset, trained, tmp_path):
+    from perception.evaluation.evaluate import EvaluateConfig, evaluate
+    from perception.runtime.estimator import ForceEstimator
+
+    out = str(tmp_path / "cal.pt")
+    with pytest.raises(InvalidConfig, match="calibration frames"):  # 8 frames can't certify 90 %
+        calibrate_checkpoint(trained.checkpoint_path, str(tiny_dataset), out, progress=False)
+    res = calibrate_checkpoint(
+        trained.checkpoint_path, str(tiny_dataset), out, level=0.8, progress=False
+    )
+    assert res["val_frames_fit"] + res["val_frames_calibrate"] == 16
+    est = ForceEstimator.from_checkpoint(out, backend="torch", threads=1)
+    assert est.calibrated is not None
+    assert est.guardrails.sigma_gate_n == pytest.approx(est.calibrated.sigma_gate_n)
+    assert est.calibrated.sigma_gate_n <= 0.5 / est.calibrated.z + 1e-12  # never past tolerance
+    cfg = EvaluateConfig(baselines=False, progress=False, threads=1, backend="torch",
+                         ood_data=str(tiny_dataset))  # fmt: skip
+    m = evaluate(tiny_dataset, out, tmp_path / "e", cfg).metrics
+    u = m["uncertainty"]
+    assert u["method"] == "conformal-cues/1"
+    assert u["held_out"]["n"] == 16 and 0.0 <= u["held_out"]["coverage"] <= 1.0
+    assert u["ood"]["gate"]["n"] == 64
