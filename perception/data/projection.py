@@ -15,7 +15,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-__all__ = ["TipPixel", "capsule_end_w", "project_point", "tip_pixel"]
+__all__ = ["LENS_CLEARANCE_M", "TipPixel", "capsule_end_w", "project_point", "tip_pixel"]
+
+LENS_CLEARANCE_M = 0.002
+"""Visibility rays start this far in front of the lens (clear of the endoscope's own tip)."""
 
 
 class TipPixel(NamedTuple):
@@ -70,10 +73,12 @@ def tip_pixel(
     """Projection and visibility of a tip (a sphere of `radius_m` [m] about `point_w`).
 
     Visible: projected inside the image, in front of the lens, and the ray from the lens to
-    the point first meets either nothing before the tip's sphere, or one of the tool's own
-    geoms (`own_geoms`) within 3 radii of the tip centre (the shaft just above a tilted
-    tip). Its own shaft further up, or the other instrument, in front of it hides it. Flex
-    tissue is not ray-cast: a tip pressing into the surface stays visible, as from above.
+    the tip meets no geom before the tip's sphere other than the tool's own (`own_geoms`: its
+    shaft, wrist, jaws; seen down the shaft from beside the incision, the shaft's end always
+    covers the tip's centre, and the dent around it stays in view). The other instrument or
+    the robot in front of it hides it. Rays start `LENS_CLEARANCE_M` ahead of the lens and
+    meet the geom groups the renderer shows (0-2). Flex tissue is not ray-cast: a tip
+    pressing into the surface stays visible, as from above.
     """
     u, v, depth = project_point(model, data, camera_id, point_w, size_px)
     f_px = 0.5 * size_px / math.tan(math.radians(float(model.cam_fovy[camera_id])) / 2.0)
@@ -81,13 +86,21 @@ def tip_pixel(
     inside = depth > 0 and 0.0 <= u < size_px and 0.0 <= v < size_px
     if not inside:
         return TipPixel(u, v, depth, scale, False, False)
-    origin = data.cam_xpos[camera_id].copy()
-    vec = np.asarray(point_w, np.float64) - origin
-    dist = float(np.linalg.norm(vec))
+    point = np.asarray(point_w, np.float64)
+    lens = data.cam_xpos[camera_id].copy()
+    unit = (point - lens) / np.linalg.norm(point - lens)
+    origin = lens + LENS_CLEARANCE_M * unit
+    reach = float(np.linalg.norm(point - origin)) - radius_m - 1e-4
+    own = {int(g) for g in own_geoms}
+    groups = np.array([1, 1, 1, 0, 0, 0], np.uint8)
     geom = np.array([-1], np.int32)
-    hit = mujoco.mj_ray(model, data, origin, vec / dist, None, 1, -1, geom)
-    near_tip = hit >= 0 and np.linalg.norm(origin + hit * vec / dist - point_w) <= 3 * radius_m
-    visible = (
-        hit < 0 or hit >= dist - radius_m - 1e-4 or (int(geom[0]) in set(own_geoms) and near_tip)
-    )
+    travelled, visible = 0.0, True
+    for _ in range(32):  # step past the tool's own geoms, one hit at a time
+        hit = mujoco.mj_ray(model, data, origin + travelled * unit, unit, groups, 1, -1, geom)
+        if hit < 0 or travelled + hit >= reach:
+            break
+        if int(geom[0]) not in own:
+            visible = False
+            break
+        travelled += hit + 1e-5
     return TipPixel(u, v, depth, scale, True, bool(visible))

@@ -254,6 +254,101 @@ def calibrate_checkpoint(
     }
 
 
+METHODS: dict[str, tuple[str, ...]] = {
+    "mc_conformal": ("mc_sigma_n",),
+    "distance_conformal": ("mahalanobis", "residual"),
+    "combined_conformal": CUES,
+}
+"""The calibrated variants `compare_methods` measures beside the uncalibrated MC-dropout gate."""
+
+
+def compare_methods(
+    model_path: str,
+    data_root: str,
+    level: float = 0.9,
+    tolerance_n: float = 0.5,
+    seed: int = 0,
+    threads: int = 1,
+    perturb_frames: int = 300,
+    ood_data: str = "",
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Measure each uncertainty method on the held-out (test) sequences, the stress
+    perturbations at their middle level and (optionally) another data set's frames.
+
+    Every method is fitted on the same train/val parts; `mc_p95` is the raw MC-dropout
+    sigma gated at its validation 95th percentile (the earlier runtime's rule).
+    """
+    from perception.data.dataset import load_dataset
+    from perception.data.perturb import PERTURBATIONS, perturb
+    from perception.data.splits import make_split
+    from perception.model.checkpoint import load_checkpoint
+    from perception.runtime.estimator import ForceEstimator
+    from perception.runtime.preprocess import preprocess_frame
+    from perception.runtime.uncertainty import mc_head
+
+    ck = load_checkpoint(model_path)
+    ds = load_dataset(data_root)
+    sp = ck.training.get("split", {})
+    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
+    roi = ck.roi_half_width_m > 0
+    train_emb = _embed_part(est, ds, list(split.train), roi, progress, "train embeddings")[0]
+    val = _embed_part(est, ds, list(split.val), roi, progress, "val")
+    test = _embed_part(est, ds, list(split.test), roi, progress, "test")
+    names = sorted(set(val[4].tolist()))
+    order = np.random.default_rng(seed).permutation(len(names))
+    half = {names[k] for k in order[: len(names) // 2]}
+    a = np.array([s in half for s in val[4]])
+
+    def part(v, m):
+        return v[0][m], v[1][m], v[2][m] - v[3][m]
+
+    # stressed test frames: every perturbation at its middle level on a seeded subset
+    from perception.evaluation.evaluate import _iter_inputs
+
+    rng = np.random.default_rng(seed)
+    pick = sorted(rng.permutation(len(split.test))[:perturb_frames].tolist())
+    base = [(i, im) for i, im in _iter_inputs(est, ds, [split.test[k] for k in pick], roi)]
+    base = [(i, im) for i, im in base if im is not None]
+    stressed = []
+    for k_i, (kind, levels) in enumerate(PERTURBATIONS.items()):
+        prng = np.random.default_rng([seed, k_i, 1])
+        imgs = [perturb(im, kind, levels[1], prng).image for _, im in base]
+        emb = np.concatenate(
+            [
+                est.embed(np.stack([preprocess_frame(x, est.size_px) for x in imgs[j : j + 32]]))
+                for j in range(0, len(imgs), 32)
+            ]
+        )
+        y = np.array([ds.records[i].force_n for i, _ in base])
+        stressed.append((kind, emb, y))
+    sets = {"held_out": test[:4]}
+    for kind, emb, y in stressed:
+        res = mc_head(emb, est.head, est.mc_samples, est.rng, est.head_engine)
+        sets[f"stress_{kind}"] = (emb, res.sigma_n, np.clip(res.force_n, 0, 5), y)
+    if ood_data:
+        other = load_dataset(ood_data)
+        sets["ood"] = _embed_part(est, other, list(range(len(other))), roi, progress, "ood")[:4]
+    z90 = NormalDist().inv_cdf(0.5 + level / 2.0)
+    out: dict[str, Any] = {"level": level, "tolerance_n": tolerance_n, "methods": {}}
+    p95 = ck.sigma_p95_n
+    out["methods"]["mc_p95"] = {
+        k: gate_report(v[2], v[1], v[3], p95, z90, level, tolerance_n) for k, v in sets.items()
+    }
+    for name, cues in METHODS.items():
+        cal = fit_calibration(train_emb, part(val, a), part(val, ~a), level, tolerance_n, cues=cues)
+        out["methods"][name] = {
+            k: gate_report(
+                v[2], cal.sigma_n(v[0], v[1]), v[3], cal.sigma_gate_n, cal.z, level, tolerance_n
+            )
+            for k, v in sets.items()
+        }
+        out["methods"][name]["params"] = {"coef": cal.coef.tolist(), "q": cal.q,
+                                          "sigma_gate_n": cal.sigma_gate_n}  # fmt: skip
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", required=True)
@@ -263,8 +358,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tolerance", type=float, default=0.5, help="gate tolerance [N]")
     parser.add_argument("--cues", default=",".join(CUES))
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument(
+        "--compare",
+        action="store_true",
+        help="measure every method (held-out, stress, --ood-data) instead of writing --out",
+    )
+    parser.add_argument("--ood-data", default="")
+    parser.add_argument("--perturb-frames", type=int, default=300)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    if args.compare:
+        from perception.evaluation.evaluate import to_jsonable
+
+        res = compare_methods(
+            args.model, args.data, args.level, args.tolerance, threads=args.threads,
+            perturb_frames=args.perturb_frames, ood_data=args.ood_data, progress=not args.json,
+        )  # fmt: skip
+        with open(args.out, "w") as f:
+            json.dump(to_jsonable(res), f, indent=1)
+        print(json.dumps(to_jsonable(res)) if args.json else f"written {args.out}")
+        return 0
     res = calibrate_checkpoint(
         args.model,
         args.data,
