@@ -10,7 +10,14 @@ import numpy as np
 from perception.data.dataset import FrameRecord
 from perception.errors import SplitError
 
-__all__ = ["SPLIT_KINDS", "Split", "make_split", "split_by_frame", "split_by_sequence"]
+__all__ = [
+    "SPLIT_KINDS",
+    "Split",
+    "make_split",
+    "split_by_frame",
+    "split_by_sequence",
+    "validation_halves",
+]
 
 SPLIT_KINDS = ("sequence", "frame")
 
@@ -80,3 +87,22 @@ def make_split(records: Sequence[FrameRecord], kind: str = "sequence", seed: int
     if kind == "frame":
         return split_by_frame(records, seed)
     raise SplitError(f"unknown split kind {kind!r}", SPLIT_KINDS)
+
+
+def validation_halves(
+    records: Sequence[FrameRecord], val: Sequence[int], seed: int = 0
+) -> tuple[list[int], list[int]]:
+    """The validation part cut by sequence into (selection, calibration) halves, seeded.
+
+    Training early-stops on the selection half only, so the calibration half stays unseen by
+    model selection: conformal factors fitted there hold on the test part (fitted on a half
+    that chose the model, they undercover: measured 0.62 instead of 0.90).
+    """
+    names = sorted({records[i].sequence_id for i in val})
+    if len(names) < 2:
+        raise SplitError(f"{len(names)} validation sequence(s): need >= 2 to halve")
+    order = np.random.default_rng([seed, 11]).permutation(len(names))
+    cal = {names[k] for k in order[: len(names) // 2]}
+    return [i for i in val if records[i].sequence_id not in cal], [
+        i for i in val if records[i].sequence_id in cal
+    ]

@@ -44,6 +44,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
     parser.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="early-stop on half the validation sequences and fit the calibrated uncertainty "
+        "(conformal sigma and gate) on the other half, never seen by model selection",
+    )
+    parser.add_argument(
         "--roi-mm",
         type=float,
         default=0.0,
@@ -106,6 +112,7 @@ def main(args: argparse.Namespace) -> int:
         pretrained_backbone=args.pretrained_backbone,
         max_train_s=60.0 * args.max_minutes,
         roi_half_width_m=args.roi_mm / 1000.0,
+        calibrate=args.calibrate,
     )
     progress = not args.quiet
     if args.optuna_trials:

@@ -29,7 +29,7 @@ from torch.utils.data import DataLoader
 
 from perception.data.augment import AugmentConfig
 from perception.data.dataset import load_dataset
-from perception.data.splits import SPLIT_KINDS, make_split
+from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
 from perception.data.torch_data import FrameTensorDataset, select_estimable
 from perception.errors import InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import save_checkpoint
@@ -64,6 +64,8 @@ class TrainConfig:
     pretrained_backbone: str = ""  # local state-dict file, "" for none
     max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
     roi_half_width_m: float = 0.0  # tip-centred ROI (perception.runtime.roi) [m]; 0: full frames
+    calibrate: bool = False  # early-stop on half the val sequences, calibrate on the other
+    calibration_level: float = 0.9
 
     def __post_init__(self) -> None:
         ints = {
@@ -180,6 +182,34 @@ def _run_epoch(model, loader, opt, progress: bool, desc: str) -> tuple[float, fl
     return total_sq / max(n, 1), total_abs / max(n, 1)
 
 
+def _calibrate(model, dataset, train_idx, val_ds, cal_idx, val_emb, cfg: TrainConfig) -> dict:
+    """Fit the calibrated uncertainty (perception.runtime.calibrated): cue model on the
+    selection half of val, conformal factor and gate on the calibration half."""
+    from perception.evaluation.calibrate import fit_calibration
+
+    roi = cfg.roi_half_width_m
+    rng = np.random.default_rng(cfg.seed)
+    pick = sorted(rng.permutation(len(train_idx))[:4000].tolist())
+    tr = FrameTensorDataset(
+        dataset, [train_idx[k] for k in pick], cfg.input_size_px, roi_half_width_m=roi
+    )
+    cal = FrameTensorDataset(dataset, cal_idx, cfg.input_size_px, roi_half_width_m=roi)
+    weights = head_weights(model)
+
+    def cues(emb, ds):
+        res = mc_head(emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed))
+        return emb, res.sigma_n, res.force_n.clip(0.0, 5.0) - ds.forces_n()
+
+    cal_emb, _ = predict_embeddings(model, cal)
+    fitted = fit_calibration(
+        predict_embeddings(model, tr)[0],
+        cues(val_emb, val_ds),
+        cues(cal_emb, cal),
+        level=cfg.calibration_level,
+    )
+    return fitted.to_payload()
+
+
 def train(
     data_root: str | os.PathLike,
     out_path: str | os.PathLike,
@@ -229,6 +259,9 @@ def _train(
     if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
         parts = [select_estimable(dataset, p) for p in parts]
     train_ds = FrameTensorDataset(dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi)
+    cal_idx: list[int] = []
+    if cfg.calibrate:  # the calibration half never takes part in model selection
+        parts[1], cal_idx = validation_halves(dataset.records, parts[1], cfg.seed)
     val_ds = FrameTensorDataset(dataset, parts[1], size, roi_half_width_m=roi)
     test_ds = FrameTensorDataset(dataset, parts[2], size, roi_half_width_m=roi)
     if len(train_ds) < 2 or len(val_ds) < 1:
@@ -326,6 +359,9 @@ def _train(
     val_emb, _ = predict_embeddings(model, val_ds)
     sigma_val = mc_head(val_emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed)).sigma_n
     sigma_p95 = float(np.percentile(sigma_val, 95))
+    uncertainty = None
+    if cfg.calibrate:
+        uncertainty = _calibrate(model, dataset, parts[0], val_ds, cal_idx, val_emb, cfg)
     test_err = np.zeros(0)
     if len(test_ds):
         _, test_pred = predict_embeddings(model, test_ds)
@@ -345,6 +381,7 @@ def _train(
             "kind": cfg.split,
             "seed": cfg.seed,
             "test_sequences": sorted({recs[i].sequence_id for i in split.test}),
+            "calibration_sequences": sorted({recs[i].sequence_id for i in cal_idx}),
         },
         "history": [list(r) for r in history],
         "history_fields": list(EpochRecord._fields),
@@ -371,6 +408,7 @@ def _train(
         metrics,
         fp16=cfg.fp16_weights,
         roi_half_width_m=roi,
+        uncertainty=uncertainty,
     )
     curve = os.path.splitext(out_path)[0] + "_curve.png"
     plot_training_curve(history, curve)

@@ -88,3 +88,25 @@ def test_calibrated_checkpoint_drives_the_estimator_and_evaluation(tiny_dataset,
     assert u["method"] == "conformal-cues/1"
     assert u["held_out"]["n"] == 16 and 0.0 <= u["held_out"]["coverage"] <= 1.0
     assert u["ood"]["gate"]["n"] == 64
+
+
+def test_training_with_calibration_keeps_its_half_out_of_model_selection(tmp_path):
+    from perception.data.dataset import load_dataset
+    from perception.model.checkpoint import load_checkpoint
+    from perception.runtime.estimator import ForceEstimator
+    from perception.training.train import TrainConfig, train
+    from tests.perception.synthetic import write_synthetic
+
+    root = tmp_path / "d"
+    write_synthetic(root, n_sequences=12, frames_per_sequence=10, size_px=48)  # val: 2 x 12
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
+                      calibrate=True, calibration_level=0.8)  # fmt: skip
+    res = train(root, tmp_path / "m.pt", cfg, progress=False)
+    ck = load_checkpoint(res.checkpoint_path)
+    sp = ck.training["split"]
+    assert len(sp["calibration_sequences"]) == 1 and ck.training["frames"]["val"] == 10
+    assert not set(sp["calibration_sequences"]) & set(sp["test_sequences"])
+    ds = load_dataset(root)
+    assert {r.sequence_id for r in ds.records} >= set(sp["calibration_sequences"])
+    assert ck.uncertainty["method"] == "conformal-cues/1" and ck.uncertainty["level"] == 0.8
+    assert ForceEstimator(ck, backend="torch", threads=1).calibrated is not None
