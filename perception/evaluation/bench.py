@@ -36,6 +36,9 @@ class BenchRow(NamedTuple):
     head_single_ms: float
     guardrails_ms: float
     mc_samples: int
+    two_tips_median_ms: float = float("nan")
+    """`estimate_tips` for both instruments (ROI crops in one batch, through guardrails)."""
+    two_tips_p95_ms: float = float("nan")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -87,6 +90,7 @@ def bench(
     from perception.runtime.estimator import ForceEstimator
     from perception.runtime.guardrails import apply_guardrails
     from perception.runtime.preprocess import preprocess_frame
+    from perception.runtime.roi import TipView
     from perception.runtime.uncertainty import mc_head
 
     rng = np.random.default_rng(0)
@@ -118,6 +122,16 @@ def bench(
                     head.append(t3 - t2)
                     guard.append(t4 - t3)
                     single.append(t5 - t4)
+                scale = frame_px / 2 / (2 * est.roi.half_width_m)  # each ROI: half the frame
+                tips = {
+                    "left": TipView(frame_px * 0.3, frame_px * 0.5, True, scale),
+                    "right": TipView(frame_px * 0.7, frame_px * 0.55, True, scale),
+                }
+                both = []
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    est.estimate_tips(frame, tips, 0.0)
+                    both.append(time.perf_counter() - t0)
                 med, p95 = _ms(total)
                 rows.append(
                     BenchRow(
@@ -132,6 +146,7 @@ def bench(
                         _ms(single)[0],
                         _ms(guard)[0],
                         est.mc_samples,
+                        *_ms(both),
                     )
                 )
     return rows
@@ -169,12 +184,12 @@ def main(args: argparse.Namespace) -> int:
     print(f"per-prediction latency, batch 1, frame {args.frame_px} px")
     print(
         f"{'size':>5} {'backend':>8} {'thr':>3} {'median':>8} {'p95':>8} {'pre':>6} {'net':>7} "
-        f"{'head K':>7} {'head 1':>7}  [ms]"
+        f"{'head K':>7} {'head 1':>7} {'2 tips':>7}  [ms]"
     )
     for r in rows:
         print(
             f"{r.size_px:>5} {r.backend:>8} {r.threads:>3} {r.median_ms:8.2f} {r.p95_ms:8.2f} "
             f"{r.preprocess_ms:6.2f} {r.network_ms:7.2f} {r.head_mc_ms:7.2f} "
-            f"{r.head_single_ms:7.2f}"
+            f"{r.head_single_ms:7.2f} {r.two_tips_median_ms:7.2f}"
         )
     return 0

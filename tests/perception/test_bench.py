@@ -28,4 +28,5 @@ def test_bench_json(capsys):
     for r in rows:
         assert 0 < r["preprocess_ms"] < r["median_ms"] <= r["p95_ms"]
         assert r["network_ms"] > 0 and r["head_mc_ms"] > 0 and r["mc_samples"] == 8
+        assert 0 < r["two_tips_median_ms"] <= r["two_tips_p95_ms"]  # both tips, one batch
     assert silsim(["bench", "perception", "--sizes", "12x"]) == 2
