@@ -1,4 +1,9 @@
-"""`silsim dataset`: render a labelled force dataset from the bench indentation scene."""
+"""`silsim dataset`: render a labelled force dataset (bench scene, or the robot scene via the loop).
+
+`--scene robot` records through the teleoperation loop, which perception may not import:
+the entry point that owns the loop calls `main(args, run_sequence=...)` with its runner
+(perception.data.robot_generation documents the contract); without one it is a clear error.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,8 @@ import json
 import time
 
 from perception.data.generation import PROTOCOLS, REGIMES, generate_dataset
+from perception.data.robot_plan import ROBOT_PROTOCOLS, TOOL_CHOICES
+from perception.errors import DatasetWriteError
 
 __all__ = ["add_arguments", "main"]
 
@@ -34,19 +41,57 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="tissue: specimen (nominal stiffness every sequence, the study's bench; default) "
         "or cross-specimen (stiffness drawn per sequence over the documented range)",
     )
+    parser.add_argument(
+        "--scene",
+        choices=("bench", "robot"),
+        default="bench",
+        help="bench: the study's bench (one tip, three fixed views; default); robot: the "
+        "robot's endoscope, scripted masters through the mapping, IK and simulation",
+    )
+    parser.add_argument(
+        "--tools",
+        choices=TOOL_CHOICES,
+        default="either",
+        help="robot scene: which instrument presses (either: alternating per sequence)",
+    )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def main(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace, run_sequence=None) -> int:
     t0 = time.perf_counter()
-    result = generate_dataset(
-        args.out,
-        sequences=args.sequences,
-        seed=args.seed,
-        protocol=args.protocol,
-        size_px=args.size,
-        regime=args.regime,
-    )
+    if args.scene == "robot":
+        from perception.data.robot_generation import generate_robot_dataset
+
+        if run_sequence is None:
+            raise DatasetWriteError(
+                args.out,
+                "the robot scene is recorded through the teleoperation loop; this entry "
+                "point has no loop runner (use --scene bench, or the entry point that "
+                "passes perception.data.cli.main a run_sequence)",
+            )
+        protocol = ROBOT_PROTOCOLS[args.protocol]
+        if args.size is not None:
+            import dataclasses
+
+            protocol = dataclasses.replace(protocol, size_px=args.size)
+        result = generate_robot_dataset(
+            args.out,
+            run_sequence,
+            sequences=args.sequences,
+            seed=args.seed,
+            protocol=protocol,
+            regime=args.regime,
+            tools=args.tools,
+        )
+    else:
+        result = generate_dataset(
+            args.out,
+            sequences=args.sequences,
+            seed=args.seed,
+            protocol=args.protocol,
+            size_px=args.size,
+            regime=args.regime,
+        )
     figures = {**result._asdict(), "wall_s": round(time.perf_counter() - t0, 1)}
     if args.json:
         print(json.dumps(figures))

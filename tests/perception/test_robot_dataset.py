@@ -106,3 +106,10 @@ def test_controller_presses_toward_the_level_and_unloads():
         t += 0.01
         c.command(t, 1.0)  # on the first level: settles, holds, drags, goes on
     assert c.done and c.command(t + 0.01, 0.5)[2] > 0  # lifts off
+
+
+def test_cli_robot_scene_needs_the_loop_runner(tmp_path, capsys):
+    from teleop.cli import main as silsim
+
+    rc = silsim(["dataset", "--out", str(tmp_path / "r"), "--scene", "robot", "--sequences", "1"])
+    assert rc == 2 and "teleoperation loop" in capsys.readouterr().err
