@@ -39,10 +39,11 @@ class RobotFrameRecorder:
         self._normal = np.asarray(sim._normal_w, np.float64)
         centre = np.asarray(sim._tissue_centre_w, np.float64)
         self._surface = centre + float(cfg.tissue.radius_m) * self._normal
+        names = [m.body(int(m.geom_bodyid[g])).name for g in range(m.ngeom)]
+        # the endoscope's own housing never hides what it images (the renderer clips it)
+        lens = [g for g, n in enumerate(names) if n.startswith("camera")]
         self._own = {
-            side: tuple(
-                g for g in range(m.ngeom) if side in m.body(int(m.geom_bodyid[g])).name.split("_")
-            )
+            side: tuple(lens + [g for g, n in enumerate(names) if side in n.split("_")])
             for side in SIDES
         }
         self.frames = 0
