@@ -29,12 +29,14 @@ from torch.utils.data import DataLoader
 
 from perception.data.augment import AugmentConfig
 from perception.data.dataset import load_dataset
-from perception.data.splits import SPLIT_KINDS, make_split
-from perception.data.torch_data import FrameTensorDataset
+from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
+from perception.data.torch_data import FrameTensorDataset, select_estimable
 from perception.errors import InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import save_checkpoint
 from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
+from perception.runtime.roi import RoiConfig
 from perception.runtime.uncertainty import head_weights, mc_head
+from perception.training.resume import load_train_state, save_train_state, state_path
 
 __all__ = ["EpochRecord", "TrainConfig", "TrainResult", "predict_embeddings", "train"]
 
@@ -61,6 +63,9 @@ class TrainConfig:
     fp16_weights: bool = True
     pretrained_backbone: str = ""  # local state-dict file, "" for none
     max_train_s: float = 0.0  # wall-clock budget [s], 0 for none
+    roi_half_width_m: float = 0.0  # tip-centred ROI (perception.runtime.roi) [m]; 0: full frames
+    calibrate: bool = False  # early-stop on half the val sequences, calibrate on the other
+    calibration_level: float = 0.9
 
     def __post_init__(self) -> None:
         ints = {
@@ -86,6 +91,8 @@ class TrainConfig:
             raise InvalidConfig("split", self.split, f"one of {', '.join(SPLIT_KINDS)}")
         if self.threads < 0 or self.max_train_s < 0:
             raise InvalidConfig("threads/max_train_s", (self.threads, self.max_train_s), ">= 0")
+        if self.roi_half_width_m:
+            RoiConfig(self.roi_half_width_m)
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
 
@@ -121,6 +128,20 @@ def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> Dat
     # A final batch of one breaks BatchNorm in train mode: drop it when training.
     drop_last = shuffle and len(ds) % batch == 1
     return DataLoader(ds, batch_size=batch, shuffle=shuffle, generator=g, drop_last=drop_last)
+
+
+def _rng_state(train_loader: DataLoader, train_ds: FrameTensorDataset) -> dict:
+    return {
+        "torch": torch.get_rng_state(),
+        "loader": train_loader.generator.get_state(),
+        "augment": train_ds.rng.bit_generator.state,
+    }
+
+
+def _set_rng_state(state: dict, train_loader: DataLoader, train_ds: FrameTensorDataset) -> None:
+    torch.set_rng_state(state["torch"])
+    train_loader.generator.set_state(state["loader"])
+    train_ds.rng.bit_generator.state = state["augment"]
 
 
 @torch.no_grad()
@@ -161,16 +182,49 @@ def _run_epoch(model, loader, opt, progress: bool, desc: str) -> tuple[float, fl
     return total_sq / max(n, 1), total_abs / max(n, 1)
 
 
+def _calibrate(model, dataset, train_idx, val_ds, cal_idx, val_emb, cfg: TrainConfig) -> dict:
+    """Fit the calibrated uncertainty (perception.runtime.calibrated): cue model on the
+    selection half of val, conformal factor and gate on the calibration half."""
+    from perception.evaluation.calibrate import fit_calibration
+
+    roi = cfg.roi_half_width_m
+    rng = np.random.default_rng(cfg.seed)
+    pick = sorted(rng.permutation(len(train_idx))[:4000].tolist())
+    tr = FrameTensorDataset(
+        dataset, [train_idx[k] for k in pick], cfg.input_size_px, roi_half_width_m=roi
+    )
+    cal = FrameTensorDataset(dataset, cal_idx, cfg.input_size_px, roi_half_width_m=roi)
+    weights = head_weights(model)
+
+    def cues(emb, ds):
+        res = mc_head(emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed))
+        return emb, res.sigma_n, res.force_n.clip(0.0, 5.0) - ds.forces_n()
+
+    cal_emb, _ = predict_embeddings(model, cal)
+    fitted = fit_calibration(
+        predict_embeddings(model, tr)[0],
+        cues(val_emb, val_ds),
+        cues(cal_emb, cal),
+        level=cfg.calibration_level,
+    )
+    return fitted.to_payload()
+
+
 def train(
     data_root: str | os.PathLike,
     out_path: str | os.PathLike,
     config: TrainConfig | None = None,
     progress: bool = True,
     on_epoch: Callable[[EpochRecord], None] | None = None,
+    resume: bool = False,
 ) -> TrainResult:
     """Train on `data_root`, write the checkpoint to `out_path` and its curve PNG beside it.
 
-    `on_epoch` is called after each epoch (Optuna pruning hooks in there).
+    After every epoch the full training state goes to `CKPT.state.pt` beside the checkpoint
+    (perception.training.resume); `resume=True` continues from it (same options; `epochs`,
+    `max_train_s` and `threads` may change), so a run longer than one session goes on where
+    it stopped. `max_train_s` counts the time of this call only. `on_epoch` is called after
+    each epoch (Optuna pruning hooks in there).
     """
     cfg = config or TrainConfig()
     t_start = time.perf_counter()
@@ -181,23 +235,35 @@ def train(
     # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
     torch.set_flush_denormal(True)
     try:
-        return _train(data_root, out_path, cfg, progress, on_epoch, t_start)
+        return _train(data_root, out_path, cfg, progress, on_epoch, t_start, resume)
     finally:
         torch.set_flush_denormal(False)
 
 
 def _train(
-    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float
+    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float, resume: bool
 ) -> TrainResult:
     from perception.evaluation.plots import plot_training_curve
 
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AugmentConfig() if cfg.augment else None
-    size = cfg.input_size_px
-    train_ds = FrameTensorDataset(dataset, split.train, size, aug, seed=cfg.seed)
-    val_ds = FrameTensorDataset(dataset, split.val, size)
-    test_ds = FrameTensorDataset(dataset, split.test, size)
+    size, roi = cfg.input_size_px, cfg.roi_half_width_m
+    parts = [list(p) for p in split]
+    if roi and "tip_px_per_m" not in dataset.optional_columns:
+        raise InvalidConfig(
+            "roi_half_width_m",
+            roi,
+            "0 for this dataset: labels.csv has no tip_u_px/tip_v_px/tip_px_per_m",
+        )
+    if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
+        parts = [select_estimable(dataset, p) for p in parts]
+    train_ds = FrameTensorDataset(dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi)
+    cal_idx: list[int] = []
+    if cfg.calibrate:  # the calibration half never takes part in model selection
+        parts[1], cal_idx = validation_halves(dataset.records, parts[1], cfg.seed)
+    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_half_width_m=roi)
+    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_half_width_m=roi)
     if len(train_ds) < 2 or len(val_ds) < 1:
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 
@@ -221,7 +287,25 @@ def _train(
     history: list[EpochRecord] = []
     best_loss, best_epoch, best_state, wait = math.inf, 0, None, 0
     stopped_early = False
-    for epoch in range(1, cfg.epochs + 1):
+    state_file = state_path(out_path)
+    elapsed_before_s, first_epoch = 0.0, 1
+    if resume:
+        st = load_train_state(state_file, cfg)
+        model.load_state_dict(st["model"])
+        opt.load_state_dict(st["optimizer"])
+        sched.load_state_dict(st["scheduler"])
+        history = [EpochRecord(*r) for r in st["history"]]
+        best_loss, best_epoch, wait = float(st["best_loss"]), int(st["best_epoch"]), int(st["wait"])
+        best_state = st["best_state"]
+        stopped_early = bool(st["stopped_early"])
+        elapsed_before_s = float(st["elapsed_s"])
+        first_epoch = int(st["epoch"]) + 1
+        _set_rng_state(st["rng"], train_loader, train_ds)
+        if progress:
+            print(f"resuming after epoch {st['epoch']} from {state_file}", file=sys.stderr)
+    for epoch in range(first_epoch, cfg.epochs + 1):
+        if stopped_early:
+            break
         t0 = time.perf_counter()
         tr_loss, tr_mae = _run_epoch(model, train_loader, opt, progress, f"epoch {epoch} train")
         va_loss, va_mae = _run_epoch(model, val_loader, None, progress, f"epoch {epoch} val")
@@ -244,6 +328,25 @@ def _train(
             on_epoch(rec)
         if wait >= cfg.early_stop_patience_epochs:
             stopped_early = True
+        save_train_state(
+            state_file,
+            {
+                "config": asdict(cfg),
+                "epoch": epoch,
+                "model": model.state_dict(),
+                "optimizer": opt.state_dict(),
+                "scheduler": sched.state_dict(),
+                "history": [list(r) for r in history],
+                "best_loss": best_loss,
+                "best_epoch": best_epoch,
+                "best_state": best_state,
+                "wait": wait,
+                "stopped_early": stopped_early,
+                "elapsed_s": elapsed_before_s + time.perf_counter() - t_start,
+                "rng": _rng_state(train_loader, train_ds),
+            },
+        )
+        if stopped_early:
             break
         if cfg.max_train_s and time.perf_counter() - t_start > cfg.max_train_s:
             break
@@ -256,13 +359,16 @@ def _train(
     val_emb, _ = predict_embeddings(model, val_ds)
     sigma_val = mc_head(val_emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed)).sigma_n
     sigma_p95 = float(np.percentile(sigma_val, 95))
+    uncertainty = None
+    if cfg.calibrate:
+        uncertainty = _calibrate(model, dataset, parts[0], val_ds, cal_idx, val_emb, cfg)
     test_err = np.zeros(0)
     if len(test_ds):
         _, test_pred = predict_embeddings(model, test_ds)
         test_err = test_pred - test_ds.forces_n()
     test_mae = float(np.abs(test_err).mean()) if test_err.size else math.nan
     test_rmse = float(np.sqrt((test_err**2).mean())) if test_err.size else math.nan
-    train_time = time.perf_counter() - t_start
+    train_time = elapsed_before_s + time.perf_counter() - t_start
 
     out_path = os.fspath(out_path)
     recs = dataset.records
@@ -275,6 +381,7 @@ def _train(
             "kind": cfg.split,
             "seed": cfg.seed,
             "test_sequences": sorted({recs[i].sequence_id for i in split.test}),
+            "calibration_sequences": sorted({recs[i].sequence_id for i in cal_idx}),
         },
         "history": [list(r) for r in history],
         "history_fields": list(EpochRecord._fields),
@@ -292,7 +399,16 @@ def _train(
         "sigma_p95_n": sigma_p95,
     }
     save_checkpoint(
-        out_path, model, size, sigma_p95, cfg.mc_samples, training, metrics, fp16=cfg.fp16_weights
+        out_path,
+        model,
+        size,
+        sigma_p95,
+        cfg.mc_samples,
+        training,
+        metrics,
+        fp16=cfg.fp16_weights,
+        roi_half_width_m=roi,
+        uncertainty=uncertainty,
     )
     curve = os.path.splitext(out_path)[0] + "_curve.png"
     plot_training_curve(history, curve)
