@@ -2,7 +2,7 @@
 
 Defaults: the `traction` scenario on the shipped CNN. Prints a short summary (or one JSON
 object with --json); with --out DIR writes trace.csv, estimates.csv, forces.png,
-haptics.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
+haptic_cmd.png, rcm.png and summary.json (last). A progress bar shows on long runs (stderr).
 """
 
 from __future__ import annotations
@@ -33,10 +33,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seconds", type=float, default=None, help="simulated seconds (default: the scenario's)"
     )
     parser.add_argument("--strip", action="store_true", help="also write view_strip.png")
+    parser.add_argument(
+        "--viz", action="store_true",
+        help="show the run live in meshcat (served on 127.0.0.1; the address goes to stderr)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--html", metavar="FILE", default=None,
+        help="write the replay page (one self-contained HTML file) and replay.npz (into --out)",
+    )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def print_summary(s: dict, file=sys.stdout) -> None:
+def print_summary(s: dict, file=None) -> None:
+    """The short human summary of a run (to stdout unless `file`)."""
+    file = sys.stdout if file is None else file
+
     def f(v, fmt="{:.3f}"):
         return "-" if v is None else fmt.format(v)
 
@@ -101,6 +112,8 @@ def main(args: argparse.Namespace) -> int:
             out=args.out,
             strip=args.strip,
             progress=update,
+            viz=args.viz,
+            html=args.html,
         )
     finally:
         if close is not None:

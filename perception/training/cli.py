@@ -43,6 +43,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="early-stopping patience [epochs]",
     )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
+    parser.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="early-stop on half the validation sequences and fit the calibrated uncertainty "
+        "(conformal sigma and gate) on the other half, never seen by model selection",
+    )
+    parser.add_argument(
+        "--roi-mm",
+        type=float,
+        default=0.0,
+        metavar="HALF_WIDTH",
+        help="train on tip-centred crops of this half width [mm] of tissue at the tip's depth "
+        "(the robot view's one-estimate-per-instrument path; needs the tip_u_px/tip_v_px/"
+        "tip_px_per_m columns); 0: full frames (default)",
+    )
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: every core)")
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
     parser.add_argument(
@@ -64,6 +79,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--optuna-storage", default=None, help="Optuna RDB URL (default sqlite:///CKPT_optuna.db)"
+    )
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run whose state is beside --out (CKPT.state.pt, written every "
+        "epoch): same options, --epochs/--max-minutes/--threads may change",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON summary on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -90,6 +111,8 @@ def main(args: argparse.Namespace) -> int:
         fp16_weights=not args.fp32,
         pretrained_backbone=args.pretrained_backbone,
         max_train_s=60.0 * args.max_minutes,
+        roi_half_width_m=args.roi_mm / 1000.0,
+        calibrate=args.calibrate,
     )
     progress = not args.quiet
     if args.optuna_trials:
@@ -112,7 +135,7 @@ def main(args: argparse.Namespace) -> int:
             "study": res.study_name,
         }
     else:
-        r = train(args.data, args.out, cfg, progress=progress)
+        r = train(args.data, args.out, cfg, progress=progress, resume=args.resume)
         summary = {
             "checkpoint": r.checkpoint_path,
             "curve_png": r.curve_png,

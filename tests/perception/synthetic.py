@@ -8,6 +8,8 @@ import numpy as np
 from perception.data.dataset import DatasetWriter
 
 VIEWS = ("frontal", "lateral", "oblique")
+PX_PER_M = 1000.0
+"""Image scale of every synthetic frame [px/m]: a 24.5 mm half-width ROI is 49 px."""
 
 
 def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str) -> np.ndarray:
@@ -25,20 +27,45 @@ def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str
 
 
 def write_synthetic(
-    root, n_sequences: int = 8, frames_per_sequence: int = 8, size_px: int = 48, seed: int = 0
+    root,
+    n_sequences: int = 8,
+    frames_per_sequence: int = 8,
+    size_px: int = 48,
+    seed: int = 0,
+    regime: str | None = None,
 ) -> list[str]:
-    """Write sequences of a force ramp held at levels in 0-5 N; returns the sequence ids."""
+    """Write sequences of a force ramp held at levels in 0-5 N; returns the sequence ids.
+
+    Depth is 2 mm/N; with `regime="cross-specimen"` each sequence gets its own stiffness
+    (depth per newton x0.7-1.3), as the generator's regime would.
+    """
     rng = np.random.default_rng(seed)
     ids = []
     with DatasetWriter(root, image_size_px=size_px) as writer:
-        writer.set_meta(generator="tests.perception.synthetic", seed=seed)
+        meta = {"generator": "tests.perception.synthetic", "seed": seed}
+        writer.set_meta(**meta, **({"regime": regime} if regime else {}))
         for s in range(n_sequences):
+            compliance = rng.uniform(0.7, 1.3) if regime == "cross-specimen" else 1.0
             seq = f"seq{s:03d}"
             view = VIEWS[s % len(VIEWS)]
             peak = rng.uniform(1.0, 5.0)
             for k in range(frames_per_sequence):
                 force = peak * k / max(1, frames_per_sequence - 1)
-                writer.add(disc_image(force, size_px, rng, view), force, seq, view, k / 6.0)
+                u = (
+                    size_px / 2
+                    + {"frontal": 0.0, "lateral": 0.08, "oblique": -0.08}[view] * size_px
+                )
+                writer.add(
+                    disc_image(force, size_px, rng, view),
+                    force,
+                    seq,
+                    view,
+                    k / 6.0,
+                    tool="tip",
+                    tip_px=(int(u) + 0.5, size_px // 2 + 0.5),  # the disc's centre pixel
+                    tip_px_per_m=PX_PER_M,
+                    depth_m=0.002 * compliance * force,
+                )
             writer.mark_complete(seq)
             ids.append(seq)
     return ids

@@ -46,7 +46,7 @@ def test_same_scenario_and_seed_give_the_same_trace(tmp_path):
     other = run_scenario(shaky, estimator="oracle", seed=4, seconds=1.5).result.rows
     same = run_scenario(shaky, estimator="oracle", seed=3, seconds=1.5).result.rows
     assert other != same  # the seed reaches the hand's tremor and noise
-    for name in ("summary.json", "forces.png", "haptics.png", "rcm.png"):
+    for name in ("summary.json", "forces.png", "haptic_cmd.png", "rcm.png"):
         assert (a / name).is_file()
     assert not list(a.glob(".*partial"))
     s = json.loads((a / "summary.json").read_text())
@@ -69,7 +69,8 @@ def test_overload_with_the_noiseless_oracle_meets_the_bounds():
     assert s["miss_red_rate"] == 0.0 and s["false_red_rate"] == 0.0
     assert max(s["rcm_error_max_m"].values()) <= 0.5e-3
     c = columns(rep.result.rows, ["shaft_clearance_min_m", "collisions"])
-    assert c["shaft_clearance_min_m"].min() >= 0.0 and not c["collisions"].any()
+    assert c["shaft_clearance_min_m"].min() >= 0.0  # no shaft passes through another
+    assert not c["collisions"].any()  # and none touches another (MuJoCo shaft contacts)
 
 
 def test_observers_get_a_tick_state_each_tick():
