@@ -6,9 +6,9 @@ loop drives it; perception only plans and records). Per pressing instrument: hov
 tissue, then hold one force level in each 1 N bin of 0-5 N in a random order (closed loop on
 the measured force, as a surgeon watching the display would), drag tangentially while
 pressed (traction) at one of them, and unload. Per sequence: the start pose of the tips and
-the camera module (view direction tilted up to `view_tilt_max_rad`, camera depth in the
-workspace's 20-40 mm), textures, lighting and camera jitter (robot.sim.randomize), and
-stiffness in the `cross-specimen` regime.
+the camera module (view direction tilted up to `view_tilt_max_rad`, camera depth over the
+workspace's range, robot.geometry.CAMERA_DEPTH_RANGE_M), textures, lighting and camera
+jitter (robot.sim.randomize), and stiffness in the `cross-specimen` regime.
 
 `ProtocolController` turns the plan into master deflections: a pure function of the time
 and the measured force of its instrument, so the loop's scripted master can be a thin
@@ -24,6 +24,7 @@ from typing import NamedTuple
 import numpy as np
 
 from perception.errors import DatasetWriteError
+from robot.geometry import CAMERA_DEPTH_RANGE_M
 
 __all__ = [
     "ROBOT_PROTOCOLS",
@@ -55,8 +56,9 @@ class RobotProtocol:
     """Master z deflection per newton of force error beyond the mapping's dead zone (closed
     loop), clipped to 0.6: ~3.6 mm/s per N at the mapping's 6 mm/s tip speed."""
     view_tilt_max_rad: float = math.radians(12.0)
-    camera_depth_range_m: tuple[float, float] = (0.020, 0.035)
-    tip_jitter_m: float = 0.004
+    camera_depth_range_m: tuple[float, float] = CAMERA_DEPTH_RANGE_M
+    tip_jitter_m: float = 0.002
+    """Start of each tip moved by up to this in x and y from the scenario's [m]."""
     size_px: int = 256
     """Render size [px]: the frames the loop renders for its estimator (6 Hz) are recorded."""
 
@@ -73,7 +75,7 @@ class RobotProtocol:
             "levels": 1 <= self.levels <= 10,
             "press_gain_per_n": self.press_gain_per_n > 0,
             "view_tilt_max_rad": 0 <= self.view_tilt_max_rad <= math.radians(15.0),
-            "camera_depth_range_m": 0.02 <= lo <= hi <= 0.04,
+            "camera_depth_range_m": CAMERA_DEPTH_RANGE_M[0] <= lo <= hi <= CAMERA_DEPTH_RANGE_M[1],
             "tip_jitter_m": 0 <= self.tip_jitter_m <= 0.01,
             "size_px": 64 <= self.size_px <= 1024,
         }
@@ -113,8 +115,9 @@ class RobotSequencePlan(NamedTuple):
     traction_level: int
     view_dir: tuple[float, float, float]
     camera_depth_m: float
-    tip_left_m: tuple[float, float, float]
-    tip_right_m: tuple[float, float, float]
+    tip_offset_left_m: tuple[float, float, float]
+    """Added to the scenario's start of the left tip [m] (x, y; z 0)."""
+    tip_offset_right_m: tuple[float, float, float]
     specimen: int
     randomization_seed: int
 
@@ -124,8 +127,6 @@ def robot_sequence_plan(
     k: int,
     protocol: RobotProtocol,
     tools: str = "either",
-    home_left_m: tuple[float, float, float] = (-0.014, 0.004, -0.085),
-    home_right_m: tuple[float, float, float] = (0.008, 0.0, -0.094),
 ) -> RobotSequencePlan:
     """The plan of sequence k; `tools` one of TOOL_CHOICES."""
     if tools not in TOOL_CHOICES:
@@ -147,9 +148,6 @@ def robot_sequence_plan(
     )
     jitter = rng.uniform(-1, 1, (2, 2)) * protocol.tip_jitter_m
 
-    def moved(home, d):
-        return (home[0] + float(d[0]), home[1] + float(d[1]), home[2])
-
     return RobotSequencePlan(
         sequence_id=f"rob{k:04d}",
         tools=chosen,
@@ -157,8 +155,8 @@ def robot_sequence_plan(
         traction_level=int(rng.integers(protocol.levels)),
         view_dir=view,
         camera_depth_m=float(rng.uniform(*protocol.camera_depth_range_m)),
-        tip_left_m=moved(home_left_m, jitter[0]),
-        tip_right_m=moved(home_right_m, jitter[1]),
+        tip_offset_left_m=(float(jitter[0, 0]), float(jitter[0, 1]), 0.0),
+        tip_offset_right_m=(float(jitter[1, 0]), float(jitter[1, 1]), 0.0),
         specimen=k % 6,
         randomization_seed=int(rng.integers(2**31)),
     )

@@ -62,10 +62,14 @@ class _Deferred:
 
 def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, make_recorder):
     base = load_scenario("indentation")
+
+    def moved(tip, offset):
+        return tuple(float(a + b) for a, b in zip(tip, offset, strict=True))
+
     start = dataclasses.replace(
         base.start,
-        tip_left_m=plan.tip_left_m,
-        tip_right_m=plan.tip_right_m,
+        tip_left_m=moved(base.start.tip_left_m, plan.tip_offset_left_m),
+        tip_right_m=moved(base.start.tip_right_m, plan.tip_offset_right_m),
         view_dir=plan.view_dir,
         camera_depth_m=plan.camera_depth_m,
     )

@@ -87,7 +87,7 @@ def test_plan_is_deterministic_and_covers_every_bin():
     assert robot_sequence_plan(3, 0, p, "both").tools == ("left", "right")
     for pl in plans:
         assert sorted(int(f // (p.force_max_n / p.levels)) for f in pl.levels_n) == list(range(5))
-        assert 0.02 <= pl.camera_depth_m <= 0.035 and pl.view_dir[2] < -0.97
+        assert 0.005 <= pl.camera_depth_m <= 0.015 and pl.view_dir[2] < -0.97
     with pytest.raises(DatasetWriteError, match="levels"):
         RobotProtocol(levels=0)
 
