@@ -35,7 +35,8 @@ class RealtimeConfig:
     (x the dilation). max_consecutive_errors: inference errors in a row that end the run.
     black_level: a frame with every pixel <= this (of 255) is black [-].
     device_retry_s, device_timeout_s: reconnect interval and how long a lost haptic device
-    may stay lost [s]. stop_timeout_s: time the threads get to stop [s].
+    may stay lost [s]. stop_timeout_s: time the threads get to stop [s] (a thread stuck in
+    native code, e.g. a hung estimator, is left behind after it: Ctrl-C ends within 1 s).
     startup_timeout_s: time capture and the estimator get to open [s].
     """
 
@@ -49,7 +50,7 @@ class RealtimeConfig:
     black_level: int = 8
     device_retry_s: float = 0.2
     device_timeout_s: float = 5.0
-    stop_timeout_s: float = 1.0
+    stop_timeout_s: float = 0.8
     startup_timeout_s: float = 60.0
     dilation: DilationPolicy = field(default_factory=DilationPolicy)
 
