@@ -31,6 +31,14 @@ BENCHES: dict[str, tuple[str, str]] = {
         "perception.evaluation.bench",
         "per-prediction latency at the shipped and 384 px sizes",
     ),
+    "latency": (
+        "teleop.realtime.bench_latency",
+        "camera-to-haptic latency of the live (real-time) loop, stages, drops, CPU",
+    ),
+    "soak": (
+        "teleop.realtime.bench_soak",
+        "the live loop for minutes: memory growth, latency drift, drops over time",
+    ),
 }
 
 

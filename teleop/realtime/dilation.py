@@ -10,7 +10,9 @@ sliding window of those samples and decides:
   declared pace can be held), and the timebase is re-anchored at the current state: the
   lag is declared, not carried.
 - room again: for `relax_after_s` the physics was busy for less than `relax_busy` of the
-  wall time. The dilation drops to max(1, headroom x dilation x busy fraction).
+  wall time. The dilation drops to max(1, dilation x busy / relax_target_busy): the pace at
+  which it would be busy `relax_target_busy` of the time (margin for a machine whose load
+  changes), when that is at least 10 % lower.
 
 Every change is returned as a DilationChange (the worker logs it to stderr at once). The
 dilation never exceeds `max_dilation`; reaching it is reported as `too_slow` (the run ends).
@@ -34,13 +36,15 @@ class DilationPolicy:
     """lag_limit_s [s]: how far behind its schedule physics may fall before a dilation is
     declared. window_s [s]: wall time over which the rate is measured. headroom [-]:
     margin on the measured rate. relax_busy [-], relax_after_s [s]: when the dilation is
-    lowered again. max_dilation [-]: beyond this the run ends (too_slow)."""
+    lowered again; relax_target_busy [-]: the busy fraction the lowered dilation aims at.
+    max_dilation [-]: beyond this the run ends (too_slow)."""
 
     lag_limit_s: float = 0.1
     window_s: float = 1.0
     headroom: float = 1.15
-    relax_busy: float = 0.6
+    relax_busy: float = 0.5
     relax_after_s: float = 5.0
+    relax_target_busy: float = 0.75
     max_dilation: float = 20.0
 
     def __post_init__(self) -> None:
@@ -50,6 +54,7 @@ class DilationPolicy:
             ("headroom", 1.0, 3.0),
             ("relax_busy", 0.0, 1.0),
             ("relax_after_s", 0.1, 3600.0),
+            ("relax_target_busy", 0.1, 1.0),
             ("max_dilation", 1.0, 1000.0),
         ):
             v = getattr(self, name)
@@ -123,8 +128,8 @@ class DilationMonitor:
                 self._relax_since_s = t_wall_s
             elif t_wall_s - self._relax_since_s >= p.relax_after_s:
                 self._relax_since_s = None
-                new = max(1.0, p.headroom * d * busy)
-                if new < d / 1.05:
+                new = max(1.0, d * busy / p.relax_target_busy)
+                if new < d / 1.1:
                     return self._declare(t_wall_s, t_sim_s, d, new, rate, busy, "relaxed")
         else:
             self._relax_since_s = None

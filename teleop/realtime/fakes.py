@@ -72,12 +72,9 @@ class FakeSim:
         return k if self._step_of_frame(k) == self.steps else None
 
     def steps_until_event(self) -> int:
-        k = math.floor(self.steps * self.frame_rate_hz * self._dt + 1e-9) + 1
-        to_frame = self._step_of_frame(k) - self.steps
-        to_control = self.control_every - self.steps % self.control_every
-        return max(1, min(to_frame, to_control))
+        return self.control_every - self.steps % self.control_every
 
-    def advance(self, n: int) -> None:
+    def advance(self, n: int, on_frame: Callable[[int], None]) -> None:
         for _ in range(n):
             if self.steps % self.control_every == 0:
                 self.controls += 1
@@ -86,6 +83,9 @@ class FakeSim:
             self.steps += 1
             if self.fail_at_step is not None and self.steps >= self.fail_at_step:
                 raise FakeSimError(f"injected physics failure at step {self.steps}")
+            k = self.frame_index()
+            if k is not None:
+                on_frame(k)
 
     def fill(self, buffer: Any) -> Mapping[str, Any]:
         self.fills += 1

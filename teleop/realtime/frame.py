@@ -37,3 +37,4 @@ class CommandSet(NamedTuple):
     t_exposure_s: float  # that frame's mid-exposure time [s]
     t_issued_s: float  # when they were published [s]
     cause: str = ""  # why a neutral/warning set was issued instead of an estimate ("" if not)
+    estimates: Mapping[str, Any] | None = None  # the estimates behind the commands, by side

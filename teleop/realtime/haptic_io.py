@@ -19,7 +19,7 @@ from collections import deque
 from collections.abc import Callable, Mapping
 from typing import NamedTuple
 
-from haptics.command import Mode
+from haptics.command import HapticCommand, Mode
 from haptics.device import HapticDevice
 from haptics.errors import HapticsError
 from haptics.warning import PulseTrain
@@ -78,7 +78,7 @@ class HapticIoWorker(Worker):
         retry_s: float = 0.2,
         timeout_s: float = 5.0,
         events: EventLog | None = None,
-        history: int = 20_000,
+        history: int = 4096,
     ) -> None:
         super().__init__("haptic-io", stop)
         for name, v, lo, hi in (
@@ -101,7 +101,9 @@ class HapticIoWorker(Worker):
         self.ticks = 0
         self.counts: dict[str, int] = {}
         self.watchdog_trips = 0
+        self.stale_after_max_s = stale_after_s  # the largest limit in effect (x dilation)
         self._links: dict[str, _Link] = {}
+        self.current: dict[str, HapticCommand] = {}  # the command rendered last, by side
         self._was_fresh = False
         self.t_start_s = 0.0
 
@@ -118,6 +120,7 @@ class HapticIoWorker(Worker):
     def tick(self, now: float) -> None:
         latest = self.mailbox.read().value
         stale_after = self.stale_after_s * max(self.dilation(), 1.0)
+        self.stale_after_max_s = max(self.stale_after_max_s, stale_after)
         self.ticks += 1
         state = ""
         for side, link in self._links.items():
@@ -128,6 +131,7 @@ class HapticIoWorker(Worker):
                 continue
             try:
                 link.device.render(cue.command)
+                self.current[side] = cue.command
                 advance = getattr(link.device, "advance_to", None)
                 if advance is not None:
                     advance(max(now - link.t_connected_s, getattr(link.device, "t_s", 0.0)))

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -83,6 +83,7 @@ class InferenceWorker(Worker):
         max_consecutive_errors: int = 3,
         black_level: int = 8,
         log: LatencyLog | None = None,
+        on_publish: Callable[[CapturedFrame, CommandSet], None] | None = None,
     ) -> None:
         super().__init__("inference", stop)
         if isinstance(every_n, bool) or not isinstance(every_n, int) or not 1 <= every_n <= 1000:
@@ -103,6 +104,7 @@ class InferenceWorker(Worker):
         self.max_consecutive_errors = max_consecutive_errors
         self.black_level = black_level
         self.log = log if log is not None else LatencyLog()
+        self.on_publish = on_publish
         self.next_due = 0
         self.inferred = 0
         self.skipped = 0
@@ -176,9 +178,14 @@ class InferenceWorker(Worker):
             commands[side] = self.mappers[side].update(estimate, t_net)
         t_issued = now_s()
         commands = {s: c._replace(t_issued_s=t_issued) for s, c in commands.items()}
-        self.mailbox.publish(CommandSet(commands, frame.index, frame.t_exposure_s, t_issued))
+        published = CommandSet(
+            commands, frame.index, frame.t_exposure_s, t_issued, estimates=estimates
+        )
+        self.mailbox.publish(published)
         self.log.add(
             frame.index, frame.t_exposure_s, frame.t_ready_s, t_popped, t_pre, t_net, t_issued
         )
         self.inferred += 1
         self.busy_s += t_issued - t_popped
+        if self.on_publish is not None:
+            self.on_publish(frame, published)

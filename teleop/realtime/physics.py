@@ -2,9 +2,9 @@
 
 State n (after n steps of dt) is due at wall time `timebase.wall_of(n * dt)`; the worker
 sleeps until the next state is due and then steps in one batch every state that is due, up
-to the next frame or control tick (`SimStage.steps_until_event`) and at most `max_batch`
-steps (so that the control stages and capture keep their ticks). The simulation never runs
-ahead of the wall clock. After each batch the dilation monitor gets the new sample
+to the next control tick (`SimStage.steps_until_event`) and at most `max_batch` steps; a
+state that is a frame is offered to capture as it falls due, inside the batch. The simulation
+never runs ahead of the wall clock. After each batch the dilation monitor gets the new sample
 (teleop.realtime.dilation): a declared dilation is logged at once, and the dilation limit
 ends the run with cause "too_slow". A simulation error ends it with "physics_failed".
 """
@@ -60,6 +60,10 @@ class PhysicsWorker(Worker):
         """Simulated time reached [s] (steps x dt)."""
         return self.steps * self.sim.dt_s
 
+    def _on_frame(self, index: int) -> None:
+        self.capture.offer(self.sim.fill, index, self.sim.time_s)
+        self.frames_offered += 1
+
     def loop(self) -> None:
         dt = self.sim.dt_s
         tb = self.monitor.timebase
@@ -73,13 +77,9 @@ class PhysicsWorker(Worker):
                 sleep_until(tb.wall_of((self.steps + 1) * dt), self.stop)
                 continue
             n = min(due - self.steps, self.sim.steps_until_event(), self.max_batch)
-            self.sim.advance(n)
+            self.sim.advance(n, self._on_frame)
             self.steps += n
             self.batches += 1
-            index = self.sim.frame_index()
-            if index is not None:
-                self.capture.offer(self.sim.fill, index, self.sim.time_s)
-                self.frames_offered += 1
             t1 = now_s()
             self.busy_s += t1 - now
             change = self.monitor.update(t1, self.steps * dt, self.busy_s)

@@ -6,11 +6,13 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 from teleop.realtime.dilation import DilationChange
 from teleop.realtime.events import Event
 from teleop.realtime.records import STAGES, Percentiles
 
-__all__ = ["FrameCounts", "RealtimeResult", "WindowStats"]
+__all__ = ["FrameCounts", "RealtimeResult", "WindowStats", "clean"]
 
 
 @dataclass(frozen=True)
@@ -99,14 +101,17 @@ class RealtimeResult:
         d["held_real_time"] = self.held_real_time
         d["dilation_changes"] = [c._asdict() for c in self.dilation_changes]
         d["events"] = [e._asdict() for e in self.events]
-        return _clean(d)
+        return clean(d)
 
 
-def _clean(x: Any) -> Any:
+def clean(x: Any) -> Any:
+    """NaN/inf -> None, tuples -> lists, numpy scalars -> Python, keys -> str (JSON-ready)."""
+    if isinstance(x, np.generic):
+        x = x.item()
     if isinstance(x, float):
         return x if math.isfinite(x) else None
     if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
+        return {str(k): clean(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
+        return [clean(v) for v in x]
     return x

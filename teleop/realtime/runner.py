@@ -74,6 +74,7 @@ class RealtimeRunner:
         events: EventLog | None = None,
         window_s: float = math.inf,
         on_window: Callable[[WindowStats], None] | None = None,
+        on_publish: Callable[[CapturedFrame, CommandSet], None] | None = None,
     ) -> None:
         self.config = cfg = config or RealtimeConfig()
         if not (window_s == math.inf or (isinstance(window_s, int | float) and window_s > 0)):
@@ -112,6 +113,7 @@ class RealtimeRunner:
             max_consecutive_errors=cfg.max_consecutive_errors,
             black_level=cfg.black_level,
             log=self.log,
+            on_publish=on_publish,
         )
         servo = min((_servo_rate_hz(d) for d in devices.values()), default=1000.0)
         warning = next(iter(self.mappers.values())).config.warning if self.mappers else None
@@ -310,6 +312,7 @@ class RealtimeRunner:
                 "device_down_s": hap.device_down_s,
                 "max_numeric_age_s": hap.max_numeric_age_s(),
                 "stale_after_s": self.config.stale_after_s,
+                "stale_after_max_s": hap.stale_after_max_s,
             },
             faults=dict(inf.faults),
             events=list(self.events.events),

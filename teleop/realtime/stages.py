@@ -1,7 +1,7 @@
 """What the real-time workers need from the loop: the interfaces they drive.
 
 - SimStage (physics thread): paced stepping with the control stages inside (master read,
-  mapping, IK at the control rate), which state is a frame, and the snapshot of a state.
+  mapping, IK at the control rate), the frames as they fall due, and the snapshot of a state.
 - EstimatorStage (inference thread): a frame -> a prepared input (timed as `preprocess`)
   -> one force estimate per instrument (timed as `network`).
 - The haptic mapping is haptics.HapticMapper (one per instrument) and the devices are
@@ -10,7 +10,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 from haptics.command import ForceEstimateLike
@@ -33,15 +33,12 @@ class SimStage(Protocol):
         ...
 
     def steps_until_event(self) -> int:
-        """Steps (>= 1) until the next state that is a frame or needs a control update."""
+        """Steps (>= 1) until the next control tick (the longest batch worth taking)."""
         ...
 
-    def advance(self, n: int) -> None:
-        """Step n times (running the control stages at their ticks); raises on sim trouble."""
-        ...
-
-    def frame_index(self) -> int | None:
-        """The frame number the current state is (frame k at ~k / 60 s), or None."""
+    def advance(self, n: int, on_frame: Callable[[int], None]) -> None:
+        """Step n times, running the control stages at their ticks and calling on_frame(k)
+        at every state that is frame k (60 FPS of sim time); raises on sim trouble."""
         ...
 
     def fill(self, buffer: Any) -> Mapping[str, Any]:
@@ -62,5 +59,6 @@ class EstimatorStage(Protocol):
         ...
 
     def infer(self, prepared: Any, frame: CapturedFrame) -> Mapping[str, ForceEstimateLike]:
-        """One guarded estimate per side (force_n [N], sigma_n [N], t_exposure_s [s])."""
+        """One guarded estimate per side (force_n [N], sigma_n [N], t_exposure_s [s]: the
+        frame's wall-clock t_exposure_s, which the haptic mapping and the watchdog use)."""
         ...

@@ -79,17 +79,18 @@ def test_a_short_hiccup_that_catches_up_declares_nothing():
 
 def test_the_dilation_relaxes_when_the_physics_has_room_again():
     tb = Timebase(0.0)
-    policy = DilationPolicy(relax_busy=0.6, relax_after_s=2.0, headroom=1.15)
+    policy = DilationPolicy(relax_busy=0.5, relax_after_s=2.0, relax_target_busy=0.75)
     monitor = DilationMonitor(tb, policy)
     tb.declare(3.0, 0.0, 0.0)
     changes = []
-    for i in range(1, 301):  # 6 s, the physics on schedule and busy 20 % of the time
+    for i in range(1, 301):  # 6 s, the physics on schedule and busy 30 % of the time
         t_wall = i * 0.02
-        c = monitor.update(t_wall, tb.sim_of(t_wall), 0.2 * t_wall)
+        c = monitor.update(t_wall, tb.sim_of(t_wall), 0.3 * t_wall)
         if c is not None:
             changes.append(c)
-    assert [c.reason for c in changes] == ["relaxed"]
-    assert changes[0].new == pytest.approx(max(1.0, 1.15 * 3.0 * 0.2), rel=0.05)
+    assert changes and {c.reason for c in changes} == {"relaxed"}
+    assert changes[0].new == pytest.approx(3.0 * 0.3 / 0.75, rel=0.05)
+    assert tb.dilation >= 1.0 and all(c.new < c.old for c in changes)
     assert "lowered" in changes[0].message()
 
 
