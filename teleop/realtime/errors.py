@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from teleop.errors import TeleopError
+from teleop.errors import ConfigError, TeleopError
 
 __all__ = ["InvalidRealtimeOption", "RealtimeError", "SpeedProbeError"]
 
@@ -11,12 +11,13 @@ class RealtimeError(TeleopError):
     """Root of the errors the real-time runtime raises for bad input."""
 
 
-class InvalidRealtimeOption(RealtimeError):
-    """A real-time option (a config field or a command-line flag) is out of its valid range."""
+class InvalidRealtimeOption(ConfigError, RealtimeError):
+    """A real-time option (a config field or a command-line flag) is out of its valid range:
+    the package's ConfigError(field, value, valid); `name` is the field."""
 
-    def __init__(self, name: str, value: object, valid: str) -> None:
-        self.name, self.value, self.valid = name, value, valid
-        super().__init__(f"{name}={value!r} is invalid: valid is {valid}")
+    def __init__(self, name: str, value: object, valid: object) -> None:
+        super().__init__(name, value, valid)
+        self.name = name
 
 
 class SpeedProbeError(RealtimeError):
