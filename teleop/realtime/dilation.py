@@ -10,9 +10,12 @@ sliding window of those samples and decides:
   declared pace can be held), and the timebase is re-anchored at the current state: the
   lag is declared, not carried.
 - room again: for `relax_after_s` the physics was busy for less than `relax_busy` of the
-  wall time. The dilation drops to max(1, dilation x busy / relax_target_busy): the pace at
-  which it would be busy `relax_target_busy` of the time (margin for a machine whose load
-  changes), when that is at least 10 % lower.
+  wall time. The dilation drops to max(1, dilation x busy / relax_target_busy) (the pace
+  at which it would be busy `relax_target_busy` of the time), by at most a quarter per
+  step and only when that is at least 10 % lower. On a shared machine "busy" misses the
+  time the thread waited for a core, so a lowered dilation can prove too low: each time
+  that happens (too slow again within 2 x relax_after_s of a relax) the wait before the
+  next relax doubles.
 
 Every change is returned as a DilationChange (the worker logs it to stderr at once). The
 dilation never exceeds `max_dilation`; reaching it is reported as `too_slow` (the run ends).
@@ -94,6 +97,8 @@ class DilationMonitor:
         self._window: deque[tuple[float, float, float]] = deque()
         self._last_change_s = -math.inf
         self._relax_since_s: float | None = None
+        self._relax_after_s = self.policy.relax_after_s
+        self._last_relax_s = -math.inf
         self.changes: list[DilationChange] = []
         self.max_lag_s = 0.0
         self._busy_s = 0.0
@@ -120,16 +125,19 @@ class DilationMonitor:
         d = self.timebase.dilation
         if lag > p.lag_limit_s and rate * d < 1.0:
             self._relax_since_s = None
+            if t_wall_s - self._last_relax_s < 2.0 * self._relax_after_s:
+                self._relax_after_s *= 2.0  # the last relax went too far: wait longer next time
             new = min(max(p.headroom / max(rate, 1e-9), d * 1.05), p.max_dilation)
             reason = "limit" if new >= p.max_dilation else "too_slow"
             return self._declare(t_wall_s, t_sim_s, d, new, rate, busy, reason)
         if d > 1.0 and busy < p.relax_busy and lag < 0.5 * p.lag_limit_s:
             if self._relax_since_s is None:
                 self._relax_since_s = t_wall_s
-            elif t_wall_s - self._relax_since_s >= p.relax_after_s:
+            elif t_wall_s - self._relax_since_s >= self._relax_after_s:
                 self._relax_since_s = None
-                new = max(1.0, d * busy / p.relax_target_busy)
+                new = max(1.0, 0.75 * d, d * busy / p.relax_target_busy)
                 if new < d / 1.1:
+                    self._last_relax_s = t_wall_s
                     return self._declare(t_wall_s, t_sim_s, d, new, rate, busy, "relaxed")
         else:
             self._relax_since_s = None

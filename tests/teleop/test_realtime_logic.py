@@ -89,9 +89,33 @@ def test_the_dilation_relaxes_when_the_physics_has_room_again():
         if c is not None:
             changes.append(c)
     assert changes and {c.reason for c in changes} == {"relaxed"}
-    assert changes[0].new == pytest.approx(3.0 * 0.3 / 0.75, rel=0.05)
+    assert changes[0].new == pytest.approx(0.75 * 3.0)  # at most a quarter per step
     assert tb.dilation >= 1.0 and all(c.new < c.old for c in changes)
     assert "lowered" in changes[0].message()
+
+
+def test_a_relax_that_proves_too_far_doubles_the_wait_before_the_next():
+    tb = Timebase(0.0)
+    monitor = DilationMonitor(tb, DilationPolicy(relax_after_s=1.0, window_s=0.5))
+    tb.declare(2.0, 0.0, 0.0)
+    t, relax_at = 0.0, None
+    while relax_at is None:  # on schedule, hardly busy: relaxes after ~1 s
+        t += 0.02
+        c = monitor.update(t, tb.sim_of(t), 0.1 * t)
+        if c is not None:
+            relax_at = t
+    # now too slow at once: physics at 0.3x, busy
+    sim = tb.sim_of(t)
+    changes = []
+    for _ in range(100):
+        t += 0.02
+        sim += 0.3 * 0.02
+        c = monitor.update(t, sim, t)
+        if c is not None:
+            changes.append(c)
+            sim = tb.sim_of(t)
+    assert changes[0].reason == "too_slow"
+    assert monitor._relax_after_s == 2.0
 
 
 def test_the_dilation_limit_is_reported_as_such():
