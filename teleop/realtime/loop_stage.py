@@ -96,7 +96,10 @@ class LoopSimStage:
         states = loop.read_masters(self.ticks * loop.dt_ctrl_s)
         step = loop.map(states)
         res = loop.solve(step.targets)
-        loop._tick_events = [*step.events, *res.events]  # what observe() writes
+        # what observe() writes as the tick's events (as LockstepLoop.tick assembles them)
+        pending = getattr(loop, "_pending_events", [])
+        loop._tick_events = [*pending, *step.events, *res.events]
+        loop._pending_events = []
         loop.sim.set_solution(res.solution)
         self._step, self._res = step, res
 

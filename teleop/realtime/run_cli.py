@@ -48,9 +48,9 @@ def main(args: argparse.Namespace) -> int:
     from teleop.run_cli import print_summary
 
     if getattr(args, "strip", False):
-        from teleop.errors import InvalidOption
+        from teleop.errors import ConfigError
 
-        raise InvalidOption("--strip", True, "a lockstep run (not with --realtime)")
+        raise ConfigError("--strip", True, "a lockstep run (not with --realtime)")
     report = run_realtime(
         args.scenario,
         estimator=args.estimator,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from teleop.errors import InvalidOption
+from teleop.errors import ConfigError
 from teleop.estimators.factory import make_estimator
 from teleop.loop import LockstepLoop
 from teleop.realtime.config import RealtimeConfig
@@ -80,7 +80,7 @@ class RealtimeSession:
         sc = _resolve(scenario)
         seconds = sc.duration_s if sim_s is None else float(sim_s)
         if not (math.isfinite(seconds) and 0.0 < seconds <= 3600.0):
-            raise InvalidOption("seconds", sim_s, "in (0, 3600] s")
+            raise ConfigError("seconds", sim_s, "in (0, 3600] s")
         self.scenario = _repeated(sc, seconds) if repeat else sc
         self.sim_s = seconds
         self.estimator_name = estimator
