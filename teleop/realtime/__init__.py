@@ -4,6 +4,7 @@ See docs/realtime.md. The runner (teleop.realtime.runner) drives the loop's stag
 the interfaces in teleop.realtime.stages.
 """
 
+import robot  # noqa: F401  (first: it makes headless EGL MuJoCo's GL default before MuJoCo loads)
 from teleop.realtime.config import RealtimeConfig
 from teleop.realtime.dilation import DilationPolicy
 from teleop.realtime.errors import InvalidRealtimeOption, RealtimeError

@@ -77,6 +77,9 @@ class RealtimeSession:
         window_s: float = math.inf,
         on_window: Callable[[WindowStats], None] | None = None,
     ) -> None:
+        # llvmpipe draws with one thread unless told otherwise (read when the first GL context
+        # opens): two threads on two cores would contend with physics and inference
+        os.environ.setdefault("LP_NUM_THREADS", "1")
         sc = _resolve(scenario)
         seconds = sc.duration_s if sim_s is None else float(sim_s)
         if not (math.isfinite(seconds) and 0.0 < seconds <= 3600.0):
