@@ -41,7 +41,8 @@ def test_run_realtime_writes_the_lockstep_outputs_and_the_live_figures(tmp_path,
     for e in est:  # the oracle's estimate is the true force at the frame's state
         assert float(e["force_est_n"]) == pytest.approx(float(e["force_true_n"]))
         assert float(e["t_effect_s"]) >= float(e["t_exposure_s"]) - 1e-9
-    for png in ("forces.png", "haptics.png", "rcm.png"):
+    assert len(s["plots"]) == 3
+    for png in s["plots"]:
         assert (out / png).stat().st_size > 0
 
 
