@@ -134,6 +134,7 @@ class RealtimeRunner:
         self.workers: list[Worker] = [self.capture, self.physics, self.inference, self.haptic]
         self._cause = ""
         self._detail = ""
+        self._started = False
         self.t_start_s = math.nan
 
     # control from other threads ---------------------------------------------------------
@@ -167,6 +168,9 @@ class RealtimeRunner:
         for name, v in (("wall_s", wall_s), ("sim_s", sim_s)):
             if not (isinstance(v, int | float) and v > 0):
                 raise InvalidRealtimeOption(name, v, "a number > 0 (inf: no limit)")
+        if self._started:
+            raise InvalidRealtimeOption("run", "twice", "one run per RealtimeRunner")
+        self._started = True
         self.physics.until_steps = (
             math.inf if math.isinf(sim_s) else max(1, round(sim_s / self.sim.dt_s))
         )

@@ -331,6 +331,16 @@ def test_a_stalled_thread_cannot_hang_the_stop():
     estimator.release.set()
 
 
+def test_a_runner_runs_once_and_checks_its_durations():
+    runner = make()
+    with pytest.raises(InvalidRealtimeOption, match="wall_s"):
+        runner.run(wall_s=0.0)
+    runner = make()
+    runner.run(sim_s=0.1, wall_s=WALL_CAP_S)
+    with pytest.raises(InvalidRealtimeOption, match="one run per RealtimeRunner"):
+        runner.run(sim_s=0.1)
+
+
 def test_runner_rejects_devices_without_a_mapper():
     with pytest.raises(InvalidRealtimeOption, match="devices"):
         make(devices={"right": VirtualOmega7()})
