@@ -37,6 +37,14 @@ BENCHES: dict[str, tuple[str, str]] = {
     ),
     "run": ("teleop.bench", "loop glue cost vs the bare simulation, real-time factor"),
     "view": ("teleop.view.bench", "what the live view and the replay recorder cost the loop"),
+    "latency": (
+        "teleop.realtime.bench_latency",
+        "camera-to-haptic latency of the live (real-time) loop, stages, drops, CPU",
+    ),
+    "soak": (
+        "teleop.realtime.bench_soak",
+        "the live loop for minutes: memory growth, latency drift, drops over time",
+    ),
 }
 
 

@@ -42,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="write the replay page (one self-contained HTML file) and replay.npz (into --out)",
     )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    from teleop.realtime.run_cli import add_realtime_arguments
+
+    add_realtime_arguments(parser)
 
 
 def print_summary(s: dict, file=None) -> None:
@@ -99,6 +102,10 @@ def _progress(disable: bool):
 
 
 def main(args: argparse.Namespace) -> int:
+    if getattr(args, "realtime", False):
+        from teleop.realtime.run_cli import main as realtime_main
+
+        return realtime_main(args)
     from teleop.run import run_scenario
 
     update, close = _progress(args.json)
