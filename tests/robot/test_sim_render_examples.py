@@ -34,7 +34,10 @@ def test_deformation_signal_bound_at_3n(tmp_path: Path) -> None:
     res = json.loads(out.stdout)
     assert res["force_n"] == pytest.approx([1.0, 2.0, 3.0, 4.0], abs=0.1)
     assert res["signal_endoscope_dn"][2] >= 2.0 * res["signal_reference_dn"][2]
-    assert all(p > 1000 for p in res["pixels"])  # the region is ~10 mm around the contact
+    # The region is ~10 mm around the contact: with the merged geometry (tissue 125 mm below
+    # the incision, camera 30 mm deep) it covers ~660 tissue pixels at 384 px (was ~1000+ at
+    # 100 mm); an empty or collapsed mask would fall far below this.
+    assert all(p > 400 for p in res["pixels"])
     assert png.stat().st_size > 20000
 
 
