@@ -46,12 +46,12 @@ def _check_range(name: str, rng: tuple[float, float], lo: float, hi: float) -> N
 class OpticsRanges:
     """Ranges of the lens and sensor draws (uniform; robot.sim.optics.OpticsConfig fields).
 
-    k1 (OpenCV radial, barrel) -0.25 ... -0.05 magnifies the centre 1.05-1.32x at a 70 deg
-    field; vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
+    k1 (OpenCV radial, barrel) -0.15 ... -0.03 magnifies the centre 1.06-1.43x at the
+    endoscope's 90 deg field (the model stays monotone to the corner only for k1 > -1/6 there); vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
     (green fixed); read noise 0.5-3 DN and shot noise 1-6 DN at full scale (of 255).
     """
 
-    k1_range: tuple[float, float] = (-0.25, -0.05)
+    k1_range: tuple[float, float] = (-0.15, -0.03)
     vignetting_range: tuple[float, float] = (0.1, 0.5)
     vignetting_power_range: tuple[float, float] = (1.5, 3.0)
     white_balance_spread: float = 0.08
