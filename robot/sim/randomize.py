@@ -47,7 +47,8 @@ class OpticsRanges:
     """Ranges of the lens and sensor draws (uniform; robot.sim.optics.OpticsConfig fields).
 
     k1 (OpenCV radial, barrel) -0.15 ... -0.03 magnifies the centre 1.06-1.43x at the
-    endoscope's 90 deg field (the model stays monotone to the corner only for k1 > -1/6 there); vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
+    endoscope's 90 deg field (the model stays monotone to the corner only for k1 > -1/6
+    there); vignetting loses 10-50 % at the corner; white balance gains 1 +- 8 % per channel
     (green fixed); read noise 0.5-3 DN and shot noise 1-6 DN at full scale (of 255).
     """
 
