@@ -44,7 +44,13 @@ from robot.sim.optics import OpticsConfig
 from robot.sim.randomize import DomainRandomizer, RandomizationConfig
 from robot.sim.render import EndoscopeRenderer, Frame, FramePacer
 from robot.sim.texture import mucosa_texture
-from robot.sim.tissue import TissueConfig, TissueHandle, apply_physics_options, tissue_spec
+from robot.sim.tissue import (
+    TissueConfig,
+    TissueHandle,
+    apply_physics_options,
+    tissue_preset,
+    tissue_spec,
+)
 
 __all__ = ["VIEWS", "BenchConfig", "BenchSample", "BenchScene", "ViewPreset"]
 
@@ -68,7 +74,10 @@ VIEWS: dict[str, ViewPreset] = {
 class BenchConfig:
     """Bench scene options (SI units). The tissue's fine-zone centre sits at `tissue_pos_m`."""
 
-    tissue: TissueConfig = field(default_factory=TissueConfig)
+    tissue: TissueConfig = field(default_factory=lambda: tissue_preset("reference"))
+    """Preset "reference" (the 15 x 15 grid) by default, not the robot scene's rings: the data
+    set and the shipped estimator were made on its images, and the estimator reads the
+    rings' frames 0.1-0.3 N lower (docs/physics.md). Force-depth is the same within 3 %."""
     texture_seed: int = 0
     tissue_pos_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tool_tilt_rad: float = math.radians(20.0)
@@ -104,7 +113,7 @@ class BenchConfig:
         need(0.02 <= self.tool_length_m <= 0.3, "tool_length_m", "in [0.02, 0.3] m")
         need(self.kp_n_per_m > 0, "kp_n_per_m", "> 0")
         need(0 <= self.clearance_m <= 0.01, "clearance_m", "in [0, 0.01] m")
-        # Faster than ~5 mm/s the tip can tunnel through the shell (DESIGN.md section 5).
+        # Faster than ~5 mm/s the tip can tunnel through the shell (measured).
         need(0 < self.max_speed_m_per_s <= 0.005, "max_speed_m_per_s", "in (0, 0.005] m/s")
         need(0 < self.max_depth_m <= 0.02, "max_depth_m", "in (0, 0.02] m")
         fine = self.tissue.fine_half_width_m
