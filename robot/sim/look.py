@@ -52,10 +52,11 @@ class TissueLook:
     name: str = "endoscope"
     surface: str = "skin"
     """"skin": one watertight skin over the shell (and the wall); "flex": the flex's faces."""
-    fine_subdivisions: int = 3
-    """Skin cells per shell cell inside the fine zone (per axis)."""
+    detail_cell_m: float = 0.0009
+    """Largest skin cell within `detail_half_width_m` of the centre [m] (where a tool dents)."""
+    detail_half_width_m: float = 0.012
     coarse_subdivisions: int = 2
-    """Skin cells per shell cell outside the fine zone (per axis)."""
+    """Skin cells per shell-axis cell farther out (per axis)."""
     interpolation: str = "cubic"
     """How skin vertices between shell vertices move: "cubic" (Catmull-Rom, C1) or "linear"."""
     surround_cell_m: float = 0.006
@@ -85,9 +86,10 @@ class TissueLook:
 
         need(self.surface in _SURFACES, "surface", list(_SURFACES))
         need(self.interpolation in _INTERPOLATIONS, "interpolation", list(_INTERPOLATIONS))
-        for name in ("fine_subdivisions", "coarse_subdivisions"):
-            value = getattr(self, name)
-            need(isinstance(value, int) and 1 <= value <= 8, name, "an int in [1, 8]")
+        need(0.0002 <= self.detail_cell_m <= 0.01, "detail_cell_m", "in [0.0002, 0.01] m")
+        need(0.0 <= self.detail_half_width_m <= 0.1, "detail_half_width_m", "in [0, 0.1] m")
+        value = self.coarse_subdivisions
+        need(isinstance(value, int) and 1 <= value <= 8, "coarse_subdivisions", "an int in [1, 8]")
         need(0.001 <= self.surround_cell_m <= 0.05, "surround_cell_m", "in [0.001, 0.05] m")
         need(1.0 <= self.surround_growth <= 2.0, "surround_growth", "in [1, 2]")
         need(0.0 <= self.tissue_specular <= 1.0, "tissue_specular", "in [0, 1]")

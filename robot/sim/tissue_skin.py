@@ -6,11 +6,16 @@ dark background showed through as black pixels and dashes along that seam. A ski
 mesh with shared vertices (no T-junctions, no gaps at any size), updated by MuJoCo each frame.
 
 Layout (in the tissue body's frame, +z the outward normal): the shell part is a grid over the
-shell's graded axis, each shell cell split into `fine_subdivisions` (inside the fine zone) or
-`coarse_subdivisions` cells per axis. A skin vertex moves with the shell vertices around it:
-its displacement is the Catmull-Rom (cubic, C1) or bilinear interpolation of theirs, in grid
-index space, expressed as skin bone weights (MuJoCo allows the negative weights of cubic
-interpolation). Pinned shell vertices and the wall are bound to the tissue body (static).
+shell's graded axis (`graded_axis_m`: the grid layout's lines, the rings layout's fine block
+and ring half widths), each axis cell split so skin cells are at most `detail_cell_m` within
+`detail_half_width_m` of the centre and `coarse_subdivisions` per cell beyond. A skin vertex
+moves with the shell: its displacement is the Catmull-Rom (cubic, C1) or bilinear
+interpolation, in grid index space, of the displacements at the axis grid's nodes, and each
+node's displacement is the shell's (piecewise linear) at that point: the shell vertex itself
+where one sits there (every node of the grid layout, the rings layout's fine block), else
+barycentric in the shell triangle holding it. All of it is linear in the shell vertices'
+displacements, so it is written as skin bone weights (MuJoCo allows the negative weights of
+cubic interpolation). Pinned shell vertices and the wall are bound to the tissue body.
 The wall is a grid whose cells grow outwards from `surround_cell_m`, joined to the shell's
 border by a zipper strip of triangles that share both sides' vertices. The skin is inflated
 by the flex radius, so it lies on the flex's contact surface, as the flex's faces did.
@@ -21,6 +26,7 @@ Bind poses are given in the tissue body's frame; since the shell's vertex bodies
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -29,7 +35,7 @@ import numpy as np
 
 from robot.errors import InvalidSimOption
 from robot.sim.look import TissueLook
-from robot.sim.tissue import TissueConfig, graded_axis_m, texcoord_of
+from robot.sim.tissue import TissueConfig, graded_axis_m, shell_mesh, texcoord_of
 
 __all__ = ["SkinBone", "SkinLayout", "add_tissue_skin", "skin_layout"]
 
@@ -56,37 +62,70 @@ class SkinLayout(NamedTuple):
     """Skin vertices along one side of the shell part (its grid is n x n, ids first)."""
 
 
-def _catmull_rom(t: float) -> np.ndarray:
-    t2, t3 = t * t, t * t * t
-    return np.array(
-        [
-            -0.5 * t3 + t2 - 0.5 * t,
-            1.5 * t3 - 2.5 * t2 + 1.0,
-            -1.5 * t3 + 2.0 * t2 + 0.5 * t,
-            0.5 * t3 - 0.5 * t2,
-        ]
-    )
-
-
 def _shell_params(cfg: TissueConfig, look: TissueLook) -> np.ndarray:
     """Grid-index coordinates of the skin's shell vertices along one axis."""
     x = graded_axis_m(cfg)
     params: list[float] = []
     for k in range(len(x) - 1):
-        fine = max(abs(x[k]), abs(x[k + 1])) <= cfg.fine_half_width_m + 1e-9
-        s = look.fine_subdivisions if fine else look.coarse_subdivisions
+        s = look.coarse_subdivisions
+        if max(abs(x[k]), abs(x[k + 1])) <= look.detail_half_width_m + 1e-9:
+            s = max(s, math.ceil((x[k + 1] - x[k]) / look.detail_cell_m - 1e-9))
         params += [k + t / s for t in range(s)]
     params.append(len(x) - 1.0)
     return np.array(params)
 
 
-def _stencil(p: float, n: int, cubic: bool) -> list[tuple[int, float]]:
-    """(shell index, weight) pairs interpolating at grid coordinate p (indices may be outside)."""
+def _node_weights(cfg: TissueConfig, x: np.ndarray) -> np.ndarray:
+    """B[g, v]: the shell's displacement at axis-grid node g = i * n + j (point (x_i, x_j)) as
+    a combination of shell vertex v's, barycentric in the shell triangle holding the node."""
+    mesh = shell_mesh(cfg)
+    n = len(x)
+    gx, gy = np.meshgrid(x, x, indexing="ij")
+    nodes = np.column_stack([gx.ravel(), gy.ravel()])
+    tri = mesh.points_m[mesh.elements]  # (M, 3, 2)
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    B = np.zeros((n * n, len(mesh.points_m)))
+    for g, p in enumerate(nodes):
+        l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (p[1] - a[:, 1]) * (c[:, 0] - a[:, 0])) / det
+        l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (p[0] - a[:, 0])) / det
+        bary = np.stack([1.0 - l1 - l2, l1, l2], axis=1)
+        inside = np.flatnonzero(bary.min(axis=1) >= -1e-9)
+        if not len(inside):
+            raise InvalidSimOption("shell mesh", cfg.mesh, "a mesh covering its square patch")
+        t = inside[0]
+        for vertex, w in zip(mesh.elements[t], np.clip(bary[t], 0.0, 1.0), strict=True):
+            if w > 1e-12:
+                B[g, vertex] += w
+    return B / B.sum(axis=1, keepdims=True)
+
+
+def _stencil(p: float, x: np.ndarray, cubic: bool) -> list[tuple[int, float]]:
+    """(axis node, weight) pairs interpolating at grid coordinate p (nodes may be outside).
+
+    Cubic: the non-uniform Catmull-Rom (cubic Hermite) spline of the axis positions `x`,
+    tangents (p[i+1] - p[i-1]) / (x[i+1] - x[i-1]), C1 in space however the cells grade; a
+    node beyond the ends sits one cell further out (its value is the static tissue's)."""
+    n = len(x)
     i0 = min(int(np.floor(p)), n - 2)
-    t = p - i0
-    if cubic:
-        return [(i0 - 1 + k, float(w)) for k, w in enumerate(_catmull_rom(t))]
-    return [(i0, 1.0 - t), (i0 + 1, t)]
+    s = p - i0
+    if not cubic:
+        return [(i0, 1.0 - s), (i0 + 1, s)]
+
+    def at(k: int) -> float:
+        if k < 0:
+            return 2 * x[0] - x[1]
+        if k >= n:
+            return 2 * x[-1] - x[-2]
+        return float(x[k])
+
+    h = at(i0 + 1) - at(i0)
+    s2, s3 = s * s, s * s * s
+    h00, h10 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s
+    h01, h11 = -2 * s3 + 3 * s2, s3 - s2
+    a = h10 * h / (at(i0 + 1) - at(i0 - 1))  # weight of the tangent at i0
+    b = h11 * h / (at(i0 + 2) - at(i0))  # weight of the tangent at i0 + 1
+    return [(i0 - 1, -a), (i0, h00 - b), (i0 + 1, h01 + a), (i0 + 2, b)]
 
 
 def _grid_faces(ids: np.ndarray, cells: np.ndarray) -> list[tuple[int, int, int]]:
@@ -168,28 +207,33 @@ def skin_layout(
     shell_ids = np.arange(ns * ns).reshape(ns, ns)
     faces: list[tuple[int, int, int]] = _grid_faces(shell_ids, np.ones((ns - 1, ns - 1), bool))
 
-    # Bone weights of the shell part, per axis first: W[k, i] = weight of shell index i at
-    # skin index k (stencil entries outside the grid dropped). A skin vertex's weight on free
-    # shell vertex (i, j) is W[row, i] W[col, j]; what the free vertices do not carry goes to
-    # the tissue body (static), so the pinned border and everything outside stays put.
+    # Bone weights of the shell part, per axis first: W[k, i] = weight of axis node i at skin
+    # index k (stencil entries outside the grid dropped). A skin vertex's weight on node
+    # (i, j) is W[row, i] W[col, j], and on shell vertex v the sum of those over the nodes
+    # times B[node, v]; what the free vertices do not carry goes to the tissue body (static),
+    # so the pinned border and everything outside stays put.
     cubic = look.interpolation == "cubic"
     W = np.zeros((ns, n))
     for k, p in enumerate(params):
-        for i, w in _stencil(p, n, cubic):
+        for i, w in _stencil(p, x, cubic):
             if 0 <= i < n:
                 W[k, i] += w
+    B = _node_weights(cfg, x)
     acc: dict[int, tuple[list[int], list[float]]] = {}
     carried = np.zeros(ns * ns)
-    for v in range(n * n):
-        i, j = divmod(v, n)
-        rows, cols = np.flatnonzero(W[:, i]), np.flatnonzero(W[:, j])
-        if not is_free(v) or not len(rows) or not len(cols):
+    for v in range(B.shape[1]):
+        if not is_free(v):
             continue
-        ids = (rows[:, None] * ns + cols[None, :]).ravel()
-        w = np.outer(W[rows, i], W[cols, j]).ravel()
-        keep = np.abs(w) > 1e-12
-        acc[v] = (ids[keep].tolist(), w[keep].tolist())
-        np.add.at(carried, ids[keep], w[keep])
+        field = np.zeros((ns, ns))
+        for g in np.flatnonzero(B[:, v]):
+            i, j = divmod(int(g), n)
+            field += B[g, v] * np.outer(W[:, i], W[:, j])
+        ids = np.flatnonzero(np.abs(field.ravel()) > 1e-12)
+        if not len(ids):
+            continue
+        w = field.ravel()[ids]
+        acc[v] = (ids.tolist(), w.tolist())
+        carried[ids] += w
     rest = 1.0 - carried
     static = np.flatnonzero(np.abs(rest) > 1e-12)
     acc[-1] = (static.tolist(), rest[static].tolist())
@@ -249,13 +293,12 @@ def add_tissue_skin(
     surround_half_width_m: float = 0.0,
 ) -> SkinLayout:
     """Add the skin `name`_skin over the shell of body `name` (built by `tissue_spec`)."""
-    n = len(graded_axis_m(cfg))
 
     def is_free(v: int) -> bool:
         return spec.body(f"{name}_{v}") is not None
 
     layout = skin_layout(cfg, look, is_free, surround_half_width_m)
-    x = graded_axis_m(cfg)
+    points = shell_mesh(cfg).points_m
     skin = spec.add_skin(name=f"{name}_skin")
     skin.vert = layout.vertices_m.ravel().tolist()
     skin.face = layout.faces.ravel().tolist()
@@ -268,9 +311,8 @@ def add_tissue_skin(
             bodyname.append(name)
             bindpos += [0.0, 0.0, 0.0]
         else:
-            i, j = divmod(bone.shell_vertex, n)
             bodyname.append(f"{name}_{bone.shell_vertex}")
-            bindpos += [float(x[i]), float(x[j]), 0.0]
+            bindpos += [*(float(c) for c in points[bone.shell_vertex]), 0.0]
         bindquat += [1.0, 0.0, 0.0, 0.0]
     skin.bodyname = bodyname
     skin.bindpos = bindpos

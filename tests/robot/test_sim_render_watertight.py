@@ -12,7 +12,7 @@ from robot.kinematics.workspace import Workspace
 from robot.sim.look import TissueLook, load_look
 from robot.sim.render import ENDOSCOPE_HIDDEN_GROUP, EndoscopeRenderer
 from robot.sim.scene import SceneConfig, SceneModel, build_scene, qpos_from_pinocchio
-from robot.sim.tissue import TissueConfig, graded_axis_m
+from robot.sim.tissue import TissueConfig, shell_mesh
 from robot.sim.tissue_skin import skin_layout
 from robot.sim.visual_metrics import crack_count
 
@@ -53,17 +53,26 @@ def _poses(robot, solver, n: int) -> list[np.ndarray]:
     return out
 
 
-def _dent(scene: SceneModel, data: mujoco.MjData, depth_m: float, sigma_m: float = 0.004):
-    """Push the shell's free vertices down in a Gaussian dent at the press site (no physics)."""
+_DENT_CENTRE_M = np.array([0.003, -0.003])
+"""Where the synthetic dent is, in the shell's plane (the press site) [m]."""
+
+
+def _dent_depth(xy_m: np.ndarray, depth_m: float, sigma_m: float = 0.004) -> float:
+    """The synthetic dent's height at a point of the shell's plane [m] (<= 0)."""
+    r2 = float(np.sum((np.asarray(xy_m) - _DENT_CENTRE_M) ** 2))
+    return -depth_m * float(np.exp(-r2 / (2 * sigma_m**2)))
+
+
+def _dent(scene: SceneModel, data: mujoco.MjData, depth_m: float) -> None:
+    """Push the shell's free vertices down in a Gaussian dent at the press site (no physics;
+    the shell body is unrotated in the scene, so its plane is world x, y about its centre)."""
     m, t = scene.model, scene.tissue
-    rest = t.rest_vertices_w(data)
-    centre = rest[t.centre_vertex] + np.array([0.003, -0.003, 0.0])
+    mesh = shell_mesh(scene.config.tissue)
     for jid in t.joint_ids:
         if abs(m.jnt_axis[jid][2]) < 0.9:
             continue  # only the slide along the shell's normal
         v = int(np.flatnonzero(t.vert_body == m.jnt_bodyid[jid])[0])
-        r2 = float(np.sum((rest[v, :2] - centre[:2]) ** 2))
-        data.qpos[m.jnt_qposadr[jid]] = -depth_m * np.exp(-r2 / (2 * sigma_m**2))
+        data.qpos[m.jnt_qposadr[jid]] = _dent_depth(mesh.points_m[v], depth_m)
     mujoco.mj_forward(m, data)
 
 
@@ -123,18 +132,40 @@ def test_skin_vertices_follow_the_flex(scene) -> None:
     skin = scn.skinvert.reshape(-1, 3)[adr : adr + num].astype(float)
     normal = scn.skinnormal.reshape(-1, 3)[adr : adr + num].astype(float)
     layout = skin_layout(cfg, scene.config.look, lambda v: True, scene.config.wall_half_width_m)
-    x = graded_axis_m(cfg)
-    n = len(x)
+    mesh = shell_mesh(cfg)
     flex = scene.tissue.vertices_w(d)
-    checked = 0
-    for v in range(n * n):  # skin vertices on a shell node: the flex vertex, inflated by r
-        i, j = divmod(v, n)
-        hit = np.flatnonzero(np.all(np.abs(layout.vertices_m[:, :2] - [x[i], x[j]]) < 1e-9, axis=1))
-        assert len(hit) == 1
-        expect = flex[v] + cfg.radius_m * normal[hit[0]]
-        assert np.linalg.norm(skin[hit[0]] - expect) < 2e-6  # float32 skin buffers
-        checked += 1
-    assert checked == n * n
+    on_node = 0
+    for v, p in enumerate(mesh.points_m):  # a skin vertex on a shell vertex: it, inflated by r
+        hit = np.flatnonzero(np.all(np.abs(layout.vertices_m[:, :2] - p) < 1e-9, axis=1))
+        if len(hit):
+            expect = flex[v] + cfg.radius_m * normal[hit[0]]
+            assert np.linalg.norm(skin[hit[0]] - expect) < 2e-6  # float32 skin buffers
+            on_node += 1
+    fine = np.all(np.abs(mesh.points_m) <= cfg.fine_half_width_m + 1e-9, axis=1).sum()
+    assert on_node >= fine  # at least the fine zone (all of them for the grid layout)
+    # Between the vertices the skin follows the dent (here a known Gaussian) more closely than
+    # the flex's flat faces do (which is what the old renderer drew).
+    shell = np.all(np.abs(layout.vertices_m[:, :2]) < cfg.half_width_m - 1e-9, axis=1)
+    R = d.xmat[scene.tissue.body_id].reshape(3, 3)
+    origin = d.xpos[scene.tissue.body_id]
+    local = (flex - origin) @ R
+    tri = mesh.points_m[mesh.elements]
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    err_skin, err_faces = [], []
+    for k in np.flatnonzero(shell):
+        q = layout.vertices_m[k, :2]
+        l1 = ((q[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (q[1] - a[:, 1]) * (c[:, 0] - a[:, 0])) / det
+        l2 = ((b[:, 0] - a[:, 0]) * (q[1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (q[0] - a[:, 0])) / det
+        t = int(np.argmax(np.minimum(np.minimum(1 - l1 - l2, l1), l2)))
+        bary = np.array([1 - l1[t] - l2[t], l1[t], l2[t]])
+        z_faces = bary @ local[mesh.elements[t], 2]
+        z_skin = ((skin[k] - origin) @ R)[2] - cfg.radius_m * (normal[k] @ R)[2]
+        z_true = _dent_depth(q, 0.006)
+        err_skin.append(abs(z_skin - z_true))
+        err_faces.append(abs(z_faces - z_true))
+    assert max(err_skin) < 0.5 * max(err_faces), (max(err_skin), max(err_faces))
+    assert max(err_skin) < 0.0005
     moved = np.linalg.norm(flex - scene.tissue.rest_vertices_w(d), axis=1).max()
     assert moved > 0.005  # the dent was there
 
@@ -189,7 +220,7 @@ def test_look_errors() -> None:
         load_look("nope")
     with pytest.raises(InvalidSimOption, match="surface"):
         TissueLook(surface="mesh")
-    with pytest.raises(InvalidSimOption, match="fine_subdivisions"):
-        TissueLook(fine_subdivisions=0)
+    with pytest.raises(InvalidSimOption, match="detail_cell_m"):
+        TissueLook(detail_cell_m=0.0)
     with pytest.raises(InvalidSimOption, match="surround_half_width_m"):
         skin_layout(TissueConfig(), TissueLook(), lambda v: True, 0.031)
