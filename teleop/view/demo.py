@@ -180,6 +180,7 @@ class SyntheticRun:
     def ticks(self) -> Iterator[TickState]:
         from haptics.bands import Gate, classify
         from haptics.config import HapticConfig
+        from robot.geometry import SITE_CENTRE_W_M
         from robot.kinematics.model import load_model
         from robot.kinematics.rcm_ik import RcmIkSolver
         from robot.sim.scripts import PressAndWobble
@@ -189,7 +190,8 @@ class SyntheticRun:
         ik, script, cfg = RcmIkSolver(robot), PressAndWobble(), HapticConfig()
         x = graded_axis_m(TissueConfig())
         gx, gy = np.meshgrid(x, x, indexing="ij")
-        rest = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, -0.100)], axis=1)
+        cx, cy, cz = SITE_CENTRE_W_M  # the default scene's shell, flat at the contact site
+        rest = np.stack([gx.ravel() + cx, gy.ravel() + cy, np.full(gx.size, cz)], axis=1)
         n = round(self.seconds * self.control_rate_hz)
         for k in range(n + 1):
             t = k / self.control_rate_hz

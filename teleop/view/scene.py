@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from robot.geometry import SITE_CENTRE_W_M
 from robot.kinematics.model import RobotModel, load_model
 from teleop.tick import TickState
 from teleop.view.config import ViewConfig
@@ -36,7 +37,8 @@ EVENT = "event"
 _TISSUE_RGB = (0.86, 0.55, 0.52)
 _HEAD_M = 0.005  # arrow head length
 _MIN_SCALE = 1e-4  # a zero scale would make the matrix singular
-VIEW_TARGET_M = (0.0, 0.0, -0.082)  # where the camera looks and turns (world) [m]
+VIEW_TARGET_M = (SITE_CENTRE_W_M[0], SITE_CENTRE_W_M[1], SITE_CENTRE_W_M[2] + 0.035)
+"""Where the camera looks and turns: 35 mm above the tissue's contact site (world) [m]."""
 
 
 class SceneFrame(NamedTuple):
@@ -167,7 +169,7 @@ class RunScene:
         under the visualizer's root) is shifted to put `VIEW_TARGET_M` there; meshcat's grid
         is moved to the incision plane (world z = 0)."""
         target = np.asarray(VIEW_TARGET_M)
-        eye = np.array([0.075, -0.1, 0.055])  # from the target, world frame
+        eye = np.array([0.10, -0.135, 0.05])  # from the target, world frame
         vis.set_transform(_translation(-target))  # type: ignore[attr-defined]
         vis["/Grid"].set_transform(_translation(-target))
         vis["/Cameras/default"].set_transform(np.eye(4))

@@ -132,7 +132,11 @@ def test_demo_run_feeds_observers_states_of_the_simulation(tmp_path):
     n = DemoRun(seconds=0.1, frame_size_px=32).run([rec])
     assert n == 10
     d = load_replay(tmp_path)
-    assert d.tissue_vertices_m.shape[1:] == (225, 3) and d.q.shape[1] == 38
+    from robot.kinematics.model import load_model
+
+    assert d.tissue_vertices_m.shape[1:] == (225, 3) and d.q.shape[1] == load_model().model.nq
     assert len(d.frames_jpeg) >= 1  # the recorder got on_frame calls
     tip = d.series["right_tip_pos_m"][-1]
-    assert -0.11 < tip[2] < -0.08  # the right tip above the tissue, near the press site
+    from robot.geometry import SITE_CENTRE_W_M
+
+    assert abs(tip[2] - SITE_CENTRE_W_M[2]) < 0.015  # the right tip near the press site
