@@ -5,6 +5,11 @@ Backends: "onnx" (onnxruntime on the exported backbone; ~2x faster than eager to
 export is unavailable; `fallback_reason` says why). The head runs in one code path for both
 (perception.runtime.uncertainty.mc_head, torch engine, masks drawn by numpy), so MC sampling is
 identical; backends agree within 1e-4 N (tested).
+
+One estimate per instrument: `estimate_tips(frame, {side: TipView}, t)` cuts a region of
+interest around each visible tip (perception.runtime.roi, at the size the checkpoint was
+trained on) and runs all of them in one batch; a tip that is occluded or out of view gets an
+Unknown estimate (NaN force and sigma, withheld), never a number.
 """
 
 from __future__ import annotations
@@ -13,17 +18,19 @@ import hashlib
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from perception.errors import InvalidConfig, InvalidTimestamp, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
-from perception.runtime.guardrails import ForceEstimate, GuardrailConfig, apply_guardrails
-from perception.runtime.preprocess import preprocess_frame
+from perception.runtime.calibrated import CalibratedUncertainty
+from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
+from perception.runtime.preprocess import check_frame, preprocess_frame
+from perception.runtime.roi import RoiConfig, TipStatus, TipView, crop_roi, roi_side_px, tip_status
 from perception.runtime.uncertainty import head_weights, mc_head
 
-__all__ = ["BACKENDS", "ForceEstimator", "onnx_path_for"]
+__all__ = ["BACKENDS", "ForceEstimator", "onnx_path_for", "unknown_estimate"]
 
 BACKENDS = ("auto", "onnx", "torch")
 
@@ -38,6 +45,11 @@ def onnx_path_for(checkpoint_path: str) -> str:
     digest = hashlib.sha1(os.path.abspath(checkpoint_path).encode()).hexdigest()[:16]
     name = f"silsim_{digest}.onnx"
     return os.path.join(tempfile.gettempdir(), name)
+
+
+def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
+    """The estimate of a tip that cannot be seen: no number (NaN), withheld, High/Unknown."""
+    return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
 
 
 class ForceEstimator:
@@ -67,7 +79,15 @@ class ForceEstimator:
         self.mc_samples = checkpoint.mc_samples if mc_samples is None else int(mc_samples)
         if self.mc_samples < 0:
             raise InvalidConfig("mc_samples", mc_samples, ">= 0 (0 or 1: no sigma)")
-        gate = checkpoint.sigma_p95_n if checkpoint.sigma_p95_n > 0 else math.inf
+        self.calibrated = (
+            CalibratedUncertainty.from_payload(checkpoint.uncertainty, checkpoint.path)
+            if checkpoint.uncertainty
+            else None
+        )
+        if self.calibrated is not None:
+            gate = self.calibrated.sigma_gate_n
+        else:
+            gate = checkpoint.sigma_p95_n if checkpoint.sigma_p95_n > 0 else math.inf
         self.guardrails = guardrails or GuardrailConfig(sigma_gate_n=gate)
         self.threads = threads or (os.cpu_count() or 1)
         torch.set_num_threads(self.threads)
@@ -149,13 +169,70 @@ class ForceEstimator:
         batch = np.stack(
             [preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)]
         )
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
+        force, sigma = self.raw(batch)
         return [
             apply_guardrails(f, s, t, self.guardrails)
-            for f, s, t in zip(res.force_n, res.sigma_n, times, strict=True)
+            for f, s, t in zip(force, sigma, times, strict=True)
         ]
 
+    @property
+    def roi(self) -> RoiConfig:
+        """The ROI the checkpoint was trained on; a model trained on whole bench frames gets
+        the bench views' framing (`BENCH_ROI_HALF_WIDTH_M`)."""
+        half = self.checkpoint.roi_half_width_m
+        return RoiConfig(half) if half > 0 else RoiConfig()
+
+    def tip_crops(
+        self, frame: np.ndarray, tips: Mapping[str, TipView]
+    ) -> tuple[dict[str, np.ndarray], dict[str, TipStatus]]:
+        """The network input of each estimable tip (its ROI crop at the input size) and every
+        tip's status (perception.runtime.roi.tip_status)."""
+        img = check_frame(frame, "frame")
+        roi = self.roi
+        status = {side: tip_status(tip, img.shape) for side, tip in tips.items()}
+        crops = {
+            side: crop_roi(img, tip.u_px, tip.v_px, roi_side_px(tip, roi), self.size_px)
+            for side, tip in tips.items()
+            if status[side] is TipStatus.OK
+        }
+        return crops, status
+
+    def estimate_tips(
+        self, frame: np.ndarray, tips: Mapping[str, TipView], t_exposure_s: float
+    ) -> dict[str, ForceEstimate]:
+        """One guarded estimate per instrument from one frame (RGB (H, W, 3)).
+
+        `tips` maps a side ("left", "right") to its `TipView` (projected pixel [px],
+        visibility); `t_exposure_s` is the frame's mid-exposure time [s]. The visible tips'
+        crops go through the network in one batch. A tip that is not visible, out of the
+        frame or without a finite position gives `unknown_estimate` (withheld, NaN). A NaN/inf
+        time stamp raises InvalidTimestamp.
+        """
+        try:
+            ok = math.isfinite(float(t_exposure_s))
+        except (TypeError, ValueError, OverflowError):
+            ok = False
+        if not ok:  # even when every tip is Unknown: the haptic side orders by the stamp
+            raise InvalidTimestamp("frame", t_exposure_s)
+        crops, _ = self.tip_crops(frame, tips)
+        out = {side: unknown_estimate(t_exposure_s) for side in tips}
+        if crops:
+            sides = list(crops)
+            got = self.estimate_batch([crops[s] for s in sides], [t_exposure_s] * len(sides))
+            out.update(zip(sides, got, strict=True))
+        return out
+
     def raw(self, batch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]) (evaluation)."""
-        res = mc_head(self.embed(batch), self.head, self.mc_samples, self.rng, self.head_engine)
-        return res.force_n, res.sigma_n
+        """Preprocessed batch -> unguarded (force (N,) [N], sigma (N,) [N]): the calibrated
+        sigma when the checkpoint carries one (perception.runtime.calibrated), else the raw
+        MC-dropout spread."""
+        emb = self.embed(batch)
+        res = mc_head(emb, self.head, self.mc_samples, self.rng, self.head_engine)
+        if self.calibrated is None:
+            return res.force_n, res.sigma_n
+        return res.force_n, self.calibrated.sigma_n(emb, res.sigma_n)
+
+    @property
+    def interval_z(self) -> float:
+        """z of the +- z sigma interval at the calibrated level (1.645 = 90 % uncalibrated)."""
+        return self.calibrated.z if self.calibrated is not None else 1.6448536269514722
