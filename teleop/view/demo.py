@@ -68,8 +68,9 @@ class DemoRun:
     record_frame_every: int = 6  # of the 60 FPS frames: 10 Hz for the replay
     seed: int = 0
 
-    def ticks(self, frames: list | None = None) -> Iterator[TickState]:
-        """TickStates of the run; rendered frames (robot Frame) are appended to `frames`."""
+    def ticks(self, frames: list | None = None, faces: list | None = None) -> Iterator[TickState]:
+        """TickStates of the run; rendered frames (robot Frame) are appended to `frames`, the
+        tissue's triangles (flex_faces) to `faces` once the simulation is built."""
         from haptics.bands import Gate
         from haptics.config import HapticConfig
         from haptics.mapper import HapticMapper
@@ -77,6 +78,7 @@ class DemoRun:
         from robot.kinematics.rcm_ik import RcmIkSolver
         from robot.sim.scripts import PressAndWobble
         from robot.sim.simulation import SimConfig, Simulation
+        from teleop.view.mesh import flex_faces
 
         rng = np.random.default_rng(self.seed)
         robot = load_model()
@@ -90,6 +92,9 @@ class DemoRun:
         in_contact = dict.fromkeys(SIDES, False)
         with Simulation(SimConfig(render_size_px=self.frame_size_px)) as sim:
             tissue = sim.scene.tissue
+            self_faces = flex_faces(sim.model, tissue.flex_id)
+            if faces is not None:
+                faces.append(self_faces)
             n_sub = max(1, round(1.0 / (self.control_rate_hz * sim.dt_s)))
             n_ticks = round(self.seconds * self.control_rate_hz)
             for _ in range(n_ticks):
@@ -148,9 +153,15 @@ class DemoRun:
         """Feed every observer each tick (and `on_frame` to those that have it); close them.
         Returns the number of ticks."""
         frames: list = []
+        faces: list = []
         n = 0
         try:
-            for state in self.ticks(frames):
+            for state in self.ticks(frames, faces):
+                if faces:  # the recorder's triangles: the simulation's flex
+                    for obs in observers:
+                        if getattr(obs, "faces", False) is None:
+                            obs.faces = faces[0]  # type: ignore[attr-defined]
+                    faces.clear()
                 for obs in observers:
                     obs.on_tick(state)  # type: ignore[attr-defined]
                     on_frame = getattr(obs, "on_frame", None)

@@ -27,7 +27,7 @@ import numpy as np
 from teleop.tick import TickState
 from teleop.view.config import ViewConfig
 from teleop.view.cue import CUE_RGB, cue_of
-from teleop.view.mesh import check_faces, grid_faces
+from teleop.view.mesh import check_faces, default_faces
 
 __all__ = ["NICENESS", "LiveDrawer", "serve"]
 
@@ -84,7 +84,7 @@ class LiveDrawer:
         vis, cfg = self.vis, self.config
         n = len(state.tissue_vertices_m)
         if self._scene is None:
-            self._build(grid_faces(n))
+            self._build(default_faces(n))
         scene = self._scene
         check_faces(scene.faces, n)  # type: ignore[attr-defined]
         frame = scene.frame(state, events_since_last=bool(events))  # type: ignore[attr-defined]

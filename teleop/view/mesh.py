@@ -9,7 +9,7 @@ import numpy as np
 
 from teleop.view.errors import InvalidViewOption
 
-__all__ = ["check_faces", "flex_faces", "grid_faces", "vertex_normals"]
+__all__ = ["check_faces", "default_faces", "flex_faces", "grid_faces", "vertex_normals"]
 
 
 def flex_faces(model: object, flex_id: int = 0) -> np.ndarray:
@@ -38,6 +38,19 @@ def grid_faces(n_vertices: int) -> np.ndarray:
     a = (i * k + j).ravel()
     b, c, d = a + k, a + k + 1, a + 1
     return np.stack([a, b, c, a, c, d], axis=1).reshape(-1, 3).astype(np.int32)
+
+
+def default_faces(n_vertices: int) -> np.ndarray:
+    """Faces for a tissue of n_vertices when none were given: the default scene's shell
+    (robot.sim.tissue.shell_mesh of SceneConfig().tissue, the flex's own triangles) if it has
+    that many vertices, else a square grid's (`grid_faces`); raises InvalidViewOption."""
+    from robot.sim.scene import SceneConfig
+    from robot.sim.tissue import shell_mesh
+
+    mesh = shell_mesh(SceneConfig().tissue)
+    if len(mesh.points_m) == n_vertices:
+        return np.asarray(mesh.elements, dtype=np.int32)
+    return grid_faces(n_vertices)
 
 
 def check_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:

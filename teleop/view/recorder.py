@@ -21,7 +21,7 @@ from teleop.tick import TickState
 from teleop.view.config import ViewConfig
 from teleop.view.cue import BANDS
 from teleop.view.errors import InvalidViewOption
-from teleop.view.mesh import check_faces, grid_faces
+from teleop.view.mesh import check_faces, default_faces
 from teleop.view.replay_data import REPLAY_NAME, SERIES_FIELDS, SIDES, ReplayData
 
 __all__ = ["ReplayRecorder", "encode_jpeg"]
@@ -56,7 +56,7 @@ class ReplayRecorder:
         title: str = "",
         write_on_close: bool = True,
     ) -> None:
-        """`faces`: the tissue's triangles (None: the square grid's; settable until close);
+        """`faces`: the tissue's triangles (None: `mesh.default_faces`; settable until close);
         `write_on_close` False: close only ends the recording and `write()` writes (so a run
         that fails after its loop leaves no replay looking complete)."""
         self.out_dir = Path(out_dir)
@@ -149,7 +149,7 @@ class ReplayRecorder:
             verts.append(np.array(lv, dtype=np.float32))
             ticks.append(len(self._tick_t) - 1)
         v = np.stack(verts)
-        faces = self.faces if self.faces is not None else grid_faces(v.shape[1])
+        faces = self.faces if self.faces is not None else default_faces(v.shape[1])
         faces = check_faces(faces, v.shape[1])
         series = {}
         for key, values in self._series.items():

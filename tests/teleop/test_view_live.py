@@ -5,10 +5,13 @@ lowering), and a browser that connects late sees the scene (headless Chromium, i
 import numpy as np
 import pytest
 
+from robot.sim.tissue import TissueConfig, graded_axis_m
 from teleop.view import LiveView, ViewConfig, ViewerUnavailable
 from teleop.view.chromium import find_chromium, screenshot
 from teleop.view.demo import SyntheticRun
 from teleop.view.mesh import grid_faces
+
+N_VERTS = len(graded_axis_m(TissueConfig())) ** 2  # the default shell's vertices
 
 
 def _listening(port):
@@ -34,7 +37,7 @@ def test_pose_snapshot_packs_what_meshcat_would(states):
     from teleop.view.animation import PoseSnapshot, RunAnimation
     from teleop.view.scene import RunScene
 
-    scene = RunScene(grid_faces(225))
+    scene = RunScene(grid_faces(N_VERTS))
     frame = scene.frame(states[10])._replace(colours={}, visible={})
     fast = PoseSnapshot(tuple(frame.poses), "/meshcat").pack(frame.poses)
     slow = SetAnimation(
@@ -56,7 +59,7 @@ def test_pose_snapshot_packs_what_meshcat_would(states):
 
 
 def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
-    view = LiveView(faces=grid_faces(225), config=ViewConfig(live_rate_hz=50.0))
+    view = LiveView(faces=grid_faces(N_VERTS), config=ViewConfig(live_rate_hz=50.0))
     red_moment = states[: len(states) // 2 + 1]  # ends at the right force's peak: Red
     with view:
         assert view.web_url.startswith("http://127.0.0.1:")
@@ -84,7 +87,7 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
 
 
 def test_a_bad_state_stops_the_view_not_the_run(states):
-    with LiveView(faces=grid_faces(225), config=ViewConfig(live_rate_hz=50.0)) as view:
+    with LiveView(faces=grid_faces(N_VERTS), config=ViewConfig(live_rate_hz=50.0)) as view:
         view.on_tick(states[0]._replace(q=np.zeros(3)))
     assert view.error is not None and "q shape" in view.error
 

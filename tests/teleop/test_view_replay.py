@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from robot.sim.render import Frame
+from robot.sim.tissue import TissueConfig, graded_axis_m
 from teleop.view import (
     REPLAY_NAME,
     InvalidViewOption,
@@ -21,6 +22,7 @@ from teleop.view import (
 )
 from teleop.view.demo import SyntheticRun
 
+N_VERTS = len(graded_axis_m(TissueConfig())) ** 2
 CFG = ViewConfig(replay_rate_hz=20.0, tissue_rate_hz=5.0, frame_rate_hz=4.0)
 
 
@@ -45,7 +47,7 @@ def test_recorder_keeps_display_rate_ticks_frames_and_events(recorded):
     assert gaps.max() <= 1 / 20.0 + 0.02 + 1e-9 and np.mean(gaps) == pytest.approx(0.05, rel=0.03)
     assert d.t_s[-1] == pytest.approx(2.0)  # the last state is kept too
     assert d.q.shape == (len(d.t_s), rec.data.q.shape[1])
-    assert d.tissue_vertices_m.dtype == np.float32 and d.tissue_vertices_m.shape[1:] == (225, 3)
+    assert d.tissue_vertices_m.dtype == np.float32 and d.tissue_vertices_m.shape[1:] == (N_VERTS, 3)
     np.testing.assert_allclose(d.tick_t_s[d.display_tick], d.t_s)
     assert len(d.frames_jpeg) == 9 and d.frames_jpeg[0][:2] == b"\xff\xd8"  # 4 Hz, JPEG
     assert list(d.event_text) == ["clamp: right tip target clamped to the workspace"]

@@ -29,7 +29,8 @@ def test_run_with_viz_and_html_writes_a_replay(tmp_path):
     d = load_replay(out)
     n_trace = sum(1 for _ in open(out / "trace.csv")) - 1
     assert len(d.tick_t_s) == n_trace  # one recorded tick per trace row
-    assert d.tissue_vertices_m.shape[1:] == (225, 3) and len(d.frames_jpeg) >= 5
+    faces = np.asarray(d.tissue_faces)
+    assert d.tissue_vertices_m.shape[1] == faces.max() + 1 and len(d.frames_jpeg) >= 5
     np.testing.assert_allclose(d.tick_t_s, np.loadtxt(out / "trace.csv", delimiter=",",
                                                      skiprows=1, usecols=0))  # fmt: skip
     assert (out / "replay.html").stat().st_size < 20e6

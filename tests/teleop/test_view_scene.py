@@ -24,10 +24,21 @@ def states():
     return list(SyntheticRun(seconds=1.0, control_rate_hz=20.0).ticks())
 
 
-def test_grid_faces_are_the_flex_triangles(sim_scene):
+def test_default_faces_are_the_flex_triangles(sim_scene):
+    from teleop.view.mesh import default_faces
+
     faces = flex_faces(sim_scene.model, sim_scene.tissue.flex_id)
-    n = sim_scene.model.flex_vertnum[sim_scene.tissue.flex_id]
-    np.testing.assert_array_equal(grid_faces(int(n)), faces)
+    n = int(sim_scene.model.flex_vertnum[sim_scene.tissue.flex_id])
+    np.testing.assert_array_equal(default_faces(n), faces)
+    assert faces.max() == n - 1
+
+
+def test_grid_faces_are_the_grid_shells_triangles():
+    from robot.sim.tissue import TissueConfig, graded_axis_m, shell_mesh
+
+    cfg = TissueConfig(mesh="grid")
+    n = len(graded_axis_m(cfg)) ** 2
+    np.testing.assert_array_equal(grid_faces(n), shell_mesh(cfg).elements)
 
 
 def test_face_errors():
@@ -134,7 +145,8 @@ def test_demo_run_feeds_observers_states_of_the_simulation(tmp_path):
     d = load_replay(tmp_path)
     from robot.kinematics.model import load_model
 
-    assert d.tissue_vertices_m.shape[1:] == (225, 3) and d.q.shape[1] == load_model().model.nq
+    assert d.tissue_vertices_m.shape[1] == d.tissue_faces.max() + 1
+    assert d.q.shape[1] == load_model().model.nq
     assert len(d.frames_jpeg) >= 1  # the recorder got on_frame calls
     tip = d.series["right_tip_pos_m"][-1]
     from robot.geometry import SITE_CENTRE_W_M
