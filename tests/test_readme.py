@@ -46,6 +46,6 @@ def test_setup_is_two_commands():
     section = README.read_text().split("## Fresh machine", 1)[1].split("\n## ", 1)[0]
     blocks = re.findall(r"```\n(.*?)```", section, flags=re.S)
     assert [b.strip() for b in blocks] == [
-        'python3 -m pip install -e ".[all]" && silsim bench sim --json',
+        'python3 -m pip install -e ".[all]" && silsim run',
         "python3 -m pytest -q",
     ]
