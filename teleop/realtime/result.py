@@ -20,7 +20,9 @@ class FrameCounts:
     """due: frames the physics reached (offered + missed); captured: drawn and pushed;
     missed: due while capture held every buffer; superseded: handed over but replaced by a
     newer one before drawing; ring_dropped: overwritten in the ring before inference took
-    them; skipped: taken by inference but not one of every Nth; inferred: estimated."""
+    them; skipped: taken by inference but not one of every Nth; inferred: estimated;
+    in_flight: handed to capture but not drawn when the run stopped (not a drop).
+    due = captured + missed + superseded + in_flight."""
 
     due: int
     captured: int
@@ -29,6 +31,7 @@ class FrameCounts:
     ring_dropped: int
     skipped: int
     inferred: int
+    in_flight: int = 0
 
     @property
     def dropped(self) -> int:

@@ -287,6 +287,7 @@ class RealtimeRunner:
             ring_dropped=self.ring.dropped,
             skipped=inf.skipped,
             inferred=inf.inferred,
+            in_flight=len(cap._filled),  # the threads have ended: nothing changes it now
         )
         stages = {k: percentiles(v) for k, v in self.log.stages_s().items()}
         sim_s = self.physics.sim_s

@@ -48,7 +48,8 @@ def test_clean_run_conserves_frame_counts_and_renders_fresh_cues():
     assert result.sim_s == pytest.approx(1.5)
     f = result.frames
     assert f.due == 90  # 60 FPS x 1.5 s (frame 0 is the initial state, before any step)
-    assert f.due == f.captured + f.missed + f.superseded
+    assert f.due == f.captured + f.missed + f.superseded + f.in_flight
+    assert f.in_flight <= 3  # at most the capture buffers, handed over as the run stopped
     assert f.captured == runner.ring.delivered + f.ring_dropped + runner.ring.queued
     assert f.inferred + f.skipped == runner.ring.delivered
     assert f.inferred >= 1 and len(runner.log) == f.inferred
@@ -170,7 +171,7 @@ def test_capture_falling_behind_counts_drops_and_never_queues_without_bound():
     result = out["r"]
     assert result.cause == "completed"
     f = result.frames
-    assert f.due == 180 and f.due == f.captured + f.missed + f.superseded
+    assert f.due == 180 and f.due == f.captured + f.missed + f.superseded + f.in_flight
     assert f.missed >= 20 and f.superseded >= 1  # the buffers filled during the hold
     assert f.dropped == f.missed + f.superseded + f.ring_dropped
     assert result.frames.captured > 11  # capture resumed after the hold

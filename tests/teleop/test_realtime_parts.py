@@ -94,10 +94,8 @@ def test_bench_latency_fake_prints_one_json_object(capsys):
     assert set(f["stage_median_ms"]) == {"render", "queueing", "preprocess", "network", "mapping"}
     for key in ("frames", "capture_hz", "inference_hz", "real_time_factor", "cpu_use"):
         assert key in f
-    assert (
-        f["frames"]["due"]
-        == f["frames"]["captured"] + f["frames"]["missed"] + f["frames"]["superseded"]
-    )
+    fr = f["frames"]
+    assert fr["due"] == fr["captured"] + fr["missed"] + fr["superseded"] + fr["in_flight"]
     assert f["speed_index"] is None  # skipped with --speed-index-steps 0
     assert "real-time loop started" in r.stderr
 
