@@ -1,9 +1,9 @@
 """Where a tool tip lands in a rendered MuJoCo camera image, and whether the camera sees it.
 
-Pinhole model of a MuJoCo camera (no lens distortion): the camera looks along its -z axis, x
-to the right, y up; `fovy` is the vertical field of view. Pixel coordinates: u to the right
-of the image's left edge, v below its top edge [px], (W/2, H/2) on the optical axis, as
-`mujoco.Renderer` returns images (row 0 at the top). Used to label dataset frames; the
+Pixel positions come from the endoscope's lens model (robot.sim.optics.project_point: the
+camera looks along its -z, x right, y up; u right, v down, pixel centres at integers, image
+centre at (size - 1) / 2; the optics' barrel distortion when the renderer has a lens), so a
+label lands where the rendered image shows the point. Used to label dataset frames; the
 loop's camera model supplies the same numbers at run time.
 """
 
@@ -15,7 +15,14 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-__all__ = ["LENS_CLEARANCE_M", "TipPixel", "capsule_end_w", "project_point", "tip_pixel"]
+__all__ = [
+    "LENS_CLEARANCE_M",
+    "TipPixel",
+    "capsule_end_w",
+    "focal_px",
+    "project_point",
+    "tip_pixel",
+]
 
 LENS_CLEARANCE_M = 0.002
 """Visibility rays start this far in front of the lens (clear of the endoscope's own tip)."""
@@ -35,21 +42,49 @@ class TipPixel(NamedTuple):
     """In the image, in front of the lens and not hidden behind another geom."""
 
 
+def _camera_pose(data: mujoco.MjData, camera_id: int) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = data.cam_xmat[camera_id].reshape(3, 3)
+    T[:3, 3] = data.cam_xpos[camera_id]
+    return T
+
+
 def project_point(
-    model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, point_w: np.ndarray, size_px: int
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    camera_id: int,
+    point_w: np.ndarray,
+    size_px: int,
+    distortion_k: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> tuple[float, float, float]:
-    """(u, v) [px] and depth [m] of a world point in camera `camera_id` (square image).
+    """(u, v) [px] and depth along the optical axis [m] of a world point in camera
+    `camera_id` (square image, through the lens `distortion_k`).
 
     Reads `data.cam_xpos`/`cam_xmat`: call after `mj_kinematics` or `mj_camlight` (rendering
     calls it), so randomised camera poses are taken into account.
     """
-    rot = data.cam_xmat[camera_id].reshape(3, 3)
-    pc = rot.T @ (np.asarray(point_w, np.float64) - data.cam_xpos[camera_id])
-    depth = -float(pc[2])
-    f_px = 0.5 * size_px / math.tan(math.radians(float(model.cam_fovy[camera_id])) / 2.0)
+    from robot.sim.optics import project_point as lens_project
+
+    T = _camera_pose(data, camera_id)
+    depth = -float((T[:3, :3].T @ (np.asarray(point_w, np.float64) - T[:3, 3]))[2])
     if depth <= 1e-9:
         return math.nan, math.nan, depth
-    return 0.5 * size_px + f_px * pc[0] / depth, 0.5 * size_px - f_px * pc[1] / depth, depth
+    fovy = float(model.cam_fovy[camera_id])
+    u, v = lens_project(T, fovy, size_px, tuple(distortion_k), np.asarray(point_w, np.float64))
+    return float(u), float(v), depth
+
+
+def focal_px(
+    model: mujoco.MjModel,
+    camera_id: int,
+    size_px: int,
+    distortion_k: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> float:
+    """The output image's focal length [px] (the lens's, robot.sim.optics)."""
+    from robot.sim.optics import opencv_intrinsics
+
+    K, _ = opencv_intrinsics(float(model.cam_fovy[camera_id]), size_px, tuple(distortion_k))
+    return float(K[0, 0])
 
 
 def capsule_end_w(data: mujoco.MjData, geom_id: int, model: mujoco.MjModel) -> np.ndarray:
@@ -69,6 +104,7 @@ def tip_pixel(
     size_px: int,
     radius_m: float = 0.0,
     own_geoms: tuple[int, ...] | list[int] = (),
+    distortion_k: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> TipPixel:
     """Projection and visibility of a tip (a sphere of `radius_m` [m] about `point_w`).
 
@@ -80,10 +116,10 @@ def tip_pixel(
     meet the geom groups the renderer shows (0-2). Flex tissue is not ray-cast: a tip
     pressing into the surface stays visible, as from above.
     """
-    u, v, depth = project_point(model, data, camera_id, point_w, size_px)
-    f_px = 0.5 * size_px / math.tan(math.radians(float(model.cam_fovy[camera_id])) / 2.0)
-    scale = f_px / depth if depth > 1e-9 else math.nan
-    inside = depth > 0 and 0.0 <= u < size_px and 0.0 <= v < size_px
+    u, v, depth = project_point(model, data, camera_id, point_w, size_px, distortion_k)
+    f_px = focal_px(model, camera_id, size_px, distortion_k)
+    scale = f_px / depth if depth > 1e-9 else math.nan  # at the centre of the lens
+    inside = depth > 0 and -0.5 <= u < size_px - 0.5 and -0.5 <= v < size_px - 0.5
     if not inside:
         return TipPixel(u, v, depth, scale, False, False)
     point = np.asarray(point_w, np.float64)

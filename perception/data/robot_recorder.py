@@ -54,6 +54,11 @@ class RobotFrameRecorder:
         low = tip_w - self._tip_radius_m * self._normal
         return float(np.dot(self._surface - low, self._normal))
 
+    def _distortion(self) -> tuple[float, float, float]:
+        """The renderer's lens (robot.sim.optics; randomised per sequence), or none."""
+        optics = getattr(self.sim.renderer, "optics", None)
+        return tuple(optics.distortion_k) if optics is not None else (0.0, 0.0, 0.0)
+
     def on_frame(self, frame) -> None:
         k, self._seen = self._seen, self._seen + 1
         if k % self.every:
@@ -71,6 +76,7 @@ class RobotFrameRecorder:
                 frame.image.shape[1],
                 self._tip_radius_m,
                 self._own[side],
+                self._distortion(),
             )
             rec = self.writer.add(
                 frame.image,

@@ -1,8 +1,9 @@
 """Regions of interest around each instrument tip: one crop per tip, cut from the full frame.
 
 The loop knows where each tip is (its kinematics and the camera model) and hands the
-estimator a `TipView` per instrument: the tip's projected pixel position (u right of the
-left edge, v below the top edge [px], in the frame's own pixels), whether it is visible, and
+estimator a `TipView` per instrument: the tip's projected pixel position (u right, v down
+[px], pixel centres at integers as robot.sim.optics.project_point gives them), whether it is
+visible, and
 the image scale at the tip's depth (`px_per_m` = focal length [px] / depth [m]). The ROI is
 a square of 2 x `half_width_m` of tissue at the tip's depth (so the dent has the same size
 in the crop wherever the camera module is), centred on the tip and resized (area filter) to
@@ -78,11 +79,12 @@ def roi_side_px(tip: TipView, config: RoiConfig) -> int:
 
 
 def tip_status(tip: TipView, frame_shape: tuple[int, ...]) -> TipStatus:
-    """OK when the tip is visible and its pixel lies inside a frame of shape (H, W, ...)."""
+    """OK when the tip is visible and its pixel lies inside a frame of shape (H, W, ...)
+    (pixel centres at integers: the frame spans -0.5 .. W - 0.5)."""
     u, v, scale = float(tip.u_px), float(tip.v_px), float(tip.px_per_m)
     if not (math.isfinite(u) and math.isfinite(v) and math.isfinite(scale) and scale > 0):
         return TipStatus.NO_POSITION
-    if not (0.0 <= u < frame_shape[1] and 0.0 <= v < frame_shape[0]):
+    if not (-0.5 <= u < frame_shape[1] - 0.5 and -0.5 <= v < frame_shape[0] - 0.5):
         return TipStatus.OUT_OF_VIEW
     return TipStatus.OK if tip.visible else TipStatus.NOT_VISIBLE
 
@@ -95,8 +97,9 @@ def crop_roi(frame: np.ndarray, u_px: float, v_px: float, side_px: int, out_px: 
     if side_px < 1:
         raise InvalidConfig("side_px", side_px, ">= 1")
     h, w = frame.shape[:2]
-    x0 = math.floor(u_px - side_px / 2.0 + 0.5)
-    y0 = math.floor(v_px - side_px / 2.0 + 0.5)
+    # pixel centres at integers: the crop's centre, (side - 1) / 2, falls on the tip
+    x0 = math.floor(u_px - (side_px - 1) / 2.0 + 0.5)
+    y0 = math.floor(v_px - (side_px - 1) / 2.0 + 0.5)
     x1, y1 = x0 + side_px, y0 + side_px
     inner = frame[max(y0, 0) : min(y1, h), max(x0, 0) : min(x1, w)]
     if inner.size == 0:  # the square misses the frame altogether

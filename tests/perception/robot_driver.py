@@ -2,8 +2,9 @@
 `silsim dataset --scene robot` needs on the teleop side (perception may not import teleop).
 
 Scripted masters follow perception's ProtocolController on the measured force of their
-instrument; the start pose and camera module come from the plan; textures, lighting,
-camera jitter (and stiffness in the cross-specimen regime) from the simulation's randomiser;
+instrument; the start pose and camera module come from the plan; lighting, tissue colour,
+camera jitter, the endoscope's optics (lens distortion, vignetting, white balance, noise) and,
+in the cross-specimen regime, stiffness from the simulation's randomiser;
 the oracle estimator (so the loop renders only the frames the recorder keeps).
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 
 from perception.data.robot_plan import ProtocolController, RobotProtocol, RobotSequencePlan
+from robot.sim.randomize import DATASET_RANDOMIZATION
 from teleop.estimators.factory import make_estimator
 from teleop.loop import LockstepLoop
 from teleop.masters.base import Master, MasterState
@@ -91,7 +93,7 @@ def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, 
     deferred = _Deferred()
     loop = LockstepLoop(scenario, make_estimator("oracle"), observers=[deferred], masters=masters)
     ref["loop"] = loop
-    draw = loop.sim.randomizer().apply(
+    draw = loop.sim.randomizer(DATASET_RANDOMIZATION).apply(  # optics too
         plan.randomization_seed, stiffness=regime == "cross-specimen"
     )
     deferred.target = make_recorder(loop.sim)
@@ -102,4 +104,5 @@ def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, 
         "young_pa": float(loop.sim.scene.tissue.young_pa),
         "foundation_scale": float(loop.sim.scene.tissue.foundation_scale),
         "light_intensity": float(draw.light_intensity),
+        "distortion_k": list(draw.optics.distortion_k) if draw.optics is not None else None,
     }

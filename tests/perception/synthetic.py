@@ -62,7 +62,7 @@ def write_synthetic(
                     view,
                     k / 6.0,
                     tool="tip",
-                    tip_px=(int(u) + 0.5, size_px // 2 + 0.5),  # the disc's centre pixel
+                    tip_px=(float(int(u)), float(size_px // 2)),  # the disc's centre pixel
                     tip_px_per_m=PX_PER_M,
                     depth_m=0.002 * compliance * force,
                 )

@@ -156,3 +156,28 @@ def test_cli_prints_one_json_object(tmp_path):
     assert res.returncode == 0, res.stderr
     figures = json.loads(res.stdout)
     assert figures["frames"] == len(load_dataset(out)) and os.path.isfile(out / "labels.csv")
+
+
+def test_tip_label_follows_the_lens_distortion():
+    """Through a barrel lens the centre is magnified (no black corners): the label and the
+    ROI scale follow the lens, and the label still lands on the tool."""
+    from perception.data.projection import capsule_end_w, tip_pixel
+    from robot.sim.bench_scene import BenchConfig, BenchScene
+    from robot.sim.optics import OpticsConfig
+
+    k = (-0.12, 0.0, 0.0)
+    with BenchScene(BenchConfig(size_px=128, optics=OpticsConfig(distortion_k=k))) as scene:
+        scene.step(5)
+        img = scene.render("oblique").image
+        m, d = scene.model, scene.data
+        cam, g = m.camera("oblique").id, m.geom("tip").id
+        tip_w = capsule_end_w(d, g, m)
+        lens = tip_pixel(m, d, cam, tip_w, 128, 0.0025, (g,), k)
+        pinhole = tip_pixel(m, d, cam, tip_w, 128, 0.0025, (g,))
+    c = 63.5  # the image centre, pixel centres at integers
+    gain = lens.px_per_m / pinhole.px_per_m
+    assert gain > 1.05  # magnified at the centre
+    assert lens.v_px - c == pytest.approx((pinhole.v_px - c) * gain, abs=0.05)
+    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+    sat = hsv[..., 1]
+    assert sat[round(lens.v_px), round(lens.u_px)] < np.median(sat)  # on the grey tool

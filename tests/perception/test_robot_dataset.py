@@ -48,6 +48,7 @@ def test_rows_per_instrument_with_pixels_visibility_and_depth(robot_set):
     assert meta["scene"] == "robot" and meta["regime"] == "specimen" and meta["tools"] == "right"
     info = meta["sequence_info"]["rob0000"]
     assert info["tools"] == ["right"] and info["young_pa"] == 2.85e5
+    assert info["distortion_k"][0] < 0  # the lens is drawn per sequence (barrel)
 
 
 def test_resume_is_a_no_op_and_other_options_are_refused(robot_set):

@@ -23,15 +23,15 @@ from tests.perception.synthetic import disc_image
 
 def test_crop_is_centred_on_the_tip_and_black_beyond_the_frame():
     frame = np.zeros((40, 60, 3), np.uint8)
-    frame[10, 50] = (255, 0, 0)  # the "tip" pixel (u=50.5, v=10.5 at its centre)
-    crop = crop_roi(frame, 50.5, 10.5, 16, 16)
+    frame[10, 50] = (255, 0, 0)  # the "tip" pixel (pixel centres at integers: u=50, v=10)
+    crop = crop_roi(frame, 50.0, 10.0, 16, 16)
     assert crop.shape == (16, 16, 3)
     ((row, col),) = np.argwhere(crop[..., 0] == 255)  # pixel 7 spans 7..8: the centre is 8.0
     assert (row, col) == (7, 7)  # integer crop: within half a pixel of the centre
     edge = np.full((40, 60, 3), 100, np.uint8)
-    crop = crop_roi(edge, 2.0, 38.0, 20, 20)  # near the bottom-left corner
-    assert crop[:, :8].max() == 0 and crop[12:].max() == 0  # outside: black
-    assert crop[:12, 8:].min() == 100  # inside: the frame
+    crop = crop_roi(edge, 2.0, 38.0, 20, 20)  # near the bottom-left corner: x0 -7, y0 29
+    assert crop[:, :7].max() == 0 and crop[11:].max() == 0  # outside: black
+    assert crop[:11, 7:].min() == 100  # inside: the frame
     assert crop_roi(edge, -100.0, 10.0, 16, 16).max() == 0
     assert crop_roi(edge, 30.0, 20.0, 32, 16).shape == (16, 16, 3)  # resized to the input
 
@@ -40,8 +40,9 @@ def test_tip_status():
     shape = (48, 64, 3)
     assert tip_status(TipView(10.0, 20.0, True, 900.0), shape) is TipStatus.OK
     assert tip_status(TipView(10.0, 20.0, False, 900.0), shape) is TipStatus.NOT_VISIBLE
-    assert tip_status(TipView(64.0, 20.0, True, 900.0), shape) is TipStatus.OUT_OF_VIEW
-    assert tip_status(TipView(10.0, -0.1, True, 900.0), shape) is TipStatus.OUT_OF_VIEW
+    assert tip_status(TipView(63.5, 20.0, True, 900.0), shape) is TipStatus.OUT_OF_VIEW
+    assert tip_status(TipView(10.0, -0.6, True, 900.0), shape) is TipStatus.OUT_OF_VIEW
+    assert tip_status(TipView(-0.4, 47.4, True, 900.0), shape) is TipStatus.OK  # edge pixels
     assert tip_status(TipView(math.nan, 3.0, True, 900.0), shape) is TipStatus.NO_POSITION
     assert tip_status(TipView(10.0, 20.0), shape) is TipStatus.NO_POSITION  # no image scale
     assert tip_status(TipView(10.0, 20.0, True, -5.0), shape) is TipStatus.NO_POSITION
@@ -111,9 +112,9 @@ def test_full_frame_model_gets_the_bench_framing_around_each_tip(trained):
     assert est.roi == RoiConfig(BENCH_ROI_HALF_WIDTH_M)  # what whole bench frames showed
     frame = _two_tool_frame()
     scale = 96 / (2 * BENCH_ROI_HALF_WIDTH_M)  # the bench field fills the 96 px frame
-    tip = TipView(48.0, 48.0, True, scale)
+    tip = TipView(47.5, 47.5, True, scale)  # the frame's centre (pixel centres at integers)
     crops, _ = est.tip_crops(frame, {"c": tip})
-    np.testing.assert_array_equal(crops["c"], crop_roi(frame, 48.0, 48.0, 96, 32))
+    np.testing.assert_array_equal(crops["c"], crop_roi(frame, 47.5, 47.5, 96, 32))
     out = est.estimate_tips(frame, {"c": tip}, 0.0)
     whole = est.estimate(frame, 0.0)  # the centred bench-sized crop is the whole frame
     assert out["c"].raw_force_n == pytest.approx(whole.raw_force_n, abs=1e-5)
