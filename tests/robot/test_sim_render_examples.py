@@ -34,7 +34,10 @@ def test_deformation_signal_bound_at_3n(tmp_path: Path) -> None:
     res = json.loads(out.stdout)
     assert res["force_n"] == pytest.approx([1.0, 2.0, 3.0, 4.0], abs=0.1)
     assert res["signal_endoscope_dn"][2] >= 2.0 * res["signal_reference_dn"][2]
-    assert all(p > 300 for p in res["pixels"])  # the tissue within 10 mm of the contact
+    # The tissue within 10 mm of the contact: ~660 pixels at 384 px with the endoscope 10 mm
+    # into the port and the tissue 125 mm below the incision; an empty or collapsed mask
+    # would fall far below this.
+    assert all(p > 400 for p in res["pixels"])
     assert png.stat().st_size > 20000
 
 
