@@ -1,16 +1,19 @@
 """`silsim bench view`: what the live view (and the replay recorder) cost the lockstep loop,
 measured side by side: the same scenario, seed and estimator run with no observer, with the
-live view (`--viz`), with the replay recorder (`--html`), interleaved `--repeats` times in
-one process, so each mode sees the same machine load.
+live view (`--viz`), with the replay recorder (`--html`) and with no observer again,
+interleaved `--repeats` times in one process, so each mode sees the same machine load.
 
-The figure per mode is the loop's own wall time (`LoopResult.wall_s`: the ticks, set-up and
-closing excluded): `live_cost` = median(live) / median(none) - 1, and `live_cost_paired`
-the median of the per-repetition ratios. The oracle estimator (the default) renders no
-frames, so the loop is at its fastest and an observer's share the largest it gets; the
-recorder makes the loop render the estimator's frames (6 Hz) for the page, which is most of
-its cost. The live view's processes start before the timed part; no browser is connected.
-`cpu_s` is the loop process's CPU time (all its threads); `live_viewer_cpu_s` that of the
-live view's drawing process and meshcat's server (start-up included).
+The figure per run is the loop's own wall time (`LoopResult.wall_s`: the ticks; set-up and
+closing excluded). `live_cost_paired`: the median over repetitions of
+live / mean(none, none_again) - 1; `noise_paired` (none_again / none - 1) is the machine's
+noise floor for it; `live_cost` = median(live) / median(none) - 1; `live_cpu_cost`: the
+loop process's extra CPU time (all its threads) over its wall time.
+
+The oracle estimator (the default) renders no frames, so the loop is at its fastest and an
+observer's share the largest it gets; the recorder makes the loop render the estimator's
+frames (6 Hz) for the page, which is most of its cost. The live view's processes start
+before the timed part; no browser is connected. `live_viewer_cpu_s`: the live view's
+drawing process and meshcat's server (start-up included).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from teleop.estimators.base import ESTIMATORS
 
 __all__ = ["MODES", "add_arguments", "main"]
 
-MODES = ("none", "live", "record")
+MODES = ("none", "live", "record", "none_again")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -93,7 +96,7 @@ def main(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(args.repeats):
             for mode in MODES:
-                wall, cpu, info = _one(args, mode, cfg, tmp)
+                wall, cpu, info = _one(args, "none" if mode == "none_again" else mode, cfg, tmp)
                 walls[mode].append(wall)
                 cpus[mode].append(cpu)
                 if mode == "live":
@@ -110,8 +113,16 @@ def main(args: argparse.Namespace) -> int:
         "cpu_s": cpus,
         "live_cost": med["live"] / med["none"] - 1.0,
         "live_cost_paired": statistics.median(
-            [w / b - 1.0 for w, b in zip(walls["live"], walls["none"], strict=True)]
+            [
+                w / ((a + b) / 2) - 1.0
+                for w, a, b in zip(walls["live"], walls["none"], walls["none_again"], strict=True)
+            ]
         ),
+        "noise_paired": statistics.median(
+            [b / a - 1.0 for a, b in zip(walls["none"], walls["none_again"], strict=True)]
+        ),
+        "live_cpu_cost": (statistics.median(cpus["live"]) - statistics.median(cpus["none"]))
+        / med["none"],
         "record_cost": med["record"] / med["none"] - 1.0,
         "live_drawn": [x["stats"]["drawn"] for x in live],
         "live_replaced": [x["stats"]["replaced"] for x in live],
@@ -123,7 +134,8 @@ def main(args: argparse.Namespace) -> int:
     else:
         print(
             f"{args.scenario} ({args.estimator}), {args.seconds:g} s x {args.repeats}: loop "
-            f"{med['none']:.2f} s; live view +{100 * out['live_cost']:.1f} % (paired "
-            f"{100 * out['live_cost_paired']:+.1f} %), recorder +{100 * out['record_cost']:.1f} %"
+            f"{med['none']:.2f} s; live view {100 * out['live_cost_paired']:+.1f} % (paired; "
+            f"noise {100 * out['noise_paired']:+.1f} %), recorder "
+            f"{100 * out['record_cost']:+.1f} %"
         )
     return 0
