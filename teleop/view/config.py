@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from robot.geometry import GEOMETRY
 from teleop.view.errors import InvalidViewOption
 
 __all__ = ["ViewConfig"]
@@ -23,7 +24,7 @@ class ViewConfig:
     """The cue stands this far beside its tip (away from the endoscope axis) [m], so the
     instrument's shaft does not hide it."""
     frustum_depth_m: float = 0.032
-    fovy_deg: float = 70.0
+    fovy_deg: float = GEOMETRY.camera_fovy_deg
     """The endoscope's vertical field of view [deg] (the simulation's camera)."""
     aspect: float = 1.0
     """Width / height of the endoscope image."""
