@@ -17,7 +17,10 @@ from collections.abc import Sequence
 # subcommand -> (module, one-line help). "bench X" entries become `silsim bench X`.
 COMMANDS: dict[str, tuple[str, str]] = {
     "rcm-check": ("robot.cli.rcm_check", "sample the workspace, solve RCM IK, check every bound"),
-    "dataset": ("perception.data.cli", "render a labelled force dataset from the simulator"),
+    "dataset": (
+        "teleop.dataset_cli",
+        "render a labelled force dataset (bench, or the robot via the loop)",
+    ),
     "train": ("perception.training.cli", "train the force regressor on a dataset"),
     "evaluate": (
         "perception.evaluation.cli",

@@ -18,6 +18,7 @@ import numpy as np
 __all__ = [
     "LENS_CLEARANCE_M",
     "TipPixel",
+    "TipProjector",
     "capsule_end_w",
     "focal_px",
     "project_point",
@@ -140,3 +141,49 @@ def tip_pixel(
             break
         travelled += hit + 1e-5
     return TipPixel(u, v, depth, scale, True, bool(visible))
+
+
+class TipProjector:
+    """Each instrument tip's `TipPixel` in a robot simulation's endoscope image: the one camera
+    model the data set's labels and the loop's estimator both use.
+
+    Reads the simulation (robot.sim.simulation.Simulation) at its current state: its
+    endoscope camera, tip radius, and the renderer's lens (randomised per sequence). A tool's
+    own geoms (shaft, wrist, jaws) never hide its tip; the endoscope's housing hides nothing.
+    """
+
+    SIDES = ("left", "right")
+
+    def __init__(self, sim) -> None:
+        self.sim = sim
+        m = sim.model
+        self.camera_id = m.camera("endoscope").id
+        self.tip_radius_m = float(sim.scene.config.tip_radius_m)
+        names = [m.body(int(m.geom_bodyid[g])).name for g in range(m.ngeom)]
+        lens = [g for g, n in enumerate(names) if n.startswith("camera")]
+        self.own_geoms = {
+            side: tuple(lens + [g for g, n in enumerate(names) if side in n.split("_")])
+            for side in self.SIDES
+        }
+
+    def distortion_k(self) -> tuple[float, float, float]:
+        """The renderer's lens (robot.sim.optics), or none."""
+        optics = getattr(self.sim.renderer, "optics", None)
+        return tuple(optics.distortion_k) if optics is not None else (0.0, 0.0, 0.0)
+
+    def __call__(self, tips_w, size_px: int) -> dict[str, TipPixel]:
+        """Tip world positions [m] by side -> their pixels in a `size_px` image."""
+        k = self.distortion_k()
+        return {
+            side: tip_pixel(
+                self.sim.model,
+                self.sim.data,
+                self.camera_id,
+                np.asarray(tip_w, np.float64),
+                size_px,
+                self.tip_radius_m,
+                self.own_geoms[side],
+                k,
+            )
+            for side, tip_w in tips_w.items()
+        }

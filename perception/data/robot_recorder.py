@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from perception.data.dataset import DatasetWriter
-from perception.data.projection import tip_pixel
+from perception.data.projection import TipProjector
 from perception.data.robot_plan import RobotSequencePlan
 
 __all__ = ["RobotFrameRecorder"]
@@ -32,20 +32,12 @@ class RobotFrameRecorder:
 
     def __init__(self, sim, writer: DatasetWriter, plan: RobotSequencePlan, every: int) -> None:
         self.sim, self.writer, self.plan, self.every = sim, writer, plan, max(1, int(every))
-        m = sim.model
-        self._cam = m.camera("endoscope").id
         cfg = sim.scene.config
         self._tip_radius_m = float(cfg.tip_radius_m)
         self._normal = np.asarray(sim._normal_w, np.float64)
         centre = np.asarray(sim._tissue_centre_w, np.float64)
         self._surface = centre + float(cfg.tissue.radius_m) * self._normal
-        names = [m.body(int(m.geom_bodyid[g])).name for g in range(m.ngeom)]
-        # the endoscope's own housing never hides what it images (the renderer clips it)
-        lens = [g for g, n in enumerate(names) if n.startswith("camera")]
-        self._own = {
-            side: tuple(lens + [g for g, n in enumerate(names) if side in n.split("_")])
-            for side in SIDES
-        }
+        self._project = TipProjector(sim)
         self.frames = 0
         self._seen = 0
 
@@ -54,30 +46,17 @@ class RobotFrameRecorder:
         low = tip_w - self._tip_radius_m * self._normal
         return float(np.dot(self._surface - low, self._normal))
 
-    def _distortion(self) -> tuple[float, float, float]:
-        """The renderer's lens (robot.sim.optics; randomised per sequence), or none."""
-        optics = getattr(self.sim.renderer, "optics", None)
-        return tuple(optics.distortion_k) if optics is not None else (0.0, 0.0, 0.0)
-
     def on_frame(self, frame) -> None:
         k, self._seen = self._seen, self._seen + 1
         if k % self.every:
             return
         reading = self.sim.reading()
+        tips_w = {side: reading.tools[side].T_world_tip[:3, 3] for side in SIDES}
+        pixels = self._project(tips_w, frame.image.shape[1])
         first = None
         for side in SIDES:
-            tool = reading.tools[side]
-            tip_w = tool.T_world_tip[:3, 3]
-            px = tip_pixel(
-                self.sim.model,
-                self.sim.data,
-                self._cam,
-                tip_w,
-                frame.image.shape[1],
-                self._tip_radius_m,
-                self._own[side],
-                self._distortion(),
-            )
+            tool, px = reading.tools[side], pixels[side]
+            tip_w = tips_w[side]
             rec = self.writer.add(
                 frame.image,
                 max(float(tool.contact.force_n), 0.0),

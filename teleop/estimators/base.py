@@ -12,9 +12,12 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from perception.runtime.roi import TipView
 
 __all__ = ["ESTIMATORS", "Estimate", "Estimator", "FrameContext"]
 
@@ -50,6 +53,9 @@ class FrameContext(NamedTuple):
     fovy_deg: float
     force_true_n: Mapping[str, float]
     """The simulator's tip-tissue contact force magnitude [N] by side."""
+    tip_views: Mapping[str, TipView] | None = None
+    """Each tip in the rendered frame (perception.runtime.roi.TipView: pixel, visibility
+    through the lens and past the other instrument, image scale), when a frame is rendered."""
 
 
 class Estimator(ABC):

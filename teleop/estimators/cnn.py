@@ -1,24 +1,32 @@
 """The shipped CNN (perception's ForceEstimator) looking where each tip is.
 
-Per estimation frame: project each tip into the rendered endoscope image
-(teleop.estimators.roi), crop the region of interest around it (the bench data set's
-framing), and run both crops as one batch through the estimator (preprocess -> backbone ->
-MC-dropout head -> guardrails). A tip out of view gives Unknown (NaN, withheld), never a
-number. torch is imported when the estimator is built, not before.
+Per estimation frame the loop hands over each tip's `TipView` (its pixel through the
+endoscope's lens, whether the camera sees it, the image scale at its depth: the camera model
+the training labels were made with); the estimator crops the region of interest the
+checkpoint was trained on around each visible tip and runs the crops as one batch
+(preprocess -> backbone -> MC-dropout head -> calibrated sigma -> guardrails). A tip out of
+view or occluded gives Unknown (NaN, withheld), never a number. torch is imported when the
+estimator is built, not before.
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 
-from teleop.errors import CheckpointNotFound
+from teleop.errors import CheckpointNotFound, ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
-from teleop.estimators.roi import BENCH_ROI_HALF_WIDTH_M, crop_roi, project_point, roi_half_px
 
 __all__ = ["CnnEstimator"]
+
+
+def to_estimate(e, t_exposure_s: float) -> Estimate:
+    """perception's guarded ForceEstimate -> the loop's Estimate (NaN force: tip not seen)."""
+    force = float(e.force_n)
+    return Estimate(force, float(e.sigma_n), t_exposure_s, bool(e.withheld), math.isfinite(force))
 
 
 class CnnEstimator(Estimator):
@@ -28,12 +36,7 @@ class CnnEstimator(Estimator):
     needs_frame = True
 
     def __init__(
-        self,
-        checkpoint: str | os.PathLike | None = None,
-        *,
-        seed: int = 0,
-        backend: str = "auto",
-        roi_half_width_m: float = BENCH_ROI_HALF_WIDTH_M,
+        self, checkpoint: str | os.PathLike | None = None, *, seed: int = 0, backend: str = "auto"
     ) -> None:
         from perception.errors import PerceptionError
         from perception.runtime.estimator import ForceEstimator
@@ -47,27 +50,13 @@ class CnnEstimator(Estimator):
         except PerceptionError as exc:
             raise CheckpointNotFound(str(path), str(exc)) from None
         self.checkpoint = path
-        self.roi_half_width_m = float(roi_half_width_m)
         self.size_px = self.model.size_px
 
     def estimate(self, frame: np.ndarray | None, context: FrameContext) -> dict[str, Estimate]:
+        t = context.t_exposure_s
         if frame is None:
-            return {side: Estimate.unknown(context.t_exposure_s) for side in context.tips_w}
-        size = frame.shape[0]
-        crops, sides = [], []
-        out: dict[str, Estimate] = {}
-        for side, tip in context.tips_w.items():
-            p = project_point(context.T_world_camera, context.fovy_deg, size, tip)
-            if not p.in_view:
-                out[side] = Estimate.unknown(context.t_exposure_s)
-                continue
-            half = roi_half_px(p.depth_m, context.fovy_deg, size, self.roi_half_width_m)
-            crops.append(crop_roi(frame, p.col_px, p.row_px, half))
-            sides.append(side)
-        if crops:
-            ests = self.model.estimate_batch(crops, [context.t_exposure_s] * len(crops))
-            for side, e in zip(sides, ests, strict=True):
-                out[side] = Estimate(
-                    float(e.force_n), float(e.sigma_n), context.t_exposure_s, bool(e.withheld)
-                )
-        return {side: out[side] for side in context.tips_w}
+            return {side: Estimate.unknown(t) for side in context.tips_w}
+        if context.tip_views is None:
+            raise ConfigError("context.tip_views", None, "each tip's TipView (the loop's camera)")
+        out = self.model.estimate_tips(frame, context.tip_views, t)
+        return {side: to_estimate(out[side], t) for side in context.tips_w}

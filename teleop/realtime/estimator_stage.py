@@ -1,9 +1,9 @@
 """The loop's estimators as real-time EstimatorStages, timed in two parts.
 
-`CnnStage`: the shipped CNN as `teleop.estimators.cnn.CnnEstimator` runs it (each tip
-projected into the frame, its region of interest cropped, both crops one batch), split so
-that the inference worker can time `preprocess` (projection, crops, resize and scaling) and
-`network` (backbone, MC-dropout head, guardrails) apart. `WholeStage`: any other estimator
+`CnnStage`: the shipped CNN as `teleop.estimators.cnn.CnnEstimator` runs it (each visible
+tip's region of interest cropped, both crops one batch), split so that the inference worker
+can time `preprocess` (crops, resize and scaling) and `network` (backbone, MC-dropout head,
+calibrated sigma, guardrails) apart. `WholeStage`: any other estimator
 (the oracle) called in one piece, as `network`.
 
 Estimates carry the frame's wall-clock exposure time (the haptic mapping filters and the
@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from robot.geometry import SIDES
+from teleop.errors import ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
-from teleop.estimators.cnn import CnnEstimator
-from teleop.estimators.roi import crop_roi, project_point, roi_half_px
+from teleop.estimators.cnn import CnnEstimator, to_estimate
 from teleop.realtime.frame import CapturedFrame
 
 __all__ = ["CnnStage", "WholeStage", "estimator_stage"]
@@ -63,24 +63,17 @@ class CnnStage:
         from perception.runtime.preprocess import preprocess_frame
 
         ctx = _context(frame)
-        image = frame.image
-        size = image.shape[0]
-        sides, crops = [], []
-        for side, tip in ctx.tips_w.items():
-            p = project_point(ctx.T_world_camera, ctx.fovy_deg, size, tip)
-            if not p.in_view:
-                continue
-            half = roi_half_px(p.depth_m, ctx.fovy_deg, size, self.estimator.roi_half_width_m)
-            crop = crop_roi(image, p.col_px, p.row_px, half)
-            crops.append(preprocess_frame(crop, self.model.size_px, source=f"roi {side}"))
-            sides.append(side)
-        return sides, (np.stack(crops) if crops else None)
+        if ctx.tip_views is None:
+            raise ConfigError("context.tip_views", None, "each tip's TipView (the loop's camera)")
+        crops, _ = self.model.tip_crops(frame.image, ctx.tip_views)
+        sides = list(crops)
+        batch = [preprocess_frame(crops[s], self.model.size_px, source=f"roi {s}") for s in sides]
+        return sides, (np.stack(batch) if batch else None)
 
     def infer(
         self, prepared: tuple[list[str], np.ndarray | None], frame: CapturedFrame
     ) -> Mapping[str, Estimate]:
         from perception.runtime.guardrails import apply_guardrails
-        from perception.runtime.uncertainty import mc_head
 
         ctx = _context(frame)
         t = ctx.t_exposure_s
@@ -88,10 +81,9 @@ class CnnStage:
         out = {side: Estimate.unknown(t) for side in ctx.tips_w}
         if batch is not None:
             m = self.model
-            res = mc_head(m.embed(batch), m.head, m.mc_samples, m.rng, m.head_engine)
-            for side, f, s in zip(sides, res.force_n, res.sigma_n, strict=True):
-                g = apply_guardrails(f, s, t, m.guardrails)
-                out[side] = Estimate(float(g.force_n), float(g.sigma_n), t, bool(g.withheld))
+            force, sigma = m.raw(batch)  # the calibrated sigma when the checkpoint has one
+            for side, f, s in zip(sides, force, sigma, strict=True):
+                out[side] = to_estimate(apply_guardrails(f, s, t, m.guardrails), t)
         return out
 
 

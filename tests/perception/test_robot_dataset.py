@@ -14,7 +14,7 @@ from perception.data.robot_plan import (
     robot_sequence_plan,
 )
 from perception.errors import DatasetWriteError, UnknownChoice
-from tests.perception.robot_driver import run_sequence
+from teleop.dataset_runner import run_sequence
 
 
 @pytest.fixture(scope="module")
@@ -109,8 +109,24 @@ def test_controller_presses_toward_the_level_and_unloads():
     assert c.done and c.command(t + 0.01, 0.5)[2] > 0  # lifts off
 
 
-def test_cli_robot_scene_needs_the_loop_runner(tmp_path, capsys):
+def test_cli_robot_scene_records_through_the_loop(tmp_path, capsys):
+    """`silsim dataset --scene robot` hands perception the loop's runner; perception's own
+    entry point without a runner is a clear error."""
+    import argparse
+    import csv
+    import json
+
+    from perception.data import cli as perception_cli
     from teleop.cli import main as silsim
 
-    rc = silsim(["dataset", "--out", str(tmp_path / "r"), "--scene", "robot", "--sequences", "1"])
-    assert rc == 2 and "teleoperation loop" in capsys.readouterr().err
+    out = tmp_path / "r"
+    argv = ["dataset", "--out", str(out), "--scene", "robot", "--sequences", "1"]
+    assert silsim([*argv, "--protocol", "tiny", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["sequences"] == 1 and result["frames"] > 0
+    with open(out / "labels.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert {r["tool"] for r in rows} == {"left", "right"} and len(rows) == result["frames"]
+    args = argparse.Namespace(scene="robot", out=str(tmp_path / "x"), protocol="tiny", size=None)
+    with pytest.raises(DatasetWriteError, match="teleoperation loop"):
+        perception_cli.main(args)

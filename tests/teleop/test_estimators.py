@@ -1,4 +1,4 @@
-"""Estimators: the oracle's noise/bias/delay, tip projection and ROI, and the CNN per tip
+"""Estimators: the oracle's noise/bias/delay, and the CNN per tip on the loop's tip views
 (both tips in one batch; a tip out of view is Unknown, never a number)."""
 
 import math
@@ -8,7 +8,6 @@ import pytest
 
 from teleop.errors import CheckpointNotFound, ConfigError, UnknownChoice
 from teleop.estimators import FrameContext, OracleConfig, OracleEstimator, make_estimator
-from teleop.estimators.roi import crop_roi, project_point, roi_half_px
 
 
 def _ctx(tips=None, forces=None, t=0.5):
@@ -32,20 +31,6 @@ def test_oracle_is_the_truth_without_noise_and_seeded_with_it():
         OracleConfig(noise_std_n=-0.1)
 
 
-def test_projection_and_roi():
-    T = np.eye(4)
-    T[2, 3] = -0.02
-    centre = project_point(T, 70.0, 256, np.array([0.0, 0.0, -0.1]))
-    assert centre.in_view and (centre.col_px, centre.row_px) == (128.0, 128.0)
-    right = project_point(T, 70.0, 256, np.array([0.01, 0.01, -0.1]))
-    assert right.col_px > 128 and right.row_px < 128  # image right and up
-    assert not project_point(T, 70.0, 256, np.array([0.2, 0.0, -0.1])).in_view
-    assert not project_point(T, 70.0, 256, np.array([0.0, 0.0, 0.0])).in_view  # behind
-    half = roi_half_px(0.08, 70.0, 256, 0.0245)
-    crop = crop_roi(np.zeros((256, 256, 3), np.uint8), 250.0, 3.0, half)
-    assert crop.shape == (2 * half, 2 * half, 3)  # shifted inside the image
-
-
 def test_factory_errors(tmp_path):
     with pytest.raises(UnknownChoice, match="cnn, oracle"):
         make_estimator("magic")
@@ -53,7 +38,9 @@ def test_factory_errors(tmp_path):
         make_estimator("cnn", checkpoint=tmp_path / "missing.pt")
 
 
-def test_cnn_estimates_each_tip_and_unknown_out_of_view():
+def test_cnn_estimates_each_tip_and_unknown_out_of_view_or_hidden():
+    from perception.data.projection import TipProjector
+    from perception.runtime.roi import TipView
     from robot.sim.scene import SceneConfig
     from robot.sim.simulation import SimConfig, Simulation
 
@@ -64,8 +51,10 @@ def test_cnn_estimates_each_tip_and_unknown_out_of_view():
         frame = sim.render()
         r = sim.reading()
         tips = {s: r.tools[s].T_world_tip[:3, 3] for s in ("left", "right")}
+        px = TipProjector(sim)(tips, 256)
+        views = {s: TipView(p.u_px, p.v_px, p.visible, p.px_per_m) for s, p in px.items()}
         ctx = FrameContext(
-            frame.t_exposure_s, tips, r.T_world_camera, 70.0, {"left": 0, "right": 0}
+            frame.t_exposure_s, tips, r.T_world_camera, 90.0, {"left": 0, "right": 0}, views
         )
         calls = []
         real = est.model.estimate_batch
@@ -74,9 +63,15 @@ def test_cnn_estimates_each_tip_and_unknown_out_of_view():
         assert calls == [2]  # both tips in one batch
         for e in out.values():
             assert e.in_view and math.isfinite(e.force_n) and 0.0 <= e.force_n <= 5.0
-        away = dict(tips, left=np.array([0.5, 0.0, -0.1]))
-        out2 = est.estimate(frame.image, ctx._replace(tips_w=away))
-        assert math.isnan(out2["left"].force_n) and out2["left"].withheld
-        assert not out2["left"].in_view and math.isfinite(out2["right"].force_n)
+        away = dict(views, left=views["left"]._replace(u_px=900.0))  # outside the frame
+        hidden = dict(views, right=views["right"]._replace(visible=False))  # occluded
+        for moved, side in ((away, "left"), (hidden, "right")):
+            out2 = est.estimate(frame.image, ctx._replace(tip_views=moved))
+            assert math.isnan(out2[side].force_n) and out2[side].withheld
+            assert not out2[side].in_view
+            other = "right" if side == "left" else "left"
+            assert math.isfinite(out2[other].force_n)
+        with pytest.raises(ConfigError, match="tip_views"):
+            est.estimate(frame.image, ctx._replace(tip_views=None))
     finally:
         sim.close()

@@ -1,5 +1,5 @@
-"""Runs one robot-scene dataset sequence through the real loop (teleop): the glue that
-`silsim dataset --scene robot` needs on the teleop side (perception may not import teleop).
+"""Runs one robot-scene dataset sequence through the real loop: the teleop side of
+`silsim dataset --scene robot` (perception may not import teleop, so it takes this runner).
 
 Scripted masters follow perception's ProtocolController on the measured force of their
 instrument; the start pose and camera module come from the plan; lighting, tissue colour,
