@@ -9,6 +9,10 @@ live / mean(none, none_again) - 1; `noise_paired` (none_again / none - 1) is the
 noise floor for it; `live_cost` = median(live) / median(none) - 1; `live_cpu_cost`: the
 loop process's extra CPU time (all its threads) over its wall time.
 
+Runs of 10 simulated seconds (the default; ~2 s of wall time with the oracle): in runs of
+3 s (~0.5 s wall) the first draws overlap the viewer processes' settling after start-up
+and the figure reads +14-16 % where 10 s runs read within the noise.
+
 The oracle estimator (the default) renders no frames, so the loop is at its fastest and an
 observer's share the largest it gets; the recorder makes the loop render the estimator's
 frames (6 Hz) for the page, which is most of its cost. The live view's processes start
@@ -33,7 +37,7 @@ MODES = ("none", "live", "record", "none_again")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="overload", help="a scenario (default overload)")
-    parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds a run")
+    parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds a run [10]")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each mode, interleaved")
     parser.add_argument("--estimator", choices=ESTIMATORS, default="oracle")
     parser.add_argument("--seed", type=int, default=0)
