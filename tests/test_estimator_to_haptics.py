@@ -50,9 +50,9 @@ def rising_frames():
 
 @pytest.fixture(scope="module")
 def estimator():
-    from perception.runtime.shipped import shipped_estimator
+    from perception.runtime.shipped import BENCH_CHECKPOINT, shipped_estimator
 
-    return shipped_estimator(backend="torch")
+    return shipped_estimator(BENCH_CHECKPOINT, backend="torch")  # these are bench frames
 
 
 def _render(estimates, issued_s, settle_s: float = 0.05) -> list[float]:

@@ -1,18 +1,32 @@
-"""The trained checkpoint that ships with silsim (see perception/models/MODEL_CARD.md)."""
+"""The trained checkpoints that ship with silsim, each in its folder with its model card.
+
+`robot/`: the default (the loop's `cnn` estimator, `silsim evaluate` without --model): trained
+on the robot's own endoscope view, one region of interest per instrument tip.
+`bench/`: the earlier model, trained on whole frames of the study's bench scene.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["MODELS_DIR", "MODEL_CARD", "SHIPPED_CHECKPOINT", "shipped_estimator"]
+__all__ = [
+    "BENCH_CHECKPOINT",
+    "BENCH_MODEL_DIR",
+    "MODELS_DIR",
+    "MODEL_CARD",
+    "SHIPPED_CHECKPOINT",
+    "shipped_estimator",
+]
 
 MODELS_DIR = Path(__file__).parents[1] / "models"
-SHIPPED_CHECKPOINT = MODELS_DIR / "effnetv2b0_force_128.pt"
-MODEL_CARD = MODELS_DIR / "MODEL_CARD.md"
+BENCH_MODEL_DIR = MODELS_DIR / "bench"
+BENCH_CHECKPOINT = BENCH_MODEL_DIR / "effnetv2b0_force_128.pt"
+SHIPPED_CHECKPOINT = BENCH_CHECKPOINT
+MODEL_CARD = SHIPPED_CHECKPOINT.parent / "MODEL_CARD.md"
 
 
-def shipped_estimator(**kwargs: object):
-    """A ForceEstimator on the shipped checkpoint (kwargs go to ForceEstimator)."""
+def shipped_estimator(checkpoint: Path = SHIPPED_CHECKPOINT, **kwargs: object):
+    """A ForceEstimator on a shipped checkpoint (kwargs go to ForceEstimator)."""
     from perception.runtime.estimator import ForceEstimator
 
-    return ForceEstimator.from_checkpoint(SHIPPED_CHECKPOINT, **kwargs)
+    return ForceEstimator.from_checkpoint(checkpoint, **kwargs)

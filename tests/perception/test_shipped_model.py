@@ -1,18 +1,21 @@
-"""The checkpoint that ships works out of the box on what the simulator renders."""
+"""The bench checkpoint that ships (perception/models/bench) works on the bench scene's frames,
+and its card is what its measured files give."""
 
 import numpy as np
 import pytest
 
 from perception.model.checkpoint import load_checkpoint
-from perception.runtime.shipped import MODEL_CARD, SHIPPED_CHECKPOINT, shipped_estimator
+from perception.runtime.shipped import BENCH_CHECKPOINT, BENCH_MODEL_DIR, shipped_estimator
+
+BENCH_CARD = BENCH_MODEL_DIR / "MODEL_CARD.md"
 
 
-def test_shipped_checkpoint_and_card_are_in_the_repository():
-    ck = load_checkpoint(SHIPPED_CHECKPOINT)
+def test_bench_checkpoint_and_card_are_in_the_repository():
+    ck = load_checkpoint(BENCH_CHECKPOINT)
     assert ck.input_size_px == 128 and ck.sigma_p95_n > 0
     assert ck.training["split"]["kind"] == "sequence"
-    card = MODEL_CARD.read_text()
-    assert SHIPPED_CHECKPOINT.name in card and "Held-out test sequences" in card
+    card = BENCH_CARD.read_text()
+    assert BENCH_CHECKPOINT.name in card and "Held-out test sequences" in card
 
 
 @pytest.fixture(scope="module")
@@ -33,10 +36,10 @@ def bench_frames():
     return idle, pressed, samples[-1].force_n
 
 
-def test_shipped_estimator_orders_idle_and_pressed_frames(bench_frames):
+def test_bench_estimator_orders_idle_and_pressed_frames(bench_frames):
     idle, pressed, force_n = bench_frames
     assert abs(force_n - 4.0) < 0.05
-    est = shipped_estimator(backend="torch")
+    est = shipped_estimator(BENCH_CHECKPOINT, backend="torch")
     low, high = est.estimate(idle, 0.0), est.estimate(pressed, 1.0)
     for e in (low, high):
         assert np.isfinite(e.force_n) and 0.0 <= e.force_n <= 5.0 and e.sigma_n >= 0.0
@@ -48,18 +51,16 @@ def test_model_card_is_exactly_what_the_measured_files_give():
     import json
 
     from perception.evaluation.model_card import model_card
-    from perception.runtime.shipped import MODELS_DIR
-
     def read(name):
-        return json.loads((MODELS_DIR / "eval" / name).read_text())
+        return json.loads((BENCH_MODEL_DIR / "eval" / name).read_text())
 
     text = model_card(
-        str(SHIPPED_CHECKPOINT),
+        str(BENCH_CHECKPOINT),
         read("metrics.json"),
         read("transfer_final_code_metrics.json"),
         read("bench_perception.json"),
         read("stiffness_floor.json"),
-        (MODELS_DIR / "reproduce.sh").read_text(),
-        (MODELS_DIR / "NOTES.md").read_text(),
+        (BENCH_MODEL_DIR / "reproduce.sh").read_text(),
+        (BENCH_MODEL_DIR / "NOTES.md").read_text(),
     )
-    assert text == MODEL_CARD.read_text()
+    assert text == BENCH_CARD.read_text()
