@@ -85,6 +85,12 @@ class FrameRecord(NamedTuple):
     """Tip indentation depth [m], > 0 into the tissue (nan: not recorded)."""
 
     @property
+    def track_id(self) -> str:
+        """One time series: the sequence, and the instrument when the frame is labelled per
+        instrument (a robot-view sequence holds one series per tool, at the same times)."""
+        return f"{self.sequence_id}/{self.tool}" if self.tool else self.sequence_id
+
+    @property
     def has_tip(self) -> bool:
         """True when the tip's pixel position and image scale are recorded."""
         return all(math.isfinite(x) for x in (self.tip_u_px, self.tip_v_px, self.tip_px_per_m))

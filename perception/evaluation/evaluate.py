@@ -113,12 +113,16 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
-def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) -> dict[str, Any]:
-    """Every metric of the paper for one estimator on one part."""
+def summarise(
+    t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray, track: np.ndarray
+) -> dict[str, Any]:
+    """Every metric of the paper for one estimator on one part: per-sequence figures by
+    sequence (the study's unit), time-series figures (lag, crossings) by track (one series
+    per sequence and instrument)."""
     per_seq = M.per_sequence_metrics(y, p, seq)
     xcorr = {}
-    for s in per_seq:
-        m = seq == s
+    for s in dict.fromkeys(track.tolist()):
+        m = track == s
         order = np.argsort(t_s[m], kind="stable")
         dt = float(np.median(np.diff(t_s[m][order]))) if m.sum() > 1 else math.nan
         xcorr[s] = M.cross_correlation(y[m][order], p[m][order], dt)
@@ -134,7 +138,7 @@ def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) ->
         },
         "bands": M.band_metrics(y, p),
         "crossing_lag": {
-            f"{thr:.1f}": M.crossing_lags(t_s, y, p, seq, thr) for thr in (GREEN_MAX_N, RED_MIN_N)
+            f"{thr:.1f}": M.crossing_lags(t_s, y, p, track, thr) for thr in (GREEN_MAX_N, RED_MIN_N)
         },
         "calibration": M.calibration_deciles(y, p),
         "bland_altman": M.bland_altman(y, p),
@@ -145,7 +149,7 @@ def summarise(t_s: np.ndarray, y: np.ndarray, p: np.ndarray, seq: np.ndarray) ->
             "median_lag_s": float(np.nanmedian([c.lag_s for c in xcorr.values()]))
             if any(np.isfinite(c.lag_s) for c in xcorr.values())
             else math.nan,
-            "per_sequence": xcorr,
+            "per_track": xcorr,
         },
         "per_bin": M.per_bin_errors(y, p),
         "per_sequence": per_seq,
@@ -256,8 +260,9 @@ def evaluate(
     y = np.array([r.force_n for r in rec])
     t = np.array([r.t_s for r in rec])
     seq = np.array([r.sequence_id for r in rec])
+    track = np.array([r.track_id for r in rec])
     p, sigma, withheld = _predict(est, images, cfg.batch_size, "estimate", cfg.progress)
-    cnn = summarise(t, y, p, seq)
+    cnn = summarise(t, y, p, seq, track)
     regime = dataset_regime(ds)
     out: dict[str, Any] = {
         "mae_n": cnn["regression"].mae,
@@ -304,7 +309,7 @@ def evaluate(
         for name, degree in BASELINES.items():
             model = fit_baseline(f_train, y_train, degree)
             pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
-            out["baselines"][name] = summarise(t, y, pb, seq)
+            out["baselines"][name] = summarise(t, y, pb, seq, track)
     out["uncertainty"] = {
         "method": "conformal-cues/1" if est.calibrated is not None else "mc-dropout-p95",
         "held_out": _gate(est, p, sigma, y, cfg),

@@ -71,3 +71,19 @@ def test_comparators_on_the_same_split_beside_the_cnn(tiny_dataset, trained, tmp
     assert c["contour_ridge"]["mae_n"] < 0.6
     with pytest.raises(UnknownChoice, match="tcn5"):
         ComparatorConfig(which=("rcnn",))
+
+
+def test_time_order_follows_each_instrument_of_a_robot_sequence():
+    """Rows of both tools share a sequence and its times: flow and TCN-5 windows must run
+    along one tool's crops (never left, right, left, ...)."""
+    from perception.data.dataset import FrameRecord
+    from perception.evaluation.comparators.run import _time_order
+
+    recs = [
+        FrameRecord(f"f{k}", 0.0, f"p{k}", "rob0000", "endoscope", (k // 2) / 6.0, tool)
+        for k, tool in enumerate(["left", "right"] * 4)
+    ]
+    order = _time_order(recs, range(len(recs))[::-1])
+    assert order == {"rob0000/left": [0, 2, 4, 6], "rob0000/right": [1, 3, 5, 7]}
+    windows = causal_windows(order)
+    assert windows[6] == [0, 0, 0, 2, 4, 6][-5:]  # the left tool's past only

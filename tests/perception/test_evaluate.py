@@ -49,12 +49,29 @@ def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
 def test_summarise_perfect_estimate():
     t = np.tile(np.arange(10) / 6.0, 2)
     y = np.r_[np.linspace(0, 5, 10), np.linspace(0, 4, 10)]
-    s = summarise(t, y, y.copy(), np.array(["a"] * 10 + ["b"] * 10))
+    seq = np.array(["a"] * 10 + ["b"] * 10)
+    s = summarise(t, y, y.copy(), seq, seq)
     assert s["regression"].mae == 0 and s["regression"].r2 == 1
     assert s["bands"].miss_red.rate == 0 and s["bands"].false_red.rate == 0
     assert s["crossing_lag"]["3.0"].lags_s == [0.0, 0.0]
     assert s["cross_correlation"]["median_lag_s"] == 0.0
     assert s["calibration"].slope == pytest.approx(1.0)
+
+
+def test_summarise_follows_each_instrument_of_a_sequence_as_its_own_series():
+    """Robot view: one sequence, both tools at the same times (left presses, right hovers,
+    rows interleaved). Lags and crossings follow each tool; the sequence stays the unit."""
+    t = np.repeat(np.arange(12) / 6.0, 2)
+    left = np.array([0, 0, 1, 2, 3.5, 4.8, 3.5, 2, 1, 0, 0, 0.0])  # a press, held briefly
+    y = np.ravel(np.column_stack([left, np.zeros(12)]))
+    p = np.ravel(np.column_stack([np.r_[0.0, left[:-1]], np.zeros(12)]))  # one frame late
+    seq = np.array(["a"] * 24)
+    track = np.array(["a/left", "a/right"] * 12)
+    s = summarise(t, y, p, seq, track)
+    assert set(s["cross_correlation"]["per_track"]) == {"a/left", "a/right"}
+    assert s["crossing_lag"]["3.0"].lags_s == [pytest.approx(1 / 6.0)]
+    assert s["cross_correlation"]["median_lag_s"] == pytest.approx(1 / 6.0)
+    assert s["median_across_sequences"]["n_sequences"] == 1
 
 
 def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):

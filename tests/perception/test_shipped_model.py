@@ -51,6 +51,7 @@ def test_model_card_is_exactly_what_the_measured_files_give():
     import json
 
     from perception.evaluation.model_card import model_card
+
     def read(name):
         return json.loads((BENCH_MODEL_DIR / "eval" / name).read_text())
 

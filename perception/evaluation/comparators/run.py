@@ -53,9 +53,11 @@ class ComparatorConfig:
 
 
 def _time_order(records, indices: Sequence[int]) -> dict[str, list[int]]:
+    """Indices by track (a sequence, or one instrument of it), each in time order: flow and
+    TCN-5 windows follow one instrument's crops, never alternate between two."""
     by_seq: dict[str, list[int]] = {}
     for i in indices:
-        by_seq.setdefault(records[i].sequence_id, []).append(i)
+        by_seq.setdefault(records[i].track_id, []).append(i)
     return {s: sorted(v, key=lambda i: records[i].t_s) for s, v in by_seq.items()}
 
 
