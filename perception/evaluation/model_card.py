@@ -162,6 +162,117 @@ def _bench_section(bench: dict) -> list[str]:
     return out
 
 
+def _data_section(tr: dict, meta: dict) -> str:
+    frames = ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
+    common = (
+        f"Frames: {frames}; test sequences {tr['split']['test_sequences']}. Protocol: "
+        f"`{json.dumps(meta['protocol'])}`."
+    )
+    if meta.get("scene") == "robot":
+        return (
+            f"`silsim dataset --scene robot` (seed {meta['seed']}, {meta['sequences']} "
+            f"sequences, regime `{meta['regime']}`, tools `{meta['tools']}`): the robot's "
+            "endoscope view rendered by the teleoperation loop, scripted SpaceMouse masters "
+            "through the mapping, RCM IK and simulation following the study's protocol "
+            "(hover, a held level in every 1 N bin in random order, traction, unload) on "
+            "their instrument's measured force; camera module pose, tip start, textures, "
+            "lights, lens and camera jitter drawn per sequence"
+            + (", stiffness too" if meta["regime"] == "cross-specimen" else "")
+            + ". One row per instrument and frame (the true tip-tissue contact force at "
+            "mid-exposure, the tip's pixel through the lens, its visibility); the network "
+            "reads a region of interest around each tip. " + common
+        )
+    return (
+        f"`silsim dataset` (seed {meta['seed']}, {meta['sequences']} sequences, views "
+        f"{', '.join(meta['views'])}, {meta['specimens']} specimen textures): the bench "
+        "indentation scene, graded elastic shell, true tip-tissue contact force as label. "
+        f"Protocol: `{json.dumps(meta['protocol'])}`. Per sequence: camera jitter, light "
+        "40-150 % and tint, tissue colour/specularity, stiffness (Young 2.0e5-4.0e5 Pa, "
+        "foundation x0.75-1.25). Frames: "
+        + ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
+        + f"; test sequences {tr['split']['test_sequences']}."
+    )
+
+
+def _regime_section(m: dict) -> list[str]:
+    floor = m.get("oracle_floor") or {}
+    lines = [
+        f"Regime `{m.get('regime')}`; region of interest half width "
+        f"{1000 * float(m.get('roi_half_width_m') or 0):.0f} mm at the tip's depth; "
+        f"{m.get('unknown_frames', 0)} rows of the part had their tip out of view or hidden "
+        "(Unknown, never scored).",
+    ]
+    if floor.get("mae_n") is not None:
+        lines += [
+            "",
+            f"Depth oracle on the same frames (`oracle_floor_mae_n`, {floor['method']}): MAE "
+            f"{_f(floor['mae_n'])} N (by 1 N bin {floor.get('mae_by_1n_bin')}); the model's "
+            f"MAE is {_f(m['mae_n'] / floor['mae_n'], 2)} x that floor"
+            + (" (target <= 1.2 x)." if m.get("regime") == "cross-specimen" else "."),
+        ]
+    return lines
+
+
+def _gate_row(name: str, g: dict) -> str:
+    c = g["caught"]
+    return (
+        f"| {name} | {g['n']} | {_f(g.get('coverage'))} | {_f(g.get('withheld_share'))} | "
+        f"{g['n_error_above_tolerance']} | {_rate(c) if c.get('n') else 'n/a (none)'} |"
+    )
+
+
+def _uncertainty_section(m: dict) -> list[str]:
+    u = m.get("uncertainty")
+    if not u:
+        return ["Not reported."]
+    out = [
+        f"Method `{u['method']}`. Coverage of the +-z sigma intervals at their nominal level "
+        "(target >= 0.90) and the share of estimates with |error| > 0.5 N the gate withholds "
+        "(High/Unknown; target >= 90 %):",
+        "",
+        "| frames | n | coverage | withheld | abs error > 0.5 N | withheld of those |",
+        "|---|---|---|---|---|---|",
+        _gate_row("held-out", u["held_out"]),
+    ]
+    for r in m.get("perturbations", []):
+        if r.get("coverage") is not None:
+            n_bad = r["n_error_above_tolerance"]
+            caught = r.get("caught_error_above_tolerance")
+            shown = "n/a (none)" if not n_bad else f"{100 * caught:.1f} % of {n_bad}"
+            out.append(
+                f"| {r['kind']} {r['level']} | {r['n']} | {_f(r['coverage'])} | "
+                f"{_f(r['withheld_fraction'])} | {n_bad} | {shown} |"
+            )
+    if u.get("ood"):
+        out.append(
+            _gate_row(f"out of distribution ({Path(u['ood']['dataset']).name})", u["ood"]["gate"])
+        )
+    return out
+
+
+def _comparators_section(m: dict) -> list[str]:
+    c = m.get("comparators")
+    if not c:
+        return ["Not run (evaluate without --comparators)."]
+    out = [
+        f"The study's section 3.2 comparators on the same {c['n_frames']} frames (fitted on "
+        "the training part); median across sequences, overall MAE with its 1 s "
+        "block-bootstrap 95 % CI, paired Wilcoxon on per-sequence MAE against the CNN:",
+        "",
+        "| model | median seq MAE [N] | median seq RMSE [N] | MAE [N] (95 % CI) | Wilcoxon p | "
+        "effect r | seeds |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in c["table"]:
+        lo, hi = r["mae_ci95_n"]
+        out.append(
+            f"| {r['model']} | {_f(r['median_seq_mae_n'])} | {_f(r['median_seq_rmse_n'])} | "
+            f"{_f(r['mae_n'])} ({_f(lo)}-{_f(hi)}) | {_f(r['wilcoxon_p'], 4)} | "
+            f"{_f(r['effect_r'], 2)} | {r['seeds']} |"
+        )
+    return out
+
+
 def model_card(
     checkpoint: str,
     metrics: dict,
@@ -194,14 +305,7 @@ def model_card(
         "",
         "## Data",
         "",
-        f"`silsim dataset` (seed {meta['seed']}, {meta['sequences']} sequences, views "
-        f"{', '.join(meta['views'])}, {meta['specimens']} specimen textures): the bench "
-        "indentation scene, graded elastic shell, true tip-tissue contact force as label. "
-        f"Protocol: `{json.dumps(meta['protocol'])}`. Per sequence: camera jitter, light "
-        "40-150 % and tint, tissue colour/specularity, stiffness (Young 2.0e5-4.0e5 Pa, "
-        "foundation x0.75-1.25). Frames: "
-        + ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
-        + f"; test sequences {tr['split']['test_sequences']}.",
+        _data_section(tr, meta),
         "",
         "## Training",
         "",
@@ -229,6 +333,21 @@ def model_card(
         *_perturb_section(metrics),
         "",
     ]
+    if tr["dataset_meta"].get("scene") == "robot":
+        lines += [
+            "## Regime and region of interest",
+            "",
+            *_regime_section(metrics),
+            "",
+            "## Uncertainty",
+            "",
+            *_uncertainty_section(metrics),
+            "",
+            "## Comparators",
+            "",
+            *_comparators_section(metrics),
+            "",
+        ]
     if transfer:
         t = transfer["cnn"]["regression"]
         lines += [
