@@ -14,6 +14,8 @@ __all__ = [
     "BENCH_MODEL_DIR",
     "MODELS_DIR",
     "MODEL_CARD",
+    "ROBOT_CHECKPOINT",
+    "ROBOT_MODEL_DIR",
     "SHIPPED_CHECKPOINT",
     "shipped_estimator",
 ]
@@ -21,7 +23,9 @@ __all__ = [
 MODELS_DIR = Path(__file__).parents[1] / "models"
 BENCH_MODEL_DIR = MODELS_DIR / "bench"
 BENCH_CHECKPOINT = BENCH_MODEL_DIR / "effnetv2b0_force_128.pt"
-SHIPPED_CHECKPOINT = BENCH_CHECKPOINT
+ROBOT_MODEL_DIR = MODELS_DIR / "robot"
+ROBOT_CHECKPOINT = ROBOT_MODEL_DIR / "effnetv2b0_robot_roi64.pt"
+SHIPPED_CHECKPOINT = ROBOT_CHECKPOINT
 MODEL_CARD = SHIPPED_CHECKPOINT.parent / "MODEL_CARD.md"
 
 

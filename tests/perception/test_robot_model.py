@@ -1,0 +1,60 @@
+"""The robot-view checkpoint that ships (perception/models/robot) is the default: it reads a
+region of interest around each tip of the loop's own endoscope view, and its card is exactly
+what its measured files give."""
+
+import json
+
+import numpy as np
+import pytest
+
+from perception.model.checkpoint import load_checkpoint
+from perception.runtime.shipped import MODEL_CARD, ROBOT_MODEL_DIR, SHIPPED_CHECKPOINT
+
+
+def test_the_default_checkpoint_is_the_robot_view_model():
+    ck = load_checkpoint(SHIPPED_CHECKPOINT)
+    assert SHIPPED_CHECKPOINT.parent == ROBOT_MODEL_DIR
+    assert ck.input_size_px == 64 and ck.roi_half_width_m == pytest.approx(0.016)
+    meta = ck.training["dataset_meta"]
+    assert meta["scene"] == "robot" and meta["regime"] == "specimen"
+    assert ck.training["split"]["kind"] == "sequence"
+    assert ck.uncertainty is not None  # calibrated sigma and gate (--calibrate)
+
+
+def test_robot_model_card_is_exactly_what_the_measured_files_give():
+    from perception.evaluation.model_card import model_card
+
+    def read(name):
+        return json.loads((ROBOT_MODEL_DIR / "eval" / name).read_text())
+
+    text = model_card(
+        str(SHIPPED_CHECKPOINT),
+        read("metrics.json"),
+        None,
+        read("bench_perception.json"),
+        None,
+        (ROBOT_MODEL_DIR / "reproduce.sh").read_text(),
+        (ROBOT_MODEL_DIR / "NOTES.md").read_text(),
+    )
+    assert text == MODEL_CARD.read_text()
+
+
+def test_the_loops_cnn_follows_the_pressing_tip():
+    """indentation with the default CNN: the right tool's estimates follow its true force
+    while it presses (the held levels ~1-3 N), and the parked left tool reads low."""
+    from teleop.estimators.factory import make_estimator
+    from teleop.loop import LockstepLoop
+    from teleop.scenarios.scenario import load_scenario
+
+    sc = load_scenario("indentation")
+    est = make_estimator("cnn")
+    res = LockstepLoop(sc, est, seconds=10.0).run()
+    right = [e for e in res.estimates if e.side == "right" and np.isfinite(e.force_est_n)]
+    left = [e for e in res.estimates if e.side == "left" and np.isfinite(e.force_est_n)]
+    assert len(right) > 40 and len(left) > 40
+    y = np.array([e.force_true_n for e in right])
+    p = np.array([e.force_est_n for e in right])
+    assert y.max() > 2.5  # it did press
+    assert np.corrcoef(y, p)[0, 1] > 0.9
+    assert float(np.mean(np.abs(p - y))) < 0.4
+    assert float(np.mean([e.force_est_n for e in left])) < 0.5
