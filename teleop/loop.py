@@ -162,11 +162,11 @@ class LockstepLoop:
             ),
         )
         self.fovy_deg = scene_cfg.fovy_deg
-        self._tip_pixels = None  # perception's camera model, built when frames are estimated
+        self._tip_views = None  # perception's camera model, built when frames are estimated
         if estimator.needs_frame:
             from perception.data.projection import TipProjector
 
-            self._tip_pixels = TipProjector(self.sim)
+            self._tip_views = TipProjector(self.sim)
         start = SlaveTargets(
             tuple(st.tip_left_m),
             tuple(st.tip_right_m),
@@ -235,14 +235,8 @@ class LockstepLoop:
     def frame_context(self, reading: SimReading) -> FrameContext:
         tips_w = {s: reading.tools[s].T_world_tip[:3, 3].copy() for s in SIDES}
         views = None
-        if self._tip_pixels is not None:
-            from perception.runtime.roi import TipView
-
-            size = self.scenario.loop.render_size_px
-            views = {
-                s: TipView(p.u_px, p.v_px, p.visible, p.px_per_m)
-                for s, p in self._tip_pixels(tips_w, size).items()
-            }
+        if self._tip_views is not None:
+            views = self._tip_views(tips_w, self.scenario.loop.render_size_px)
         return FrameContext(
             reading.t_s,
             tips_w,

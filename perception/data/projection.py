@@ -15,6 +15,9 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from perception.runtime.roi import TipView
+from robot.geometry import SIDES
+
 __all__ = [
     "LENS_CLEARANCE_M",
     "TipPixel",
@@ -144,15 +147,14 @@ def tip_pixel(
 
 
 class TipProjector:
-    """Each instrument tip's `TipPixel` in a robot simulation's endoscope image: the one camera
-    model the data set's labels and the loop's estimator both use.
+    """Each instrument tip's `TipView` (pixel through the lens, visibility, image scale) in a
+    robot simulation's endoscope image: the one camera model the data set's labels and the
+    loop's estimator both use.
 
     Reads the simulation (robot.sim.simulation.Simulation) at its current state: its
     endoscope camera, tip radius, and the renderer's lens (randomised per sequence). A tool's
     own geoms (shaft, wrist, jaws) never hide its tip; the endoscope's housing hides nothing.
     """
-
-    SIDES = ("left", "right")
 
     def __init__(self, sim) -> None:
         self.sim = sim
@@ -163,7 +165,7 @@ class TipProjector:
         lens = [g for g, n in enumerate(names) if n.startswith("camera")]
         self.own_geoms = {
             side: tuple(lens + [g for g, n in enumerate(names) if side in n.split("_")])
-            for side in self.SIDES
+            for side in SIDES
         }
 
     def distortion_k(self) -> tuple[float, float, float]:
@@ -171,11 +173,12 @@ class TipProjector:
         optics = getattr(self.sim.renderer, "optics", None)
         return tuple(optics.distortion_k) if optics is not None else (0.0, 0.0, 0.0)
 
-    def __call__(self, tips_w, size_px: int) -> dict[str, TipPixel]:
-        """Tip world positions [m] by side -> their pixels in a `size_px` image."""
+    def __call__(self, tips_w, size_px: int) -> dict[str, TipView]:
+        """Tip world positions [m] by side -> where each is in a `size_px` image."""
         k = self.distortion_k()
-        return {
-            side: tip_pixel(
+        out = {}
+        for side, tip_w in tips_w.items():
+            px = tip_pixel(
                 self.sim.model,
                 self.sim.data,
                 self.camera_id,
@@ -185,5 +188,5 @@ class TipProjector:
                 self.own_geoms[side],
                 k,
             )
-            for side, tip_w in tips_w.items()
-        }
+            out[side] = TipView(px.u_px, px.v_px, px.visible, px.px_per_m)
+        return out

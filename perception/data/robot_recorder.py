@@ -19,10 +19,9 @@ import numpy as np
 from perception.data.dataset import DatasetWriter
 from perception.data.projection import TipProjector
 from perception.data.robot_plan import RobotSequencePlan
+from robot.geometry import SIDES
 
 __all__ = ["RobotFrameRecorder"]
-
-SIDES = ("left", "right")
 
 
 class RobotFrameRecorder:
@@ -52,11 +51,10 @@ class RobotFrameRecorder:
             return
         reading = self.sim.reading()
         tips_w = {side: reading.tools[side].T_world_tip[:3, 3] for side in SIDES}
-        pixels = self._project(tips_w, frame.image.shape[1])
+        views = self._project(tips_w, frame.image.shape[1])
         first = None
         for side in SIDES:
-            tool, px = reading.tools[side], pixels[side]
-            tip_w = tips_w[side]
+            tool, px, tip_w = reading.tools[side], views[side], tips_w[side]
             rec = self.writer.add(
                 frame.image,
                 max(float(tool.contact.force_n), 0.0),

@@ -188,9 +188,8 @@ def _data_section(tr: dict, meta: dict) -> str:
         "indentation scene, graded elastic shell, true tip-tissue contact force as label. "
         f"Protocol: `{json.dumps(meta['protocol'])}`. Per sequence: camera jitter, light "
         "40-150 % and tint, tissue colour/specularity, stiffness (Young 2.0e5-4.0e5 Pa, "
-        "foundation x0.75-1.25). Frames: "
-        + ", ".join(f"{k} {v}" for k, v in tr["frames"].items())
-        + f"; test sequences {tr['split']['test_sequences']}."
+        f"foundation x0.75-1.25). Frames: {frames}; test sequences "
+        f"{tr['split']['test_sequences']}."
     )
 
 

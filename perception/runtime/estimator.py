@@ -52,6 +52,20 @@ def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
     return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
 
 
+def _checked_times(t_exposure_s: Sequence[float]) -> list[float]:
+    """The time stamps as floats; InvalidTimestamp for the first NaN/inf or non-number."""
+    times = []
+    for i, t in enumerate(t_exposure_s):
+        try:
+            ok = math.isfinite(float(t))
+        except (TypeError, ValueError, OverflowError):
+            ok = False
+        if not ok:
+            raise InvalidTimestamp(f"frame {i}", t)
+        times.append(float(t))
+    return times
+
+
 class ForceEstimator:
     """Guarded force estimates with MC-dropout sigma from one checkpoint.
 
@@ -157,22 +171,25 @@ class ForceEstimator:
             raise InvalidConfig("t_exposure_s", len(t_exposure_s), f"{len(frames)} times")
         if not frames:
             return []
-        times = []
-        for i, t in enumerate(t_exposure_s):
-            try:
-                ok = math.isfinite(float(t))
-            except (TypeError, ValueError, OverflowError):
-                ok = False
-            if not ok:
-                raise InvalidTimestamp(f"frame {i}", t)
-            times.append(float(t))
-        batch = np.stack(
-            [preprocess_frame(f, self.size_px, source=f"frame {i}") for i, f in enumerate(frames)]
+        times = _checked_times(t_exposure_s)
+        return self.guarded(self.prepare(frames), times)
+
+    def prepare(self, frames: Sequence[np.ndarray], source: str = "frame") -> np.ndarray:
+        """Frames (RGB uint8, any size) -> the network's input batch (N, 3, S, S)."""
+        return np.stack(
+            [
+                preprocess_frame(f, self.size_px, source=f"{source} {i}")
+                for i, f in enumerate(frames)
+            ]
         )
+
+    def guarded(self, batch: np.ndarray, t_exposure_s: Sequence[float]) -> list[ForceEstimate]:
+        """A prepared batch and its (checked) times [s] -> guarded estimates: network,
+        MC-dropout head, calibrated sigma, guardrails."""
         force, sigma = self.raw(batch)
         return [
             apply_guardrails(f, s, t, self.guardrails)
-            for f, s, t in zip(force, sigma, times, strict=True)
+            for f, s, t in zip(force, sigma, t_exposure_s, strict=True)
         ]
 
     @property

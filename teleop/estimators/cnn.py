@@ -20,7 +20,14 @@ import numpy as np
 from teleop.errors import CheckpointNotFound, ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
 
-__all__ = ["CnnEstimator"]
+__all__ = ["CnnEstimator", "tip_views", "to_estimate"]
+
+
+def tip_views(context: FrameContext):
+    """The context's tip views; a context without them (no camera model) is an error."""
+    if context.tip_views is None:
+        raise ConfigError("context.tip_views", None, "each tip's TipView (the loop's camera)")
+    return context.tip_views
 
 
 def to_estimate(e, t_exposure_s: float) -> Estimate:
@@ -56,7 +63,5 @@ class CnnEstimator(Estimator):
         t = context.t_exposure_s
         if frame is None:
             return {side: Estimate.unknown(t) for side in context.tips_w}
-        if context.tip_views is None:
-            raise ConfigError("context.tip_views", None, "each tip's TipView (the loop's camera)")
-        out = self.model.estimate_tips(frame, context.tip_views, t)
+        out = self.model.estimate_tips(frame, tip_views(context), t)
         return {side: to_estimate(out[side], t) for side in context.tips_w}

@@ -18,9 +18,8 @@ from typing import Any
 import numpy as np
 
 from robot.geometry import SIDES
-from teleop.errors import ConfigError
 from teleop.estimators.base import Estimate, Estimator, FrameContext
-from teleop.estimators.cnn import CnnEstimator, to_estimate
+from teleop.estimators.cnn import CnnEstimator, tip_views, to_estimate
 from teleop.realtime.frame import CapturedFrame
 
 __all__ = ["CnnStage", "WholeStage", "estimator_stage"]
@@ -60,30 +59,21 @@ class CnnStage:
         return tuple(SIDES)
 
     def preprocess(self, frame: CapturedFrame) -> tuple[list[str], np.ndarray | None]:
-        from perception.runtime.preprocess import preprocess_frame
-
-        ctx = _context(frame)
-        if ctx.tip_views is None:
-            raise ConfigError("context.tip_views", None, "each tip's TipView (the loop's camera)")
-        crops, _ = self.model.tip_crops(frame.image, ctx.tip_views)
+        crops, _ = self.model.tip_crops(frame.image, tip_views(_context(frame)))
         sides = list(crops)
-        batch = [preprocess_frame(crops[s], self.model.size_px, source=f"roi {s}") for s in sides]
-        return sides, (np.stack(batch) if batch else None)
+        batch = self.model.prepare([crops[s] for s in sides], "roi") if sides else None
+        return sides, batch
 
     def infer(
         self, prepared: tuple[list[str], np.ndarray | None], frame: CapturedFrame
     ) -> Mapping[str, Estimate]:
-        from perception.runtime.guardrails import apply_guardrails
-
         ctx = _context(frame)
         t = ctx.t_exposure_s
         sides, batch = prepared
         out = {side: Estimate.unknown(t) for side in ctx.tips_w}
         if batch is not None:
-            m = self.model
-            force, sigma = m.raw(batch)  # the calibrated sigma when the checkpoint has one
-            for side, f, s in zip(sides, force, sigma, strict=True):
-                out[side] = to_estimate(apply_guardrails(f, s, t, m.guardrails), t)
+            guarded = self.model.guarded(batch, [t] * len(sides))
+            out.update((side, to_estimate(g, t)) for side, g in zip(sides, guarded, strict=True))
         return out
 
 
