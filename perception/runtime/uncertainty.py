@@ -82,14 +82,14 @@ def mc_head(
 
 
 def _head_numpy(emb, w, m1, m2):
-    force = np.maximum(emb @ w.w1.T + w.b1, 0.0) @ w.w2 + w.b2
     if m1 is None:
-        return force, None
+        return np.maximum(emb @ w.w1.T + w.b1, 0.0) @ w.w2 + w.b2, None
     k, n, d = m1.shape
-    # One (K*N, d) GEMM: a broadcast (K, N, d) @ (d, H) matmul skips BLAS (measured 7 ms).
-    x = (emb[None] * m1).reshape(k * n, d)  # inverted dropout, as torch
-    h = np.maximum(x @ w.w1.T + w.b1, 0.0).reshape(k, n, -1)
-    return force, (h * m2) @ w.w2 + w.b2
+    # One ((1 + K) * N, d) GEMM for the dropout-free rows and the K inverted-dropout draws
+    # (as torch): w1 is read once, and a broadcast (K, N, d) @ (d, H) matmul skips BLAS.
+    x = np.concatenate([emb, (emb[None] * m1).reshape(k * n, d)])
+    h = np.maximum(x @ w.w1.T + w.b1, 0.0)
+    return h[:n] @ w.w2 + w.b2, (h[n:].reshape(k, n, -1) * m2) @ w.w2 + w.b2
 
 
 def _head_torch(emb, w, m1, m2):
@@ -99,9 +99,10 @@ def _head_torch(emb, w, m1, m2):
     w1, b1, w2 = t(w.w1), t(w.b1), t(w.w2)
     with torch.inference_mode():
         e = t(emb)
-        force = (torch.relu(e @ w1.T + b1) @ w2 + w.b2).numpy()
         if m1 is None:
-            return force, None
+            return (torch.relu(e @ w1.T + b1) @ w2 + w.b2).numpy(), None
         k, n, d = m1.shape
-        h = torch.relu((e[None] * t(m1)).reshape(k * n, d) @ w1.T + b1).reshape(k, n, -1)
-        return force, ((h * t(m2)) @ w2 + w.b2).numpy()
+        x = torch.cat([e, (e[None] * t(m1)).reshape(k * n, d)])  # as _head_numpy: one GEMM
+        h = torch.relu(torch.addmm(b1, x, w1.T))
+        draws = (h[n:].reshape(k, n, -1) * t(m2)) @ w2 + w.b2
+        return (h[:n] @ w2 + w.b2).numpy(), draws.numpy()

@@ -38,6 +38,10 @@ class RealtimeConfig:
     may stay lost [s]. stop_timeout_s: time the threads get to stop [s] (a thread stuck in
     native code, e.g. a hung estimator, is left behind after it: Ctrl-C ends within 1 s).
     startup_timeout_s: time capture and the estimator get to open [s].
+    gil_switch_interval_s: the interpreter's thread switch interval during the run [s]
+    (Python's default is 5 ms: a thread waiting for the GIL, e.g. inference between two
+    native calls, waits up to that long while physics runs Python; 0.5 ms cut the median
+    camera-to-haptic latency by ~2.5 ms here, docs/realtime.md). Restored after the run.
     """
 
     infer_every: int = 10
@@ -52,6 +56,7 @@ class RealtimeConfig:
     device_timeout_s: float = 5.0
     stop_timeout_s: float = 0.8
     startup_timeout_s: float = 60.0
+    gil_switch_interval_s: float = 0.0005
     dilation: DilationPolicy = field(default_factory=DilationPolicy)
 
     def __post_init__(self) -> None:
@@ -67,6 +72,7 @@ class RealtimeConfig:
         _number("device_timeout_s", self.device_timeout_s, 0.0, 3600.0)
         _number("stop_timeout_s", self.stop_timeout_s, 0.05, 60.0)
         _number("startup_timeout_s", self.startup_timeout_s, 0.1, 3600.0)
+        _number("gil_switch_interval_s", self.gil_switch_interval_s, 1e-5, 0.1)
         if not isinstance(self.dilation, DilationPolicy):
             raise InvalidRealtimeOption("dilation", self.dilation, "a DilationPolicy")
 

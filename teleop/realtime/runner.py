@@ -16,6 +16,7 @@ import contextlib
 import math
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -52,6 +53,17 @@ def rss_bytes() -> int:
         import resource
 
         return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024
+
+
+@contextlib.contextmanager
+def _switch_interval(interval_s: float) -> Iterator[None]:
+    """The interpreter's GIL switch interval set to interval_s [s], restored after."""
+    previous = sys.getswitchinterval()
+    sys.setswitchinterval(interval_s)
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(previous)
 
 
 def _servo_rate_hz(device: HapticDevice) -> float:
@@ -174,7 +186,7 @@ class RealtimeRunner:
         self.physics.until_steps = (
             math.inf if math.isinf(sim_s) else max(1, round(sim_s / self.sim.dt_s))
         )
-        with self._sigint(handle_sigint):
+        with self._sigint(handle_sigint), _switch_interval(self.config.gil_switch_interval_s):
             return self._run(wall_s)
 
     def _run(self, wall_s: float) -> RealtimeResult:

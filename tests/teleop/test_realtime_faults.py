@@ -6,6 +6,7 @@ ended. The fakes take microseconds, so the machine's speed only changes how long
 """
 
 import math
+import sys
 import threading
 
 import pytest
@@ -340,6 +341,27 @@ def test_a_runner_runs_once_and_checks_its_durations():
     runner.run(sim_s=0.1, wall_s=WALL_CAP_S)
     with pytest.raises(InvalidRealtimeOption, match="one run per RealtimeRunner"):
         runner.run(sim_s=0.1)
+
+
+def test_the_run_shortens_the_gil_switch_interval_and_restores_it():
+    class Recording(FakeEstimator):
+        def infer(self, prepared, frame):
+            self.intervals.append(sys.getswitchinterval())
+            return super().infer(prepared, frame)
+
+    estimator = Recording()
+    estimator.intervals = []
+    before = sys.getswitchinterval()
+    result = make(estimator=estimator, gil_switch_interval_s=0.0002).run(
+        sim_s=0.5, wall_s=WALL_CAP_S
+    )
+    assert result.cause == "completed", result.detail
+    assert estimator.intervals and estimator.intervals == pytest.approx(
+        [0.0002] * len(estimator.intervals)
+    )
+    assert sys.getswitchinterval() == before
+    with pytest.raises(InvalidRealtimeOption, match="gil_switch_interval_s"):
+        RealtimeConfig(gil_switch_interval_s=0.0)
 
 
 def test_runner_rejects_devices_without_a_mapper():
