@@ -8,7 +8,11 @@ the same frames at the same size, nothing else. Figures (medians over the repeti
 
 - `overhead_fraction` = loop wall / bare wall - 1: everything the loop adds (IK included);
 - `glue_fraction` = (masters + mapping + estimator + haptics + trace time) / bare wall: the
-  issue's "glue" (IK and clamping apart, in `solve_fraction`);
+  issue's "glue" (IK and clamping apart, in `solve_fraction`), as the loop's thread spends
+  it: the estimator runs on its own thread (teleop.estimate_pipeline), so its part is the
+  hand-over and any wait for a result not ready when it takes effect;
+- `estimator_cpu_fraction` = the estimator thread's CPU time / bare wall: what it costs the
+  second core;
 - `real_time_factor_loop` / `_bare`: simulated seconds per wall second.
 """
 
@@ -55,7 +59,7 @@ def bench_run(
     from teleop.scenarios.scenario import load_scenario
 
     sc = load_scenario(scenario)
-    loops, bares, glue, solve, frames = [], [], [], [], 0
+    loops, bares, glue, solve, est_cpu, frames = [], [], [], [], [], 0
     shares: list[dict] = []
     est = make_estimator(estimator)
     for _ in range(reps):
@@ -71,6 +75,7 @@ def bench_run(
         bares.append(bare)
         glue.append(sum(st[k] for k in ("masters", "mapping", "estimate", "haptics", "trace")))
         solve.append(st["solve"])
+        est_cpu.append(res.estimator_cpu_s)
         shares.append({k: v / res.wall_s for k, v in st.items()})
     est.close()
     lw, bw = statistics.median(loops), statistics.median(bares)
@@ -86,6 +91,7 @@ def bench_run(
         "overhead_fraction": lw / bw - 1.0,
         "glue_fraction": statistics.median(glue) / bw,
         "solve_fraction": statistics.median(solve) / bw,
+        "estimator_cpu_fraction": statistics.median(est_cpu) / bw,
         "real_time_factor_loop": sim_s / lw,
         "real_time_factor_bare": sim_s / bw,
         "time_share_loop": {k: statistics.median(s[k] for s in shares) for k in shares[0]},

@@ -1,5 +1,7 @@
 """The lockstep loop: masters -> mapping -> clamp + RCM IK -> physics -> frames -> estimator ->
-haptic mapper -> virtual Omega 7 -> trace, on one thread and a simulated clock.
+haptic mapper -> virtual Omega 7 -> trace, on a simulated clock: one thread, and the
+estimator on its own (teleop.estimate_pipeline: it runs while the physics steps on, and its
+result is taken when it takes effect).
 
 Clocks (all simulated): physics every 5 ms; a control tick every 1 / control_rate_hz (10 ms:
 masters read, mapped, clamped, solved; one trace row); endoscope frames at 60 FPS (frame k is
@@ -36,6 +38,7 @@ from robot.sim.scene import HomePose, SceneConfig
 from robot.sim.simulation import SimConfig, SimReading, Simulation
 from teleop.clamp import ClampConfig, ClampResult, SafeSolver
 from teleop.errors import ConfigError
+from teleop.estimate_pipeline import EstimatePipeline
 from teleop.estimators.base import Estimate, Estimator, FrameContext
 from teleop.mapping import MappingStep, MasterMapper
 from teleop.masters.base import Master, MasterState
@@ -87,6 +90,8 @@ class LoopResult(NamedTuple):
     stage_s: dict[str, float]
     solutions: list[dict[str, float]] | None
     """Joint targets per tick, kept only when asked (the bench replays them)."""
+    estimator_cpu_s: float = 0.0
+    """CPU time of the estimator's own thread [s] (teleop.estimate_pipeline)."""
 
 
 def scripted_masters(scenario: Scenario, seed: int) -> list[Master]:
@@ -186,6 +191,7 @@ class LockstepLoop:
             for s in SIDES
         }
         self.latency_s = lp.latency_s + estimator.delay_s
+        self.pipeline = EstimatePipeline(estimator)
         self.times = StageTimes()
         self.frames_rendered = 0
         self.estimates: list[EstimateRecord] = []
@@ -246,25 +252,32 @@ class LockstepLoop:
             views,
         )
 
-    def estimate(self, frame: Frame | None, reading: SimReading) -> dict[str, Estimate]:
-        """One estimate per instrument, queued to take effect after the latency."""
+    def estimate(self, frame: Frame | None, reading: SimReading) -> None:
+        """Start one estimate per instrument on the estimator's thread; it takes effect (and
+        is recorded) at the frame's exposure time + the latency (`haptics`)."""
         t0 = time.perf_counter()
         ctx = self.frame_context(reading)
-        out = self.estimator.estimate(None if frame is None else frame.image, ctx)
-        effect = ctx.t_exposure_s + self.latency_s
-        for side, e in out.items():
-            self.channels[side].pending.append((effect, e))
-            self.estimates.append(
-                EstimateRecord(
-                    side, ctx.t_exposure_s, effect, e.force_n, e.sigma_n, e.withheld,
-                    e.in_view, ctx.force_true_n[side],
-                )
-            )  # fmt: skip
+        image = None if frame is None else frame.image
+        self.pipeline.submit(ctx.t_exposure_s + self.latency_s, image, ctx)
         self.times.estimate += time.perf_counter() - t0
-        return out
+
+    def _take_estimates(self, t_s: float) -> None:
+        """Queue every estimate due by t_s [s] on its channel and record it."""
+        t0 = time.perf_counter()
+        for effect, ctx, out in self.pipeline.due(t_s):
+            for side, e in out.items():
+                self.channels[side].pending.append((effect, e))
+                self.estimates.append(
+                    EstimateRecord(
+                        side, ctx.t_exposure_s, effect, e.force_n, e.sigma_n, e.withheld,
+                        e.in_view, ctx.force_true_n[side],
+                    )
+                )  # fmt: skip
+        self.times.estimate += time.perf_counter() - t0
 
     def haptics(self, t_s: float) -> None:
         """Apply every estimate whose effect time has come, run the devices up to t_s."""
+        self._take_estimates(t_s)
         t0 = time.perf_counter()
         for ch in self.channels.values():
             while ch.pending and ch.pending[0][0] <= t_s + 1e-12:
@@ -365,8 +378,10 @@ class LockstepLoop:
                 self.tick(k)
                 if progress is not None:
                     progress(k + 1)
+            self._take_estimates(math.inf)  # frames whose effect falls after the end
         finally:
             wall = time.perf_counter() - wall0
+            self.pipeline.close()
             for m in self.masters:
                 m.disconnect()
             for ch in self.channels.values():
@@ -382,6 +397,7 @@ class LockstepLoop:
             self.frames_rendered,
             self.times.as_dict(),
             self._solutions if self.keep_solutions else None,
+            self.pipeline.cpu_s,
         )
 
 
