@@ -3,7 +3,8 @@
 
 Each buffer is an independent `MjvScene`, so the physics thread can fill one while another
 is drawn. The images equal `robot.sim.render.EndoscopeRenderer`'s (same scene update, same
-default options, the same vertical flip of the read-back).
+visual options: `endoscope_scene_option`, which skips the geoms the endoscope can never see,
+the same vertical flip of the read-back).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import mujoco
 import numpy as np
 
 from robot.errors import RenderUnavailable
+from robot.sim.render import endoscope_scene_option
 from teleop.realtime.errors import InvalidRealtimeOption
 
 __all__ = ["MjSnapshotRenderer"]
@@ -33,7 +35,7 @@ class MjSnapshotRenderer:
         # the offscreen buffer must hold the image; it is read when the context is made
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, size_px)
         model.vis.global_.offheight = max(model.vis.global_.offheight, size_px)
-        self._option = mujoco.MjvOption()
+        self._option = endoscope_scene_option()
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = cid
