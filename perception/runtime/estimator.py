@@ -18,6 +18,7 @@ import hashlib
 import math
 import os
 import tempfile
+import threading
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -104,7 +105,8 @@ class ForceEstimator:
             gate = checkpoint.sigma_p95_n if checkpoint.sigma_p95_n > 0 else math.inf
         self.guardrails = guardrails or GuardrailConfig(sigma_gate_n=gate)
         self.threads = threads or (os.cpu_count() or 1)
-        torch.set_num_threads(self.threads)
+        self._thread_pools = threading.local()
+        self._size_thread_pools()
         self.model = checkpoint.model.eval().to(memory_format=torch.channels_last)
         self.head = head_weights(self.model)
         self.rng = np.random.default_rng(seed)
@@ -121,6 +123,17 @@ class ForceEstimator:
         # torch for the head beside either backbone: numpy's OpenBLAS pool took 1.5 ms for
         # one 1280x1024 product on the loaded 2-core machine, torch on one thread 0.3 ms.
         self.head_engine = "torch"
+
+    def _size_thread_pools(self) -> None:
+        """Size torch's pools (OpenMP, MKL) to `threads` on the calling thread, once: their
+        counts are per thread, so a thread that never set them (the loop's estimator thread,
+        the real-time inference thread) ran the head's GEMM on every core (slower beside the
+        physics, and rounded differently from the same call on the main thread)."""
+        if not getattr(self._thread_pools, "sized", False):
+            import torch
+
+            torch.set_num_threads(self.threads)
+            self._thread_pools.sized = True
 
     @classmethod
     def from_checkpoint(
@@ -144,6 +157,7 @@ class ForceEstimator:
 
     def embed(self, batch: np.ndarray) -> np.ndarray:
         """Preprocessed float32 (N, 3, S, S) -> embeddings (N, 1280)."""
+        self._size_thread_pools()  # for the head after it too (raw)
         if self._onnx is not None:
             return self._onnx(batch)
         import torch

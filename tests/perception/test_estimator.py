@@ -136,3 +136,21 @@ def test_onnx_cache_name_is_stable_across_processes(tmp_path):
     }
     assert len(names) == 1  # a read-only checkpoint folder: one temp export, reused
     assert not names.pop().startswith(str(tmp_path))
+
+
+def test_a_call_from_another_thread_equals_the_main_threads():
+    """torch's pool sizes are per thread: a thread that never set them ran the head's GEMM on
+    every core and rounded differently; the estimator sizes them on each calling thread."""
+    import threading
+
+    from perception.runtime.shipped import SHIPPED_CHECKPOINT
+
+    batch = np.random.default_rng(0).random((2, 3, 64, 64), dtype=np.float32)
+    here = ForceEstimator.from_checkpoint(SHIPPED_CHECKPOINT, "auto", seed=5).raw(batch)
+    other = ForceEstimator.from_checkpoint(SHIPPED_CHECKPOINT, "auto", seed=5)
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault("raw", other.raw(batch)))
+    t.start()
+    t.join(120.0)
+    np.testing.assert_array_equal(out["raw"][0], here[0])
+    np.testing.assert_array_equal(out["raw"][1], here[1])
