@@ -389,7 +389,8 @@ def _train(
         "stopped_early": stopped_early,
         "train_time_s": train_time,
         "torch": str(torch.__version__),
-        "threads": torch.get_num_threads(),
+        # what training ran on: the pool may have been resized since
+        "threads": cfg.threads or os.cpu_count() or 1,
     }
     metrics = {
         "best_val_loss": best_loss,
