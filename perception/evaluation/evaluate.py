@@ -280,7 +280,7 @@ def evaluate(
         "roi_half_width_m": ck.roi_half_width_m,
         "backend": est.backend,
         "input_size_px": ck.input_size_px,
-        "sigma_gate_n": ck.sigma_p95_n,
+        "sigma_gate_n": est.guardrails.sigma_gate_n,  # the gate applied: calibrated if fitted
         "withheld_fraction": float(withheld.mean()),
         "sigma_median_n": float(np.median(sigma)),
         "cnn": cnn,

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from haptics.bands import FORCE_RANGE_MAX_N, RED_MIN_N
+from perception.runtime.calibrated import CalibratedUncertainty
 
 __all__ = ["main", "model_card"]
 
@@ -58,6 +59,18 @@ def _summary_rows(m: dict) -> list[str]:
             f"| {key} | {_f(values[key], 4)} | {kind} {limit} | {_ok(values[key], kind, limit)} |"
         )
     return rows
+
+
+def _gate_text(ck: dict) -> str:
+    """The sigma gate the estimator applies, and where it comes from."""
+    if ck.get("uncertainty"):
+        cal = CalibratedUncertainty.from_payload(ck["uncertainty"])
+        return (
+            f"{cal.sigma_gate_n:.3f} N (the calibrated gate, set on held-out calibration "
+            f"sequences to withhold the estimates likely to be wrong by more than "
+            f"{cal.tolerance_n:g} N; perception/runtime/calibrated.py)"
+        )
+    return f"{ck['sigma_p95_n']:.3f} N (the validation 95th percentile)"
 
 
 def _metrics_section(m: dict) -> list[str]:
@@ -296,8 +309,7 @@ def model_card(
         f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]; MC-dropout on the head "
         f"({ck['mc_samples']} samples) gives sigma; guardrails clip to "
         f"[0, {FORCE_RANGE_MAX_N:g}] N and withhold the value (High/Unknown) at "
-        f">= {RED_MIN_N:g} N or sigma > {ck['sigma_p95_n']:.3f} N (the "
-        "validation 95th percentile).",
+        f">= {RED_MIN_N:g} N or sigma > {_gate_text(ck)}.",
         "",
         "Every figure below is read from a measured file by "
         "`python -m perception.evaluation.model_card`.",

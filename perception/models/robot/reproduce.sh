@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the shipped robot-view checkpoint, its evaluation and its model card from a clean
-# checkout (about 2.5 h on a 2-core CPU: data ~25 min, training ~95 min on one thread beside
-# the cross-specimen run, evaluation ~20 min).
+# checkout (about 3.5 h on a 2-core CPU: data ~25 min, training ~155 min on one thread, the
+# first 88 min beside the cross-specimen run, evaluation ~20 min). The shipped run trained 11
+# epochs, then resumed to 17 (`--resume --epochs 17`): the same steps as the one run below.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 DATA=${DATA:-data/robot_specimen}
@@ -12,7 +13,7 @@ mkdir -p "$RUN"
 silsim dataset --scene robot --out "$DATA" --sequences 96 --seed 0
 silsim dataset --out "$OOD" --sequences 3 --seed 7 --size 256
 silsim train --data "$DATA" --out "$CKPT" --size 64 --roi-mm 16 --calibrate --threads 1 \
-  --epochs 60 --max-minutes 95
+  --epochs 17
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --perturb-frames 600 \
   --comparators all --ood-data "$OOD" --threads 1 --quiet
 silsim bench perception --model "$CKPT" --sizes 64,128 --frame-px 256 --json > "$RUN/bench.json"
