@@ -95,6 +95,11 @@ class TrainConfig:
             RoiConfig(self.roi_half_width_m)
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
+    @property
+    def thread_count(self) -> int:
+        """The torch threads training runs on (`threads`, 0 meaning every core)."""
+        return self.threads or os.cpu_count() or 1
+
 
 class EpochRecord(NamedTuple):
     """One epoch: losses [N^2], MAEs [N], learning rate, wall time [s]."""
@@ -229,7 +234,7 @@ def train(
     cfg = config or TrainConfig()
     t_start = time.perf_counter()
     torch.manual_seed(cfg.seed)
-    torch.set_num_threads(cfg.threads or os.cpu_count() or 1)
+    torch.set_num_threads(cfg.thread_count)
     # Denormal floats (SiLU of large negative pre-activations) made a CPU training step ~100x
     # slower (measured: an epoch stalled in silu_backward); flush them to zero while training
     # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
@@ -389,8 +394,7 @@ def _train(
         "stopped_early": stopped_early,
         "train_time_s": train_time,
         "torch": str(torch.__version__),
-        # what training ran on: the pool may have been resized since
-        "threads": cfg.threads or os.cpu_count() or 1,
+        "threads": cfg.thread_count,  # not the pool's size now: a later step may resize it
     }
     metrics = {
         "best_val_loss": best_loss,
