@@ -53,18 +53,20 @@ def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
     return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
 
 
+def _checked_time(t_exposure_s: object, source: str) -> float:
+    """A time stamp as a float; InvalidTimestamp naming `source` for NaN/inf or a non-number."""
+    try:
+        t = float(t_exposure_s)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidTimestamp(source, t_exposure_s) from None
+    if not math.isfinite(t):
+        raise InvalidTimestamp(source, t_exposure_s)
+    return t
+
+
 def _checked_times(t_exposure_s: Sequence[float]) -> list[float]:
     """The time stamps as floats; InvalidTimestamp for the first NaN/inf or non-number."""
-    times = []
-    for i, t in enumerate(t_exposure_s):
-        try:
-            ok = math.isfinite(float(t))
-        except (TypeError, ValueError, OverflowError):
-            ok = False
-        if not ok:
-            raise InvalidTimestamp(f"frame {i}", t)
-        times.append(float(t))
-    return times
+    return [_checked_time(t, f"frame {i}") for i, t in enumerate(t_exposure_s)]
 
 
 class ForceEstimator:
@@ -239,17 +241,13 @@ class ForceEstimator:
         frame or without a finite position gives `unknown_estimate` (withheld, NaN). A NaN/inf
         time stamp raises InvalidTimestamp.
         """
-        try:
-            ok = math.isfinite(float(t_exposure_s))
-        except (TypeError, ValueError, OverflowError):
-            ok = False
-        if not ok:  # even when every tip is Unknown: the haptic side orders by the stamp
-            raise InvalidTimestamp("frame", t_exposure_s)
+        # checked even when every tip is Unknown: the haptic side orders by the stamp
+        t = _checked_time(t_exposure_s, "frame")
         crops, _ = self.tip_crops(frame, tips)
-        out = {side: unknown_estimate(t_exposure_s) for side in tips}
+        out = {side: unknown_estimate(t) for side in tips}
         if crops:
             sides = list(crops)
-            got = self.estimate_batch([crops[s] for s in sides], [t_exposure_s] * len(sides))
+            got = self.estimate_batch([crops[s] for s in sides], [t] * len(sides))
             out.update(zip(sides, got, strict=True))
         return out
 
