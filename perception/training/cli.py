@@ -86,6 +86,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="continue the run whose state is beside --out (CKPT.state.pt, written every "
         "epoch): same options, --epochs/--max-minutes/--threads may change",
     )
+    parser.add_argument(
+        "--set-lr",
+        type=float,
+        default=None,
+        metavar="RATE",
+        help="with --resume: continue at this learning rate (a manual step down; the plateau "
+        "schedule goes on from it)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON summary on stdout")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -135,7 +143,9 @@ def main(args: argparse.Namespace) -> int:
             "study": res.study_name,
         }
     else:
-        r = train(args.data, args.out, cfg, progress=progress, resume=args.resume)
+        r = train(
+            args.data, args.out, cfg, progress=progress, resume=args.resume, set_lr=args.set_lr
+        )
         summary = {
             "checkpoint": r.checkpoint_path,
             "curve_png": r.curve_png,

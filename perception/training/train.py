@@ -128,6 +128,16 @@ class TrainResult(NamedTuple):
     stopped_early: bool
 
 
+def _step_lr(opt, sched, lr: float, progress: bool) -> None:
+    """Continue at `lr`; the plateau count starts afresh so the new rate gets its patience."""
+    old = opt.param_groups[0]["lr"]
+    for group in opt.param_groups:
+        group["lr"] = lr
+    sched.num_bad_epochs = 0
+    if progress:
+        print(f"learning rate {old:.2e} -> {lr:.2e}", file=sys.stderr)
+
+
 def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> DataLoader:
     g = torch.Generator().manual_seed(seed)
     # A final batch of one breaks BatchNorm in train mode: drop it when training.
@@ -222,15 +232,20 @@ def train(
     progress: bool = True,
     on_epoch: Callable[[EpochRecord], None] | None = None,
     resume: bool = False,
+    set_lr: float | None = None,
 ) -> TrainResult:
     """Train on `data_root`, write the checkpoint to `out_path` and its curve PNG beside it.
 
     After every epoch the full training state goes to `CKPT.state.pt` beside the checkpoint
     (perception.training.resume); `resume=True` continues from it (same options; `epochs`,
     `max_train_s` and `threads` may change), so a run longer than one session goes on where
-    it stopped. `max_train_s` counts the time of this call only. `on_epoch` is called after
-    each epoch (Optuna pruning hooks in there).
+    it stopped. `set_lr` (resume only) continues at that learning rate: a manual step down
+    when the plateau schedule has not fired; the schedule goes on from it and the history
+    records every epoch's rate. `max_train_s` counts the time of this call only. `on_epoch`
+    is called after each epoch (Optuna pruning hooks in there).
     """
+    if set_lr is not None and not (resume and 0 < set_lr < 1):
+        raise InvalidConfig("set_lr", set_lr, "a rate in (0, 1), given with resume")
     cfg = config or TrainConfig()
     t_start = time.perf_counter()
     torch.manual_seed(cfg.seed)
@@ -240,13 +255,20 @@ def train(
     # only: it is process-wide CPU state (hypothesis, for one, refuses to run under it).
     torch.set_flush_denormal(True)
     try:
-        return _train(data_root, out_path, cfg, progress, on_epoch, t_start, resume)
+        return _train(data_root, out_path, cfg, progress, on_epoch, t_start, resume, set_lr)
     finally:
         torch.set_flush_denormal(False)
 
 
 def _train(
-    data_root, out_path, cfg: TrainConfig, progress: bool, on_epoch, t_start: float, resume: bool
+    data_root,
+    out_path,
+    cfg: TrainConfig,
+    progress: bool,
+    on_epoch,
+    t_start: float,
+    resume: bool,
+    set_lr: float | None,
 ) -> TrainResult:
     from perception.evaluation.plots import plot_training_curve
 
@@ -308,6 +330,8 @@ def _train(
         _set_rng_state(st["rng"], train_loader, train_ds)
         if progress:
             print(f"resuming after epoch {st['epoch']} from {state_file}", file=sys.stderr)
+        if set_lr is not None:
+            _step_lr(opt, sched, set_lr, progress)
     for epoch in range(first_epoch, cfg.epochs + 1):
         if stopped_early:
             break

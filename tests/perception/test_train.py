@@ -259,6 +259,21 @@ def test_resumed_one_plus_one_epochs_equal_two_epochs(tiny_dataset, tmp_path):
     assert resumed.sigma_p95_n == whole.sigma_p95_n
 
 
+def test_resume_can_step_the_learning_rate_down(tiny_dataset, tmp_path):
+    import perception.training.train as T
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1)
+    with pytest.raises(InvalidConfig, match="set_lr"):
+        T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False, set_lr=1e-4)
+    T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+    two = dataclasses.replace(cfg, epochs=2)
+    r = T.train(tiny_dataset, tmp_path / "m.pt", two, progress=False, resume=True, set_lr=1e-4)
+    assert [h.lr for h in r.history] == [cfg.lr, 1e-4]
+    three = dataclasses.replace(cfg, epochs=3)  # a later resume keeps the stepped rate
+    r = T.train(tiny_dataset, tmp_path / "m.pt", three, progress=False, resume=True)
+    assert r.history[2].lr == 1e-4
+
+
 def test_resume_refuses_other_options_or_a_missing_state(tiny_dataset, tmp_path):
     import perception.training.train as T
     from perception.errors import ResumeMismatch
