@@ -48,8 +48,8 @@ def conformal_quantile(scores: np.ndarray, level: float) -> float:
 
 def fit_calibration(
     train_emb: np.ndarray,
-    fit: tuple[np.ndarray, np.ndarray, np.ndarray],
-    cal: tuple[np.ndarray, np.ndarray, np.ndarray],
+    fit: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    cal: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     level: float = 0.9,
     tolerance_n: float = 0.5,
     components: int = 32,
@@ -57,8 +57,9 @@ def fit_calibration(
     ood_margin: float = 1.25,
     catch_target: float = 0.95,
 ) -> CalibratedUncertainty:
-    """Fit the cue model on `fit` = (embeddings, MC sigma [N], error [N]) and the conformal
-    factor and gate on `cal` (same layout); principal components from `train_emb`. `cues`
+    """Fit the cue model on `fit` = (embeddings, MC sigma [N], estimate [N], error [N]) and
+    the conformal factor and gate on `cal` (same layout); principal components from
+    `train_emb`. `cues`
     picks which cues the model may use (the others get weight 0). The gate withholds
     `catch_target` of the calibration errors above `tolerance_n` (at least)."""
     from scipy.optimize import nnls
@@ -78,20 +79,21 @@ def fit_calibration(
     k = int(min(components, vt.shape[0]))
     comps, var = vt[:k], np.maximum(sv[:k] ** 2 / max(x.shape[0] - 1, 1), 1e-12)
     maha_tr, resid_tr = embedding_distances(x, mean, comps, var)
-    cue_scale = np.array([1.0, np.median(maha_tr), max(np.median(resid_tr), 1e-9)])
+    cue_scale = np.array([1.0, np.median(maha_tr), max(np.median(resid_tr), 1e-9), 1.0])
     proto = CalibratedUncertainty(
-        mean, comps, var, cue_scale, np.zeros(3), 0.0, 1.0, level, 1.0, tolerance_n, math.inf, 0.0
-    )
+        mean, comps, var, cue_scale, np.zeros(len(CUES)), 0.0, 1.0, level, 1.0, tolerance_n,
+        math.inf, 0.0,
+    )  # fmt: skip
     use = np.array([c in cues for c in CUES])
-    c_fit = proto.cues(fit[0], fit[1])
+    c_fit = proto.cues(*fit[:3])
     design = np.column_stack([c_fit[:, use], np.ones(len(c_fit))])
-    w, _ = nnls(design, np.abs(np.asarray(fit[2], np.float64)))
-    coef = np.zeros(3)
+    w, _ = nnls(design, np.abs(np.asarray(fit[3], np.float64)))
+    coef = np.zeros(len(CUES))
     coef[use] = w[:-1]
     intercept = float(max(w[-1], 1e-3))
-    c_cal = proto.cues(cal[0], cal[1])
+    c_cal = proto.cues(*cal[:3])
     scale_cal = np.maximum(c_cal @ coef + intercept, 1e-6)
-    err_cal = np.abs(np.asarray(cal[2], np.float64))
+    err_cal = np.abs(np.asarray(cal[3], np.float64))
     q = conformal_quantile(err_cal / scale_cal, level)
     if not math.isfinite(q):
         n = err_cal.size
@@ -224,8 +226,8 @@ def calibrate_checkpoint(
         raise InvalidConfig("val sequences", len(names), ">= 2 (one half fits, one calibrates)")
     cal = fit_calibration(
         train_emb,
-        (emb[a], sigma[a], p[a] - y[a]),
-        (emb[~a], sigma[~a], p[~a] - y[~a]),
+        (emb[a], sigma[a], p[a], p[a] - y[a]),
+        (emb[~a], sigma[~a], p[~a], p[~a] - y[~a]),
         level,
         tolerance_n,
         cues=cues,
@@ -257,6 +259,8 @@ def calibrate_checkpoint(
 METHODS: dict[str, tuple[str, ...]] = {
     "mc_conformal": ("mc_sigma_n",),
     "distance_conformal": ("mahalanobis", "residual"),
+    "force_conformal": ("force_n",),
+    "embedding_conformal": ("mc_sigma_n", "mahalanobis", "residual"),
     "combined_conformal": CUES,
 }
 """The calibrated variants `compare_methods` measures beside the uncalibrated MC-dropout gate."""
@@ -302,7 +306,7 @@ def compare_methods(
     a = np.array([s in half for s in val[4]])
 
     def part(v, m):
-        return v[0][m], v[1][m], v[2][m] - v[3][m]
+        return v[0][m], v[1][m], v[2][m], v[2][m] - v[3][m]
 
     # stressed test frames: every perturbation at its middle level on a seeded subset
     from perception.evaluation.evaluate import _iter_inputs
@@ -340,7 +344,7 @@ def compare_methods(
         cal = fit_calibration(train_emb, part(val, a), part(val, ~a), level, tolerance_n, cues=cues)
         out["methods"][name] = {
             k: gate_report(
-                v[2], cal.sigma_n(v[0], v[1]), v[3], cal.sigma_gate_n, cal.z, level, tolerance_n
+                v[2], cal.sigma_n(*v[:3]), v[3], cal.sigma_gate_n, cal.z, level, tolerance_n
             )
             for k, v in sets.items()
         }

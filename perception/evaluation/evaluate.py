@@ -311,7 +311,9 @@ def evaluate(
             pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
             out["baselines"][name] = summarise(t, y, pb, seq, track)
     out["uncertainty"] = {
-        "method": "conformal-cues/1" if est.calibrated is not None else "mc-dropout-p95",
+        "method": est.checkpoint.uncertainty["method"]
+        if est.calibrated is not None
+        else "mc-dropout-p95",
         "held_out": _gate(est, p, sigma, y, cfg),
     }
     if cfg.ood_data:

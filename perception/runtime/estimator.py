@@ -259,7 +259,7 @@ class ForceEstimator:
         res = mc_head(emb, self.head, self.mc_samples, self.rng, self.head_engine)
         if self.calibrated is None:
             return res.force_n, res.sigma_n
-        return res.force_n, self.calibrated.sigma_n(emb, res.sigma_n)
+        return res.force_n, self.calibrated.sigma_n(emb, res.sigma_n, res.force_n)
 
     @property
     def interval_z(self) -> float:

@@ -12,18 +12,27 @@ from perception.evaluation.calibrate import (
     fit_calibration,
     gate_report,
 )
-from perception.runtime.calibrated import CalibratedUncertainty
+from perception.runtime.calibrated import CUES, CalibratedUncertainty
 
 
 def _synthetic(rng, n, d=16):
     """15 % of frames lie off the training cloud and err by ~0.8 N, the rest by ~0.05 N; the
-    MC spread does not tell them apart (as on out-of-distribution frames)."""
+    MC spread does not tell them apart (as on out-of-distribution frames). Estimates around a
+    2 N truth: (embeddings, MC sigma, estimate, error)."""
     emb = rng.normal(size=(n, d))
     hard = rng.random(n) < 0.15
     emb[hard, :4] += 4.0  # 8 standard deviations off the cloud
     err = rng.normal(size=n) * np.where(hard, 0.8, 0.05)
     sigma = 0.05 + 0.01 * rng.random(n)
-    return emb, sigma, err
+    return emb, sigma, 2.0 + err, err
+
+
+def _growing_with_force(rng, n, d=16):
+    """In-distribution frames whose error grows with the force read (a regressor's top range):
+    0.02 N at 0 N, ~0.4 N at 4 N; neither the MC spread nor the embedding tells them apart."""
+    truth = rng.uniform(0.0, 4.5, n)
+    err = rng.normal(size=n) * (0.02 + 0.1 * truth)
+    return rng.normal(size=(n, d)), 0.05 + 0.01 * rng.random(n), truth + err, err
 
 
 def test_conformal_quantile():
@@ -38,19 +47,51 @@ def test_coverage_holds_on_fresh_data_and_the_gate_catches_large_errors():
     train = rng.normal(size=(3000, 16))
     cal = fit_calibration(train, _synthetic(rng, 1500), _synthetic(rng, 1500), level=0.9,
                           components=8)  # fmt: skip
-    emb, mc, err = _synthetic(rng, 4000)
-    sigma = cal.sigma_n(emb, mc)
+    emb, mc, p, err = _synthetic(rng, 4000)
+    sigma = cal.sigma_n(emb, mc, p)
     assert np.mean(np.abs(err) <= cal.z * sigma) == pytest.approx(0.9, abs=0.02)
     assert cal.coef[1] > 0  # the distance cue carries the error scale, not the MC spread
-    p = 2.0 + err  # estimates with these errors around a 2 N truth
     rep = gate_report(p, sigma, np.full(len(p), 2.0), cal.sigma_gate_n, cal.z, 0.9, 0.5)
     assert rep.coverage == pytest.approx(0.9, abs=0.02)
     assert rep.n_error_above_tolerance > 200 and rep.caught.rate >= 0.95
     assert rep.withheld_share < 0.2  # mostly the hard 15 %
-    far = cal.sigma_n(np.full((1, 16), 30.0), np.array([0.05]))  # nothing like training
+    far = cal.sigma_n(np.full((1, 16), 30.0), np.array([0.05]), np.array([2.0]))  # unlike training
     assert far[0] == pytest.approx(10 * cal.sigma_gate_n)
     back = CalibratedUncertainty.from_payload(cal.to_payload())
-    np.testing.assert_allclose(back.sigma_n(emb[:5], mc[:5]), sigma[:5])
+    np.testing.assert_allclose(back.sigma_n(emb[:5], mc[:5], p[:5]), sigma[:5])
+
+
+def test_the_estimate_cue_gates_the_top_range_and_shows_the_rest():
+    """Errors that grow with the force: the estimate carries the scale, so the gate withholds
+    the high readings and shows the low ones, where a gate on the other cues alone must
+    withhold nearly everything to catch the same errors."""
+    rng = np.random.default_rng(2)
+    train = rng.normal(size=(3000, 16))
+    fit, cal_part = _growing_with_force(rng, 3000), _growing_with_force(rng, 3000)
+    emb, mc, p, err = _growing_with_force(rng, 6000)
+    y = p - err
+    withheld = {}
+    for cues in (("mc_sigma_n", "mahalanobis", "residual"), CUES):
+        cal = fit_calibration(train, fit, cal_part, 0.9, cues=cues, components=8)
+        rep = gate_report(p, cal.sigma_n(emb, mc, p), y, cal.sigma_gate_n, cal.z, 0.9, 0.5)
+        assert rep.caught.rate >= 0.9 and rep.coverage == pytest.approx(0.9, abs=0.03)
+        withheld[len(cues)] = rep.withheld_share
+    assert cal.coef[CUES.index("force_n")] > 0
+    assert withheld[3] > 0.8 and withheld[4] < 0.6  # the same catch, far fewer withheld
+
+
+def test_three_cue_parameters_load_with_no_weight_on_the_estimate():
+    rng = np.random.default_rng(3)
+    train = rng.normal(size=(1000, 16))
+    cal = fit_calibration(train, _synthetic(rng, 800), _synthetic(rng, 800), cues=CUES[:3],
+                          components=8)  # fmt: skip
+    old = cal.to_payload()
+    old.update(method="conformal-cues/1", coef=old["coef"][:3], cue_scale=old["cue_scale"][:3])
+    back = CalibratedUncertainty.from_payload(old)
+    emb, mc, p, _ = _synthetic(rng, 50)
+    np.testing.assert_allclose(back.sigma_n(emb, mc, p), cal.sigma_n(emb, mc, 5.0 * p))
+    with pytest.raises(CheckpointError, match="4 values"):
+        CalibratedUncertainty.from_payload({**old, "method": "conformal-cues/2"})
 
 
 def test_bad_calibration_options_and_payloads():
@@ -85,7 +126,7 @@ def test_calibrated_checkpoint_drives_the_estimator_and_evaluation(tiny_dataset,
                          ood_data=str(tiny_dataset))  # fmt: skip
     m = evaluate(tiny_dataset, out, tmp_path / "e", cfg).metrics
     u = m["uncertainty"]
-    assert u["method"] == "conformal-cues/1"
+    assert u["method"] == "conformal-cues/2"
     assert u["held_out"]["n"] == 16 and 0.0 <= u["held_out"]["coverage"] <= 1.0
     assert u["ood"]["gate"]["n"] == 64
 
@@ -108,5 +149,5 @@ def test_training_with_calibration_keeps_its_half_out_of_model_selection(tmp_pat
     assert not set(sp["calibration_sequences"]) & set(sp["test_sequences"])
     ds = load_dataset(root)
     assert {r.sequence_id for r in ds.records} >= set(sp["calibration_sequences"])
-    assert ck.uncertainty["method"] == "conformal-cues/1" and ck.uncertainty["level"] == 0.8
+    assert ck.uncertainty["method"] == "conformal-cues/2" and ck.uncertainty["level"] == 0.8
     assert ForceEstimator(ck, backend="torch", threads=1).calibrated is not None
