@@ -59,6 +59,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "tip_px_per_m columns); 0: full frames (default)",
     )
     parser.add_argument("--threads", type=int, default=0, help="torch threads (0: every core)")
+    parser.add_argument(
+        "--precise-bn-batches",
+        type=int,
+        default=d.precise_bn_batches,
+        metavar="N",
+        help="recompute the final weights' BatchNorm statistics over N batches of 32 "
+        f"unaugmented training crops (default {d.precise_bn_batches}; 0: keep training's EMA)",
+    )
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
     parser.add_argument(
         "--pretrained-backbone",
@@ -121,6 +129,7 @@ def main(args: argparse.Namespace) -> int:
         max_train_s=60.0 * args.max_minutes,
         roi_half_width_m=args.roi_mm / 1000.0,
         calibrate=args.calibrate,
+        precise_bn_batches=args.precise_bn_batches,
     )
     progress = not args.quiet
     if args.optuna_trials:

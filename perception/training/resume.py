@@ -22,8 +22,9 @@ from perception.errors import CheckpointError, ResumeMismatch
 __all__ = ["RESUMABLE_FIELDS", "STATE_FORMAT", "load_train_state", "save_train_state", "state_path"]
 
 STATE_FORMAT = "silsim-train-state/1"
-RESUMABLE_FIELDS = ("epochs", "max_train_s", "threads")
-"""TrainConfig fields a resumed run may change (more epochs, a new budget, other threads)."""
+RESUMABLE_FIELDS = ("epochs", "max_train_s", "threads", "precise_bn_batches")
+"""TrainConfig fields a resumed run may change (more epochs, a new budget, other threads, the
+final weights' BatchNorm statistics: none of them changes an epoch's steps)."""
 
 
 def state_path(checkpoint_path: str | os.PathLike) -> str:

@@ -159,6 +159,8 @@ def test_frame_split_option_trains_and_evaluates(tiny_dataset, tmp_path, capsys)
             "1",
             "--split",
             "frame",
+            "--precise-bn-batches",  # a one-epoch net's recomputed BN statistics are tiny, and
+            "0",  # it then amplifies the estimator's channels-last rounding beyond 1e-3 N
             "--json",
             "--quiet",
         ]
@@ -223,6 +225,7 @@ def test_early_stopping_restores_best_and_plateau_halves_lr(tiny_dataset, tmp_pa
         batch_size=8,
         augment=False,
         threads=1,
+        precise_bn_batches=0,  # the restored state must be epoch 2's, BN statistics included
         early_stop_patience_epochs=3,
         plateau_patience_epochs=1,
         fp16_weights=False,
@@ -257,6 +260,33 @@ def test_resumed_one_plus_one_epochs_equal_two_epochs(tiny_dataset, tmp_path):
     wb = load_checkpoint(resumed.checkpoint_path).model.state_dict()
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
     assert resumed.sigma_p95_n == whole.sigma_p95_n
+
+
+def test_precise_batchnorm_sets_the_population_statistics_and_nothing_else(tiny_dataset):
+    """The stem's BN mean becomes the average of its conv's outputs over the (unaugmented)
+    training crops; weights, momenta and eval mode are left as they were."""
+    import perception.training.train as T
+    from perception.data.dataset import load_dataset
+    from perception.data.torch_data import FrameTensorDataset
+
+    ds = load_dataset(tiny_dataset)
+    idx = list(range(len(ds.records)))
+    cfg = TrainConfig(input_size_px=32, precise_bn_batches=1000)
+    model = ForceRegressor()
+    conv, bn = model.backbone.stem[0], model.backbone.stem[1]
+    bn.running_mean.fill_(100.0)
+    stats = ("running_mean", "running_var", "num_batches_tracked")
+    before = {k: v.clone() for k, v in model.state_dict().items() if not k.endswith(stats)}
+    T._precise_batchnorm(model, ds, idx, cfg)
+    x = torch.stack([FrameTensorDataset(ds, idx, 32)[i][0] for i in range(len(idx))])
+    with torch.no_grad():
+        expected = conv((x - model.input_mean) / model.input_std).mean(dim=(0, 2, 3))
+    torch.testing.assert_close(bn.running_mean, expected, rtol=1e-4, atol=1e-5)
+    after = model.state_dict()
+    assert all(torch.equal(before[k], after[k]) for k in before)
+    assert bn.momentum == 0.1 and not model.training
+    with pytest.raises(InvalidConfig, match="precise_bn_batches"):
+        TrainConfig(precise_bn_batches=-1)
 
 
 def test_resume_can_step_the_learning_rate_down(tiny_dataset, tmp_path):
