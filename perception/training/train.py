@@ -66,7 +66,7 @@ class TrainConfig:
     roi_half_width_m: float = 0.0  # tip-centred ROI (perception.runtime.roi) [m]; 0: full frames
     calibrate: bool = False  # early-stop on half the val sequences, calibrate on the other
     calibration_level: float = 0.9
-    precise_bn_batches: int = 300  # BN statistics of the final weights (_precise_batchnorm); 0: off
+    precise_bn_batches: int = 300  # BN statistics before validation (_precise_batchnorm); 0: off
 
     def __post_init__(self) -> None:
         ints = {
@@ -146,20 +146,27 @@ def _step_lr(opt, sched, lr: float, progress: bool) -> None:
 _PRECISE_BN_BATCH = 32
 
 
-def _precise_batchnorm(model, dataset, train_idx, cfg: TrainConfig) -> None:
-    """Replace every BatchNorm's running statistics with their plain average over
-    `precise_bn_batches` batches of unaugmented training crops (precise BN; Wu & Johnson,
-    2021). The statistics training leaves are an EMA (momentum 0.1) of the last ~10 batches
-    of augmented crops: measured on the robot-view run (epoch 19 of 20), the recomputed ones
-    took the validation MAE from 0.118 to 0.091 N and the held-out MAE from 0.118 to 0.108 N,
-    the weights unchanged. Stochastic depth and dropout stay off while they are collected."""
-    rng = np.random.default_rng(cfg.seed)
+def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset | None:
+    """The unaugmented training crops precise BN averages over (a seeded subset), or None
+    when it is off."""
+    if not cfg.precise_bn_batches:
+        return None
     n = min(len(train_idx), cfg.precise_bn_batches * _PRECISE_BN_BATCH)
-    pick = sorted(rng.permutation(len(train_idx))[:n].tolist())
-    ds = FrameTensorDataset(
+    pick = sorted(np.random.default_rng(cfg.seed).permutation(len(train_idx))[:n].tolist())
+    return FrameTensorDataset(
         dataset, [train_idx[k] for k in pick], cfg.input_size_px,
         roi_half_width_m=cfg.roi_half_width_m,
     )  # fmt: skip
+
+
+def _precise_batchnorm(model, crops: FrameTensorDataset) -> None:
+    """Replace every BatchNorm's running statistics with their plain average over `crops`
+    (precise BN; Wu & Johnson, 2021), before each validation and for the final weights. The
+    statistics training leaves are an EMA (momentum 0.1) of the last ~10 batches of augmented
+    crops: measured on the robot-view run (epoch 19's weights), the recomputed ones took the
+    validation MAE from 0.118 to 0.091 N and the held-out MAE from 0.118 to 0.108 N. No
+    gradient step sees them (train-mode BN normalises by the batch). Stochastic depth and
+    dropout stay off while they are collected."""
     norms = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)]
     momenta = [bn.momentum for bn in norms]
     model.eval()
@@ -168,12 +175,26 @@ def _precise_batchnorm(model, dataset, train_idx, cfg: TrainConfig) -> None:
         bn.momentum = None  # cumulative average
         bn.train()
     with torch.no_grad():
-        for x, _ in _loader(ds, _PRECISE_BN_BATCH, False, 0):
+        for x, _ in _loader(crops, _PRECISE_BN_BATCH, False, 0):
             if len(x) > 1:  # train-mode BatchNorm refuses a batch of one
                 model.embed(x.contiguous(memory_format=torch.channels_last))
     for bn, momentum in zip(norms, momenta, strict=True):
         bn.momentum = momentum
     model.eval()
+
+
+def _rescored_best(model, best_state, bn_set, val_loader, progress: bool) -> tuple[float, dict]:
+    """The best weights' validation loss with precise BN, and those weights with its
+    statistics; `model` keeps its own state."""
+    current = copy.deepcopy(model.state_dict())
+    model.load_state_dict(best_state)
+    _precise_batchnorm(model, bn_set)
+    loss, _ = _run_epoch(model, val_loader, None, progress, "best epoch's val, precise BN")
+    rescored = copy.deepcopy(model.state_dict())
+    model.load_state_dict(current)
+    if progress:
+        print(f"best epoch's val loss with precise BN: {loss:.4f}", file=sys.stderr)
+    return loss, rescored
 
 
 def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> DataLoader:
@@ -371,11 +392,19 @@ def _train(
             print(f"resuming after epoch {st['epoch']} from {state_file}", file=sys.stderr)
         if set_lr is not None:
             _step_lr(opt, sched, set_lr, progress)
+    bn_set = _precise_bn_set(dataset, parts[0], cfg)
+    if resume and bn_set is not None and best_state is not None:
+        if st["config"].get("precise_bn_batches", 0) != cfg.precise_bn_batches:
+            # the saved best was validated otherwise: measure it as the epochs to come will be
+            best_loss, best_state = _rescored_best(model, best_state, bn_set, val_loader, progress)
+            sched.best = best_loss
     for epoch in range(first_epoch, cfg.epochs + 1):
         if stopped_early:
             break
         t0 = time.perf_counter()
         tr_loss, tr_mae = _run_epoch(model, train_loader, opt, progress, f"epoch {epoch} train")
+        if bn_set is not None:
+            _precise_batchnorm(model, bn_set)
         va_loss, va_mae = _run_epoch(model, val_loader, None, progress, f"epoch {epoch} val")
         lr = opt.param_groups[0]["lr"]
         rec = EpochRecord(epoch, tr_loss, tr_mae, va_loss, va_mae, lr, time.perf_counter() - t0)
@@ -421,8 +450,8 @@ def _train(
     if best_state is None:  # NaN every epoch: `va_loss < inf` never held
         raise TrainingDiverged([r.val_loss for r in history])
     model.load_state_dict(best_state)  # restore_best_weights=True
-    if cfg.precise_bn_batches:
-        _precise_batchnorm(model, dataset, parts[0], cfg)
+    if bn_set is not None:  # already so when the best epoch was validated with it
+        _precise_batchnorm(model, bn_set)
 
     # Uncertainty gate: 95th percentile of MC-dropout sigma on the validation part.
     weights = head_weights(model)

@@ -277,7 +277,7 @@ def test_precise_batchnorm_sets_the_population_statistics_and_nothing_else(tiny_
     bn.running_mean.fill_(100.0)
     stats = ("running_mean", "running_var", "num_batches_tracked")
     before = {k: v.clone() for k, v in model.state_dict().items() if not k.endswith(stats)}
-    T._precise_batchnorm(model, ds, idx, cfg)
+    T._precise_batchnorm(model, T._precise_bn_set(ds, idx, cfg))
     x = torch.stack([FrameTensorDataset(ds, idx, 32)[i][0] for i in range(len(idx))])
     with torch.no_grad():
         expected = conv((x - model.input_mean) / model.input_std).mean(dim=(0, 2, 3))
@@ -287,6 +287,18 @@ def test_precise_batchnorm_sets_the_population_statistics_and_nothing_else(tiny_
     assert bn.momentum == 0.1 and not model.training
     with pytest.raises(InvalidConfig, match="precise_bn_batches"):
         TrainConfig(precise_bn_batches=-1)
+
+
+def test_resume_that_turns_precise_bn_on_revalidates_the_saved_best(tiny_dataset, tmp_path):
+    import perception.training.train as T
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
+                      precise_bn_batches=0)  # fmt: skip
+    first = T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+    on = dataclasses.replace(cfg, precise_bn_batches=2)
+    again = T.train(tiny_dataset, tmp_path / "m.pt", on, progress=False, resume=True)
+    assert again.best_epoch == 1 and again.history == first.history
+    assert again.best_val_loss != first.best_val_loss  # measured with the population statistics
 
 
 def test_resume_can_step_the_learning_rate_down(tiny_dataset, tmp_path):
