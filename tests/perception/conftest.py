@@ -19,7 +19,11 @@ def trained(tiny_dataset, tmp_path_factory):
     from perception.training.train import TrainConfig, train
 
     out = tmp_path_factory.mktemp("model") / "model.pt"
+    # 1 thread: 2 s; 2 threads on a loaded 2-core box: 30 s. No precise BN: a two-epoch
+    # net's population statistics are tiny and it then amplifies input rounding (resizes)
+    # far beyond the tolerances that the tests of the estimator's pipeline check
     cfg = TrainConfig(
-        input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0, threads=1
-    )  # 1 thread: 2 s; 2 threads on a loaded 2-core box: 30 s
+        input_size_px=32, epochs=2, batch_size=8, augment=False, seed=0, threads=1,
+        precise_bn_batches=0,
+    )  # fmt: skip
     return train(tiny_dataset, out, cfg, progress=False)
