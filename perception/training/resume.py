@@ -24,9 +24,9 @@ __all__ = ["RESUMABLE_FIELDS", "STATE_FORMAT", "load_train_state", "save_train_s
 STATE_FORMAT = "silsim-train-state/1"
 RESUMABLE_FIELDS = ("epochs", "max_train_s", "threads", "precise_bn_batches")
 """TrainConfig fields a resumed run may change (more epochs, a new budget, other threads, the
-BatchNorm statistics validation uses): none changes a gradient step. A changed
-`precise_bn_batches` re-validates the saved best weights, so later epochs compete on equal
-terms."""
+BatchNorm statistics validation uses): none changes a gradient step. With precise BN on,
+a resumed run re-validates the saved best weights, so that later epochs compete with it on
+equal terms."""
 
 
 def state_path(checkpoint_path: str | os.PathLike) -> str:

@@ -152,7 +152,9 @@ def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset 
     if not cfg.precise_bn_batches:
         return None
     n = min(len(train_idx), cfg.precise_bn_batches * _PRECISE_BN_BATCH)
-    pick = sorted(np.random.default_rng(cfg.seed).permutation(len(train_idx))[:n].tolist())
+    # in random order: batches of neighbouring frames (one sequence) would make every batch's
+    # variance, and so their average, miss the spread between sequences
+    pick = np.random.default_rng(cfg.seed).permutation(len(train_idx))[:n].tolist()
     return FrameTensorDataset(
         dataset, [train_idx[k] for k in pick], cfg.input_size_px,
         roi_half_width_m=cfg.roi_half_width_m,
@@ -394,10 +396,10 @@ def _train(
             _step_lr(opt, sched, set_lr, progress)
     bn_set = _precise_bn_set(dataset, parts[0], cfg)
     if resume and bn_set is not None and best_state is not None:
-        if st["config"].get("precise_bn_batches", 0) != cfg.precise_bn_batches:
-            # the saved best was validated otherwise: measure it as the epochs to come will be
-            best_loss, best_state = _rescored_best(model, best_state, bn_set, val_loader, progress)
-            sched.best = best_loss
+        # the saved best may have been validated otherwise (another version, BN setting):
+        # measure it as the epochs to come will be (idempotent when it was)
+        best_loss, best_state = _rescored_best(model, best_state, bn_set, val_loader, progress)
+        sched.best = best_loss
     for epoch in range(first_epoch, cfg.epochs + 1):
         if stopped_early:
             break

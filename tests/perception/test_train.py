@@ -289,7 +289,7 @@ def test_precise_batchnorm_sets_the_population_statistics_and_nothing_else(tiny_
         TrainConfig(precise_bn_batches=-1)
 
 
-def test_resume_that_turns_precise_bn_on_revalidates_the_saved_best(tiny_dataset, tmp_path):
+def test_resume_revalidates_the_saved_best_with_precise_bn(tiny_dataset, tmp_path):
     import perception.training.train as T
 
     cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
