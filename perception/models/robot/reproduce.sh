@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the shipped robot-view checkpoint, its evaluation and its model card from a clean
-# checkout (about 3.5 h on a 2-core CPU: data ~25 min, training ~155 min on one thread, the
-# first 88 min beside the cross-specimen run, evaluation ~20 min). The shipped run trained 11
-# epochs, then resumed to 17 (`--resume --epochs 17`): the same steps as the one run below.
+# checkout (about 5 h on a 2-core CPU: data ~25 min, training ~254 min on one thread,
+# evaluation ~20 min). The shipped run went over three sessions: 17 epochs at lr 5e-4 without
+# precise BN, 5 more at 1.5e-4, then on with precise BN (the default) until early stopping;
+# `--resume` takes the same steps as an unbroken run, so these three commands give its weights.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 DATA=${DATA:-data/robot_specimen}
@@ -12,8 +13,10 @@ CKPT="$RUN/effnetv2b0_robot_roi64.pt"
 mkdir -p "$RUN"
 silsim dataset --scene robot --out "$DATA" --sequences 96 --seed 0
 silsim dataset --out "$OOD" --sequences 3 --seed 7 --size 256
-silsim train --data "$DATA" --out "$CKPT" --size 64 --roi-mm 16 --calibrate --threads 1 \
-  --epochs 17
+TRAIN=(silsim train --data "$DATA" --out "$CKPT" --size 64 --roi-mm 16 --calibrate --threads 1)
+"${TRAIN[@]}" --epochs 17 --precise-bn-batches 0
+"${TRAIN[@]}" --epochs 22 --precise-bn-batches 0 --resume --set-lr 1.5e-4
+"${TRAIN[@]}" --epochs 40 --resume  # early-stops after epoch 29 (best: 19)
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --perturb-frames 600 \
   --comparators all --ood-data "$OOD" --threads 1 --quiet
 silsim bench perception --model "$CKPT" --sizes 64,128 --frame-px 256 --json > "$RUN/bench.json"
