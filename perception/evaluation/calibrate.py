@@ -59,9 +59,8 @@ def fit_calibration(
 ) -> CalibratedUncertainty:
     """Fit the cue model on `fit` = (embeddings, MC sigma [N], estimate [N], error [N]) and
     the conformal factor and gate on `cal` (same layout); principal components from
-    `train_emb`. `cues`
-    picks which cues the model may use (the others get weight 0). The gate withholds
-    `catch_target` of the calibration errors above `tolerance_n` (at least)."""
+    `train_emb`. `cues` picks which cues the model may use (the others get weight 0). The gate
+    withholds `catch_target` of the calibration errors above `tolerance_n` (at least)."""
     from scipy.optimize import nnls
 
     if not 0.5 <= level < 1.0:

@@ -64,7 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=d.precise_bn_batches,
         metavar="N",
-        help="recompute the final weights' BatchNorm statistics over N batches of 32 "
+        help="before each validation, recompute the BatchNorm statistics over N batches of 32 "
         f"unaugmented training crops (default {d.precise_bn_batches}; 0: keep training's EMA)",
     )
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
@@ -92,7 +92,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume",
         action="store_true",
         help="continue the run whose state is beside --out (CKPT.state.pt, written every "
-        "epoch): same options, --epochs/--max-minutes/--threads may change",
+        "epoch): same options, --epochs/--max-minutes/--threads/--precise-bn-batches may change",
     )
     parser.add_argument(
         "--set-lr",

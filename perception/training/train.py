@@ -163,7 +163,8 @@ def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset 
 
 def _precise_batchnorm(model, crops: FrameTensorDataset) -> None:
     """Replace every BatchNorm's running statistics with their plain average over `crops`
-    (precise BN; Wu & Johnson, 2021), before each validation and for the final weights. The
+    (precise BN; Wu & Johnson, 2021), before each validation (so the best weights keep them;
+    a resume re-validates the saved best with them). The
     statistics training leaves are an EMA (momentum 0.1) of the last ~10 batches of augmented
     crops: measured on the robot-view run (epoch 19's weights), the recomputed ones took the
     validation MAE from 0.118 to 0.091 N and the held-out MAE from 0.118 to 0.108 N. No
@@ -299,12 +300,12 @@ def train(
     """Train on `data_root`, write the checkpoint to `out_path` and its curve PNG beside it.
 
     After every epoch the full training state goes to `CKPT.state.pt` beside the checkpoint
-    (perception.training.resume); `resume=True` continues from it (same options; `epochs`,
-    `max_train_s` and `threads` may change), so a run longer than one session goes on where
-    it stopped. `set_lr` (resume only) continues at that learning rate: a manual step down
-    when the plateau schedule has not fired; the schedule goes on from it and the history
-    records every epoch's rate. `max_train_s` counts the time of this call only. `on_epoch`
-    is called after each epoch (Optuna pruning hooks in there).
+    (perception.training.resume); `resume=True` continues from it (same options but for
+    resume.RESUMABLE_FIELDS), so a run longer than one session goes on where it stopped.
+    `set_lr` (resume only) continues at that learning rate: a manual step down when the
+    plateau schedule has not fired; the schedule goes on from it and the history records
+    every epoch's rate. `max_train_s` counts the time of this call only. `on_epoch` is called
+    after each epoch (Optuna pruning hooks in there).
     """
     if set_lr is not None and not (resume and 0 < set_lr < 1):
         raise InvalidConfig("set_lr", set_lr, "a rate in (0, 1), given with resume")
@@ -451,9 +452,7 @@ def _train(
             break
     if best_state is None:  # NaN every epoch: `va_loss < inf` never held
         raise TrainingDiverged([r.val_loss for r in history])
-    model.load_state_dict(best_state)  # restore_best_weights=True
-    if bn_set is not None:  # already so when the best epoch was validated with it
-        _precise_batchnorm(model, bn_set)
+    model.load_state_dict(best_state)  # restore_best_weights=True; with precise BN already
 
     # Uncertainty gate: 95th percentile of MC-dropout sigma on the validation part.
     weights = head_weights(model)

@@ -289,6 +289,24 @@ def test_precise_batchnorm_sets_the_population_statistics_and_nothing_else(tiny_
         TrainConfig(precise_bn_batches=-1)
 
 
+def test_the_checkpoint_carries_the_precise_statistics_of_its_weights(tiny_dataset, tmp_path):
+    """The best weights were copied after their validation's precise BN: recomputing it on
+    the checkpoint changes nothing (no second pass at the end is needed)."""
+    import perception.training.train as T
+    from perception.data.dataset import load_dataset
+    from perception.data.splits import make_split
+
+    cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, augment=False, threads=1,
+                      fp16_weights=False, precise_bn_batches=2)  # fmt: skip
+    model = load_checkpoint(T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+                            .checkpoint_path).model  # fmt: skip
+    saved = {k: v.clone() for k, v in model.state_dict().items()}
+    ds = load_dataset(tiny_dataset)
+    T._precise_batchnorm(model, T._precise_bn_set(ds, list(make_split(ds.records).train), cfg))
+    for k, v in model.state_dict().items():
+        torch.testing.assert_close(v, saved[k], rtol=1e-5, atol=1e-5)  # layout rounding
+
+
 def test_resume_revalidates_the_saved_best_with_precise_bn(tiny_dataset, tmp_path):
     import perception.training.train as T
 
