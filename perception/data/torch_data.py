@@ -1,5 +1,5 @@
 """torch Dataset over a ForceDataset subset: resize (or a tip-centred ROI crop), optional
-augmentation, [0, 1] CHW float."""
+augmentation and appearance randomisation, [0, 1] CHW float."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from perception.data.appearance import AppearanceConfig, randomize_appearance
 from perception.data.augment import AugmentConfig, augment
 from perception.data.dataset import ForceDataset
 from perception.errors import InvalidConfig
@@ -27,8 +28,9 @@ class FrameTensorDataset(Dataset):
     """Frames `indices` of `dataset` as (image (3, S, S) float32 in [0, 1], force [N] float32).
 
     Resized uint8 frames are cached in memory (S*S*3 bytes each) on first use, so epochs after
-    the first read no PNG. Augmentation (training only) draws from a generator seeded with
-    `seed`, advanced per sample, so an epoch sequence is reproducible. With
+    the first read no PNG. Augmentation and appearance randomisation (training only) draw
+    from a generator seeded with `seed`, advanced per sample, so an epoch sequence is
+    reproducible. With
     `roi_half_width_m` > 0 each item is the runtime's ROI crop (perception.runtime.roi)
     around the record's tip pixel instead of the whole frame; every record must then have a
     tip position and scale (`select_estimable` keeps those that do and are visible).
@@ -43,6 +45,7 @@ class FrameTensorDataset(Dataset):
         seed: int = 0,
         cache: bool = True,
         roi_half_width_m: float = 0.0,
+        appearance_config: AppearanceConfig | None = None,
     ) -> None:
         self.dataset = dataset
         self.indices = list(indices)
@@ -58,6 +61,7 @@ class FrameTensorDataset(Dataset):
                     f"tip_px_per_m (first: {dataset.records[bad[0]].filename!r})",
                 )
         self.augment_config = augment_config
+        self.appearance_config = appearance_config
         self.rng = np.random.default_rng(seed)
         self._cache: dict[int, np.ndarray] | None = {} if cache else None
 
@@ -87,6 +91,8 @@ class FrameTensorDataset(Dataset):
         img = self.image_uint8(k)
         if self.augment_config is not None:
             img = augment(img, self.rng, self.augment_config)
+        if self.appearance_config is not None:
+            img = randomize_appearance(img, self.rng, self.appearance_config)
         x = torch.from_numpy(np.ascontiguousarray(img.transpose(2, 0, 1))).float().div_(255.0)
         y = torch.tensor(self.dataset.records[self.indices[k]].force_n, dtype=torch.float32)
         return x, y

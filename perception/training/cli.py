@@ -67,6 +67,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="before each validation, recompute the BatchNorm statistics over N batches of 32 "
         f"unaugmented training crops (default {d.precise_bn_batches}; 0: keep training's EMA)",
     )
+    parser.add_argument(
+        "--appearance-p",
+        type=float,
+        default=d.appearance_p,
+        metavar="P",
+        help="give this share of training crops one nuisance (haze, stains, highlights or a "
+        "cut-out; perception.data.appearance), against smoke, blood, glare and occluders "
+        f"(default {d.appearance_p:g})",
+    )
+    parser.add_argument(
+        "--init-from",
+        default="",
+        metavar="CKPT",
+        help="start from this checkpoint's weights (fine-tuning; same --size and --roi-mm)",
+    )
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
     parser.add_argument(
         "--pretrained-backbone",
@@ -130,6 +145,8 @@ def main(args: argparse.Namespace) -> int:
         roi_half_width_m=args.roi_mm / 1000.0,
         calibrate=args.calibrate,
         precise_bn_batches=args.precise_bn_batches,
+        appearance_p=args.appearance_p,
+        init_checkpoint=args.init_from,
     )
     progress = not args.quiet
     if args.optuna_trials:

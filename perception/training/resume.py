@@ -57,7 +57,9 @@ def load_train_state(path: str, config) -> dict[str, Any]:
         raise CheckpointError(path, f"not a readable training state ({exc})") from exc
     if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
         raise CheckpointError(path, f"not a training state of format {STATE_FORMAT!r}")
-    saved, now = dict(state.get("config", {})), asdict(config)
+    # a field added since the state was saved reads as its default: what the code did then
+    saved = {**asdict(type(config)()), **dict(state.get("config", {}))}
+    now = asdict(config)
     differ = sorted(
         k for k in set(saved) | set(now) if k not in RESUMABLE_FIELDS and saved.get(k) != now.get(k)
     )

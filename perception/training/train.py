@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from perception.data.appearance import AppearanceConfig
 from perception.data.augment import AugmentConfig
 from perception.data.dataset import load_dataset
 from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
@@ -67,6 +68,8 @@ class TrainConfig:
     calibrate: bool = False  # early-stop on half the val sequences, calibrate on the other
     calibration_level: float = 0.9
     precise_bn_batches: int = 300  # BN statistics before validation (_precise_batchnorm); 0: off
+    appearance_p: float = 0.0  # share of training crops given a nuisance (data.appearance)
+    init_checkpoint: str = ""  # a checkpoint whose weights start the run (fine-tuning)
 
     def __post_init__(self) -> None:
         ints = {
@@ -98,6 +101,12 @@ class TrainConfig:
             )
         if self.roi_half_width_m:
             RoiConfig(self.roi_half_width_m)
+        if not 0 <= self.appearance_p <= 1:
+            raise InvalidConfig("appearance_p", self.appearance_p, "a share in [0, 1]")
+        if self.init_checkpoint and self.pretrained_backbone:
+            raise InvalidConfig(
+                "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
+            )
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
     @property
@@ -198,6 +207,29 @@ def _rescored_best(model, best_state, bn_set, val_loader, progress: bool) -> tup
     if progress:
         print(f"best epoch's val loss with precise BN: {loss:.4f}", file=sys.stderr)
     return loss, rescored
+
+
+def _init_from_checkpoint(model: ForceRegressor, cfg: TrainConfig) -> dict:
+    """Load a checkpoint's weights into `model` (fine-tuning); what the card says of them."""
+    from perception.model.checkpoint import load_checkpoint
+
+    ck = load_checkpoint(cfg.init_checkpoint, expected_input_size_px=cfg.input_size_px)
+    if not math.isclose(ck.roi_half_width_m, cfg.roi_half_width_m, abs_tol=1e-9):
+        raise InvalidConfig(
+            "roi_half_width_m",
+            cfg.roi_half_width_m,
+            f"{ck.roi_half_width_m} (the ROI of {cfg.init_checkpoint})",
+        )
+    model.load_state_dict(ck.model.state_dict())
+    tr = ck.training
+    return {
+        "checkpoint": os.path.basename(cfg.init_checkpoint),
+        "config": tr.get("config", {}),
+        "history": tr.get("history", []),
+        "best_epoch": tr.get("best_epoch"),
+        "train_time_s": tr.get("train_time_s"),
+        "initialised_from": tr.get("initialised_from"),
+    }
 
 
 def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> DataLoader:
@@ -348,7 +380,10 @@ def _train(
         )
     if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
         parts = [select_estimable(dataset, p) for p in parts]
-    train_ds = FrameTensorDataset(dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi)
+    look = AppearanceConfig(probability=cfg.appearance_p) if cfg.appearance_p else None
+    train_ds = FrameTensorDataset(
+        dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi, appearance_config=look
+    )
     cal_idx: list[int] = []
     if cfg.calibrate:  # the calibration half never takes part in model selection
         parts[1], cal_idx = validation_halves(dataset.records, parts[1], cfg.seed)
@@ -358,10 +393,14 @@ def _train(
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 
     model = ForceRegressor(NetworkConfig(cfg.drop_connect_rate, cfg.head_dropout_p))
-    if cfg.pretrained_backbone:
-        load_pretrained_backbone(model, cfg.pretrained_backbone)
-    with torch.no_grad():
-        model.head.fc2.bias.fill_(float(train_ds.forces_n().mean()))
+    initialised_from = None
+    if cfg.init_checkpoint:
+        initialised_from = _init_from_checkpoint(model, cfg)
+    else:
+        if cfg.pretrained_backbone:
+            load_pretrained_backbone(model, cfg.pretrained_backbone)
+        with torch.no_grad():
+            model.head.fc2.bias.fill_(float(train_ds.forces_n().mean()))
     model = model.to(memory_format=torch.channels_last)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(
@@ -490,6 +529,7 @@ def _train(
         "train_time_s": train_time,
         "torch": str(torch.__version__),
         "threads": cfg.thread_count,  # not the pool's size now: a later step may resize it
+        "initialised_from": initialised_from,
     }
     metrics = {
         "best_val_loss": best_loss,

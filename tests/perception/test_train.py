@@ -346,3 +346,52 @@ def test_resume_refuses_other_options_or_a_missing_state(tiny_dataset, tmp_path)
     with pytest.raises(ResumeMismatch, match=r"lr: saved 0\.0005, now 0\.0001") as err:
         T.train(tiny_dataset, tmp_path / "m.pt", other, progress=False, resume=True)
     assert set(err.value.differences) == {"lr"}
+
+
+def test_fine_tuning_starts_from_the_checkpoint_and_records_it(trained, tiny_dataset, tmp_path):
+    """--init-from: the first epoch starts at the checkpoint's weights (its validation loss
+    with no step taken equals the checkpoint's), the card can name where they came from, and
+    appearance randomisation trains; a checkpoint of another input size is refused."""
+    import perception.training.train as T
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
+                      precise_bn_batches=0, lr=1e-9, min_lr=1e-9,
+                      init_checkpoint=str(trained.checkpoint_path))  # fmt: skip
+    tuned = T.train(tiny_dataset, tmp_path / "ft.pt", cfg, progress=False)
+    base = load_checkpoint(trained.checkpoint_path).model.state_dict()
+    after = load_checkpoint(tuned.checkpoint_path).model.state_dict()
+    moved = max(
+        float((after[k].float() - base[k].float()).abs().max())
+        for k in base
+        if not k.endswith(("running_mean", "running_var", "num_batches_tracked"))
+    )
+    assert moved < 1e-3  # lr 1e-9: the weights are the checkpoint's (fp16 rounding aside)
+    assert tuned.test_mae_n == pytest.approx(trained.test_mae_n, abs=0.05)
+    src = load_checkpoint(tuned.checkpoint_path).training["initialised_from"]
+    assert src["checkpoint"] == os.path.basename(trained.checkpoint_path)
+    assert len(src["history"]) == 2 and src["best_epoch"] == trained.best_epoch
+    looks = dataclasses.replace(cfg, lr=1e-3, min_lr=1e-6, appearance_p=1.0, epochs=2)
+    r = T.train(tiny_dataset, tmp_path / "look.pt", looks, progress=False)
+    assert all(np.isfinite(h.train_loss) for h in r.history)
+    with pytest.raises(CheckpointMismatch, match="input_size_px is 32, expected 64"):
+        T.train(tiny_dataset, tmp_path / "x.pt", dataclasses.replace(cfg, input_size_px=64),
+                progress=False)  # fmt: skip
+    with pytest.raises(InvalidConfig, match="appearance_p"):
+        TrainConfig(appearance_p=2.0)
+
+
+def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
+    tiny_dataset, tmp_path
+):
+    import perception.training.train as T
+    from perception.training.resume import state_path
+
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
+                      precise_bn_batches=0)  # fmt: skip
+    T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+    state = torch.load(state_path(tmp_path / "m.pt"), weights_only=True)
+    del state["config"]["appearance_p"], state["config"]["init_checkpoint"]  # an older state
+    torch.save(state, state_path(tmp_path / "m.pt"))
+    two = dataclasses.replace(cfg, epochs=2)
+    assert len(T.train(tiny_dataset, tmp_path / "m.pt", two, progress=False, resume=True)
+               .history) == 2  # fmt: skip
