@@ -285,6 +285,42 @@ def _comparators_section(m: dict) -> list[str]:
     return out
 
 
+def _appearance_text(cfg: dict) -> str:
+    share = cfg.get("appearance_p", 0.0)
+    if not share:
+        return ""
+    return (
+        f", appearance randomisation (haze, stains, highlights, cut-outs) on {share:.0%} of crops"
+    )
+
+
+def _history_table(hist: list) -> list[str]:
+    return [
+        "| epoch | train loss | train MAE [N] | val loss | val MAE [N] | lr |",
+        "|---|---|---|---|---|---|",
+        *[
+            f"| {h[0]} | {h[1]:.4f} | {h[2]:.3f} | {h[3]:.4f} | {h[4]:.3f} | {h[5]:.1e} |"
+            for h in hist
+        ],
+    ]
+
+
+def _initialisation_section(src: dict | None) -> list[str]:
+    """Where a fine-tuned run's weights started: that run's own training, recursively."""
+    if not src:
+        return []
+    cfg, hist = src.get("config", {}), src.get("history", [])
+    out = [
+        f"Fine-tuned from `{src['checkpoint']}`: {len(hist)} epochs in "
+        f"{(src.get('train_time_s') or 0.0) / 60:.1f} min, Adam lr {cfg.get('lr')}, best epoch "
+        f"{src.get('best_epoch')}{_appearance_text(cfg)}; its epochs:",
+        "",
+        *_history_table(hist),
+        "",
+    ]
+    return out + _initialisation_section(src.get("initialised_from"))
+
+
 def model_card(
     checkpoint: str,
     metrics: dict,
@@ -299,7 +335,10 @@ def model_card(
     ck = torch.load(checkpoint, map_location="cpu", weights_only=True)
     tr = ck["training"]
     cfg, meta, hist = tr["config"], tr["dataset_meta"], tr["history"]
-    best = min(hist, key=lambda h: h[3])
+    # the run's own choice: a resume re-validates the saved best (precise BN), so its
+    # history row may not be the lowest loss the table shows
+    best_epoch = int(tr.get("best_epoch") or min(hist, key=lambda h: h[3])[0])
+    best = hist[best_epoch - 1]
     lines = [
         "# Model card: image-only tool-tissue force regressor (shipped)",
         "",
@@ -323,18 +362,15 @@ def model_card(
         f"Adam lr {cfg['lr']}, batch {cfg['batch_size']}, MSE loss, early stopping patience "
         f"{cfg['early_stop_patience_epochs']}, plateau x{cfg['plateau_factor']} after "
         f"{cfg['plateau_patience_epochs']} epochs (min {cfg['min_lr']}), the paper's "
-        f"augmentations: {cfg['augment']}; {len(hist)} epochs in "
+        f"augmentations: {cfg['augment']}{_appearance_text(cfg)}; {len(hist)} epochs in "
         f"{tr['train_time_s'] / 60:.1f} min on {tr['threads']} CPU thread(s) "
-        f"(torch {tr['torch']}); best epoch {best[0]} (val MAE {best[4]:.3f} N); stopped "
+        f"(torch {tr['torch']}); best epoch {best[0]} (val MAE {best[4]:.3f} N at its epoch, "
+        f"{ck['metrics'].get('val_mae_final_n', best[4]):.3f} N as shipped); stopped "
         f"early: {tr['stopped_early']}. Curve: `{Path(checkpoint).stem}_curve.png`.",
         "",
-        "| epoch | train loss | train MAE [N] | val loss | val MAE [N] | lr |",
-        "|---|---|---|---|---|---|",
-        *[
-            f"| {h[0]} | {h[1]:.4f} | {h[2]:.3f} | {h[3]:.4f} | {h[4]:.3f} | {h[5]:.1e} |"
-            for h in hist
-        ],
+        *_history_table(hist),
         "",
+        *_initialisation_section(tr.get("initialised_from")),
         "## Held-out test sequences",
         "",
         *_metrics_section(metrics),
