@@ -22,6 +22,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "render a labelled force dataset (bench, or the robot via the loop)",
     ),
     "train": ("perception.training.cli", "train the force regressor on a dataset"),
+    "quantize": (
+        "perception.runtime.quantize",
+        "write a checkpoint's int8 backbone (the live loop's fast path)",
+    ),
     "evaluate": (
         "perception.evaluation.cli",
         "evaluate a checkpoint: metrics, plots, stress tests",

@@ -2,7 +2,7 @@
 
 One prediction = preprocess (check, resize a camera frame, scale) + network (backbone) +
 MC-dropout head (K samples, the estimator's engine) + guardrails, for eager torch
-(channels_last) and onnxruntime. Median and 95th percentile over `--repeats` calls after a
+(channels_last), onnxruntime and its int8 backbone (silsim quantize). Median and 95th percentile over `--repeats` calls after a
 warm-up; the split per stage and the cost of the K head samples (vs the single dropout-free
 head) are given too.
 Without --model the weights are random (latency does not depend on their values).
@@ -52,7 +52,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the shipped model); other sizes use random weights",
     )
     parser.add_argument("--sizes", default="128,384", help="input sizes [px], comma separated")
-    parser.add_argument("--backends", default="torch,onnx", help="torch and/or onnx")
+    parser.add_argument(
+        "--backends",
+        default="torch,onnx",
+        help="torch, onnx and/or onnx-int8 (the last at the model's size only; silsim quantize)",
+    )
     parser.add_argument("--repeats", type=int, default=50, help="timed calls per case")
     parser.add_argument("--frame-px", type=int, default=384, help="camera frame size [px]")
     parser.add_argument(
@@ -100,6 +104,8 @@ def bench(
         for size in sizes:
             ck = _checkpoint_for(size, model_path, tmp)
             for backend, n_threads in ((b, n) for b in backends for n in threads):
+                if backend == "onnx-int8" and ck != model_path:
+                    continue  # random weights have no int8 backbone (silsim quantize)
                 est = ForceEstimator.from_checkpoint(ck, backend=backend, threads=n_threads)
                 for _ in range(5):
                     est.estimate(frame, 0.0)
@@ -164,8 +170,8 @@ def main(args: argparse.Namespace) -> int:
         ) from None
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     for b in backends:
-        if b not in ("torch", "onnx"):
-            raise InvalidConfig("backends", b, "torch and/or onnx")
+        if b not in ("torch", "onnx", "onnx-int8"):
+            raise InvalidConfig("backends", b, "torch, onnx and/or onnx-int8")
     if args.repeats < 1:
         raise InvalidConfig("repeats", args.repeats, ">= 1")
     rows = bench(sizes, backends, args.repeats, args.frame_px, args.model, threads)

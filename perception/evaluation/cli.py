@@ -10,6 +10,7 @@ __all__ = ["add_arguments", "main"]
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", required=True, help="dataset folder (holds labels.csv)")
+    from perception.runtime.estimator import BACKENDS
     from perception.runtime.shipped import SHIPPED_CHECKPOINT
 
     parser.add_argument(
@@ -33,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=0,
         help="frames per stress condition (0: the whole part)",
     )
-    parser.add_argument("--backend", default="auto", choices=("auto", "onnx", "torch"))
+    parser.add_argument("--backend", default="auto", choices=BACKENDS)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=0, help="threads (0: every core)")
     parser.add_argument("--no-baselines", action="store_true", help="skip the classical baselines")

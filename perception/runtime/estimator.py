@@ -1,10 +1,13 @@
 """The runtime force estimator: frame -> preprocess -> backbone once -> head K times -> guardrails.
 
 Backends: "onnx" (onnxruntime on the exported backbone; ~2x faster than eager torch here),
-"torch" (eager, channels_last), "auto" (onnx, falling back to torch when onnxruntime or the
-export is unavailable; `fallback_reason` says why). The head runs in one code path for both
-(perception.runtime.uncertainty.mc_head, torch engine, masks drawn by numpy), so MC sampling is
-identical; backends agree within 1e-4 N (tested).
+"onnx-int8" (the int8 backbone `silsim quantize` writes beside the checkpoint; 1.7-3.5x
+faster again, forces within ~0.02 N: perception.runtime.quantize), "torch" (eager,
+channels_last), "auto" (onnx-int8 when its file is there and newer than the checkpoint, else
+onnx, falling back to torch when onnxruntime or the export is unavailable; `fallback_reason`
+says why). The head runs in one code path for all (perception.runtime.uncertainty.mc_head,
+torch engine, masks drawn by numpy), so MC sampling is identical; the float backends agree
+within 1e-4 N (tested).
 
 One estimate per instrument: `estimate_tips(frame, {side: TipView}, t)` cuts a region of
 interest around each visible tip (perception.runtime.roi, at the size the checkpoint was
@@ -28,12 +31,17 @@ from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.runtime.calibrated import CalibratedUncertainty
 from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
 from perception.runtime.preprocess import check_frame, preprocess_frame
+from perception.runtime.quantize import (
+    CHECKPOINT_SHA256_KEY,
+    checkpoint_sha256,
+    int8_onnx_path_for,
+)
 from perception.runtime.roi import RoiConfig, TipStatus, TipView, crop_roi, roi_side_px, tip_status
 from perception.runtime.uncertainty import head_weights, mc_head
 
 __all__ = ["BACKENDS", "ForceEstimator", "onnx_path_for", "unknown_estimate"]
 
-BACKENDS = ("auto", "onnx", "torch")
+BACKENDS = ("auto", "onnx", "onnx-int8", "torch")
 
 
 def onnx_path_for(checkpoint_path: str) -> str:
@@ -114,14 +122,17 @@ class ForceEstimator:
         self.rng = np.random.default_rng(seed)
         self.fallback_reason = ""
         self._onnx = None
-        if backend in ("auto", "onnx"):
+        self.backend = "torch"
+        if backend in ("auto", "onnx-int8"):
+            self._onnx = self._open_int8(required=backend == "onnx-int8")
+            self.backend = "torch" if self._onnx is None else "onnx-int8"
+        if self._onnx is None and backend in ("auto", "onnx"):
             try:
-                self._onnx = self._open_onnx()
+                self._onnx, self.backend = self._open_onnx(), "onnx"
             except Exception as exc:
                 if backend == "onnx":
                     raise
                 self.fallback_reason = f"{type(exc).__name__}: {exc}"
-        self.backend = "onnx" if self._onnx is not None else "torch"
         # torch for the head beside either backbone: numpy's OpenBLAS pool took 1.5 ms for
         # one 1280x1024 product on the loaded 2-core machine, torch on one thread 0.3 ms.
         self.head_engine = "torch"
@@ -142,6 +153,30 @@ class ForceEstimator:
         cls, path: str | os.PathLike, backend: str = "auto", **kwargs: object
     ) -> ForceEstimator:
         return cls(load_checkpoint(path), backend, **kwargs)
+
+    def _open_int8(self, required: bool):
+        """The int8 backbone's session, made from this very checkpoint (its SHA-256 is in
+        the file: file times do not survive a git checkout); None when it is not there or
+        not this checkpoint's and not `required`, else CheckpointError saying how to make it."""
+        from perception.errors import CheckpointError
+        from perception.runtime.onnx_runtime import OnnxEmbedder
+
+        path = int8_onnx_path_for(self.checkpoint.path)
+        if not os.path.isfile(path):
+            why = "does not exist"
+        else:
+            emb = OnnxEmbedder(path, self.threads)
+            made_from = emb.metadata.get(CHECKPOINT_SHA256_KEY)
+            if made_from == checkpoint_sha256(self.checkpoint.path):
+                return emb
+            why = "was made from another checkpoint"
+        if not required:
+            return None
+        raise CheckpointError(
+            path,
+            f"int8 backbone {why}: run `silsim quantize --model {self.checkpoint.path} "
+            "--data DATASET` (or use --backend onnx)",
+        )
 
     def _open_onnx(self):
         from perception.runtime.onnx_runtime import OnnxEmbedder, export_backbone_onnx

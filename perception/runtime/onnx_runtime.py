@@ -68,6 +68,7 @@ class OnnxEmbedder:
         # No busy-waiting between runs: the loop shares 2 cores with physics and rendering.
         opts.add_session_config_entry("session.intra_op.allow_spinning", "0")
         self.session = ort.InferenceSession(self.path, opts, providers=["CPUExecutionProvider"])
+        self.metadata: dict[str, str] = dict(self.session.get_modelmeta().custom_metadata_map)
         shape = self.session.get_inputs()[0].shape
         self.input_size_px = int(shape[2]) if isinstance(shape[2], int) else None
 

@@ -93,7 +93,7 @@ def test_bad_frames_never_estimated(trained):
         est.estimate(np.zeros((48, 48), np.uint8), 0.0)
     with pytest.raises(ImageFormatError, match="int32"):
         est.estimate(np.zeros((48, 48, 3), np.int32), 0.0)
-    with pytest.raises(UnknownChoice, match="auto, onnx, torch"):
+    with pytest.raises(UnknownChoice, match="auto, onnx, onnx-int8, torch"):
         ForceEstimator.from_checkpoint(trained.checkpoint_path, backend="tensorrt")
 
 
