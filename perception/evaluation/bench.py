@@ -2,9 +2,9 @@
 
 One prediction = preprocess (check, resize a camera frame, scale) + network (backbone) +
 MC-dropout head (K samples, the estimator's engine) + guardrails, for eager torch
-(channels_last), onnxruntime and its int8 backbone (silsim quantize). Median and 95th percentile over `--repeats` calls after a
-warm-up; the split per stage and the cost of the K head samples (vs the single dropout-free
-head) are given too.
+(channels_last), onnxruntime and its int8 backbone (silsim quantize). Median and 95th
+percentile over `--repeats` calls after a warm-up; the split per stage and the cost of the K
+head samples (vs the single dropout-free head) are given too.
 Without --model the weights are random (latency does not depend on their values).
 """
 
