@@ -62,6 +62,7 @@ class FrameTensorDataset(Dataset):
                 )
         self.augment_config = augment_config
         self.appearance_config = appearance_config
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self._cache: dict[int, np.ndarray] | None = {} if cache else None
 

@@ -156,17 +156,22 @@ _PRECISE_BN_BATCH = 32
 
 
 def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset | None:
-    """The unaugmented training crops precise BN averages over (a seeded subset), or None
-    when it is off."""
+    """The training crops precise BN averages over (a seeded subset), or None when it is off:
+    without the geometric augmentation, with the appearance nuisances when training has them
+    (the same seeded draws every pass). Measured on the robot-view fine-tuning (appearance
+    share 0.5, epoch 2): statistics of clean crops gave clean test crops an MAE of 0.114 N,
+    statistics of the crops as trained 0.095 N (and blood 0.30 -> 0.21 N, glare 0.37 -> 0.26 N):
+    the batches training normalised by held nuisances."""
     if not cfg.precise_bn_batches:
         return None
     n = min(len(train_idx), cfg.precise_bn_batches * _PRECISE_BN_BATCH)
     # in random order: batches of neighbouring frames (one sequence) would make every batch's
     # variance, and so their average, miss the spread between sequences
     pick = np.random.default_rng(cfg.seed).permutation(len(train_idx))[:n].tolist()
+    look = AppearanceConfig(probability=cfg.appearance_p) if cfg.appearance_p else None
     return FrameTensorDataset(
-        dataset, [train_idx[k] for k in pick], cfg.input_size_px,
-        roi_half_width_m=cfg.roi_half_width_m,
+        dataset, [train_idx[k] for k in pick], cfg.input_size_px, seed=cfg.seed + 1,
+        roi_half_width_m=cfg.roi_half_width_m, appearance_config=look,
     )  # fmt: skip
 
 
@@ -181,6 +186,7 @@ def _precise_batchnorm(model, crops: FrameTensorDataset) -> None:
     dropout stay off while they are collected."""
     norms = [m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d)]
     momenta = [bn.momentum for bn in norms]
+    crops.rng = np.random.default_rng(crops.seed)  # the same nuisances every pass
     model.eval()
     for bn in norms:
         bn.reset_running_stats()

@@ -395,3 +395,22 @@ def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
     two = dataclasses.replace(cfg, epochs=2)
     assert len(T.train(tiny_dataset, tmp_path / "m.pt", two, progress=False, resume=True)
                .history) == 2  # fmt: skip
+
+
+def test_precise_bn_sees_the_appearance_nuisances_training_had_the_same_each_pass(tiny_dataset):
+    import perception.training.train as T
+    from perception.data.dataset import load_dataset
+
+    ds = load_dataset(tiny_dataset)
+    idx = list(range(len(ds.records)))
+    model = ForceRegressor()
+    bn = model.backbone.stem[1]
+    looks = T._precise_bn_set(ds, idx, TrainConfig(input_size_px=32, appearance_p=1.0))
+    T._precise_batchnorm(model, looks)
+    first = bn.running_var.clone()
+    T._precise_batchnorm(model, looks)
+    assert torch.equal(bn.running_var, first)  # seeded: one set of nuisances, every pass
+    clean = T._precise_bn_set(ds, idx, TrainConfig(input_size_px=32))
+    assert clean.appearance_config is None and looks.appearance_config is not None
+    T._precise_batchnorm(model, clean)
+    assert not torch.allclose(bn.running_var, first)
