@@ -17,9 +17,11 @@ TRAIN=(silsim train --data "$DATA" --out "$CKPT" --size 64 --roi-mm 16 --calibra
 "${TRAIN[@]}" --epochs 17 --precise-bn-batches 0
 "${TRAIN[@]}" --epochs 22 --precise-bn-batches 0 --resume --set-lr 1.5e-4
 "${TRAIN[@]}" --epochs 40 --resume  # early-stops after epoch 29 (best: 19)
+silsim quantize --model "$CKPT" --data "$DATA"  # the int8 backbone the loop runs
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --perturb-frames 600 \
   --comparators all --ood-data "$OOD" --threads 1 --quiet
-silsim bench perception --model "$CKPT" --sizes 64,128 --frame-px 256 --json > "$RUN/bench.json"
+silsim bench perception --model "$CKPT" --sizes 64,128 --frame-px 256 --backends torch,onnx,onnx-int8 \
+  --json > "$RUN/bench.json"
 python -m perception.evaluation.model_card --checkpoint "$CKPT" --metrics "$RUN/eval/metrics.json" \
   --bench "$RUN/bench.json" --notes perception/models/robot/NOTES.md \
   --commands perception/models/robot/reproduce.sh --out "$RUN/MODEL_CARD.md"
