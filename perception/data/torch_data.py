@@ -30,10 +30,10 @@ class FrameTensorDataset(Dataset):
     Resized uint8 frames are cached in memory (S*S*3 bytes each) on first use, so epochs after
     the first read no PNG. Augmentation and appearance randomisation (training only) draw
     from a generator seeded with `seed`, advanced per sample, so an epoch sequence is
-    reproducible. With
-    `roi_half_width_m` > 0 each item is the runtime's ROI crop (perception.runtime.roi)
-    around the record's tip pixel instead of the whole frame; every record must then have a
-    tip position and scale (`select_estimable` keeps those that do and are visible).
+    reproducible. With `roi_half_width_m` > 0 each item is the runtime's ROI crop
+    (perception.runtime.roi) around the record's tip pixel instead of the whole frame; every
+    record must then have a tip position and scale (`select_estimable` keeps those that do
+    and are visible).
     """
 
     def __init__(

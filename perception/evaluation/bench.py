@@ -160,6 +160,7 @@ def bench(
 
 def main(args: argparse.Namespace) -> int:
     from perception.errors import InvalidConfig
+    from perception.runtime.estimator import BACKENDS
 
     try:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
@@ -170,7 +171,7 @@ def main(args: argparse.Namespace) -> int:
         ) from None
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     for b in backends:
-        if b not in ("torch", "onnx", "onnx-int8"):
+        if b not in BACKENDS or b == "auto":
             raise InvalidConfig("backends", b, "torch, onnx and/or onnx-int8")
     if args.repeats < 1:
         raise InvalidConfig("repeats", args.repeats, ">= 1")

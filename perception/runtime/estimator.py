@@ -3,8 +3,8 @@
 Backends: "onnx" (onnxruntime on the exported backbone; ~2x faster than eager torch here),
 "onnx-int8" (the int8 backbone `silsim quantize` writes beside the checkpoint; 1.7-3.5x
 faster again, forces within ~0.02 N: perception.runtime.quantize), "torch" (eager,
-channels_last), "auto" (onnx-int8 when its file is there and newer than the checkpoint, else
-onnx, falling back to torch when onnxruntime or the export is unavailable; `fallback_reason`
+channels_last), "auto" (onnx-int8 when its file is there and was made from this very checkpoint,
+else onnx, falling back to torch when onnxruntime or the export is unavailable; `fallback_reason`
 says why). The head runs in one code path for all (perception.runtime.uncertainty.mc_head,
 torch engine, masks drawn by numpy), so MC sampling is identical; the float backends agree
 within 1e-4 N (tested).

@@ -16,8 +16,10 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import logging
 import os
 import sys
+import tempfile
 
 import numpy as np
 
@@ -75,6 +77,7 @@ def quantize_backbone(
     checkpoint_path: str | os.PathLike, data_root: str, crops: int = 256, seed: int = 0
 ) -> str:
     """Write the int8 backbone of a checkpoint beside it (atomic) and return its path."""
+    import onnx
     from onnxruntime.quantization import (
         CalibrationDataReader,
         CalibrationMethod,
@@ -84,12 +87,11 @@ def quantize_backbone(
     )
 
     from perception.model.checkpoint import load_checkpoint
-    from perception.runtime.estimator import ForceEstimator
+    from perception.runtime.onnx_runtime import export_backbone_onnx
 
     if crops < 1:
         raise InvalidConfig("crops", crops, "an integer >= 1")
     ck = load_checkpoint(checkpoint_path)
-    fp32 = ForceEstimator(ck, backend="onnx")  # exports the float backbone if it is stale
     x = _calibration_crops(ck, data_root, crops, seed)
 
     class Crops(CalibrationDataReader):
@@ -102,21 +104,26 @@ def quantize_backbone(
 
     out = int8_onnx_path_for(checkpoint_path)
     tmp = out + ".tmp"
-    import logging
-
-    logging.getLogger().setLevel(logging.ERROR)  # its "consider pre-processing" advice
-    quantize_static(
-        fp32._onnx.path,
-        tmp,
-        Crops(),
-        quant_format=QuantFormat.QDQ,
-        per_channel=True,
-        activation_type=QuantType.QUInt8,
-        weight_type=QuantType.QInt8,
-        calibrate_method=CalibrationMethod.MinMax,
-    )
-    import onnx
-
+    root = logging.getLogger()
+    level = root.level
+    root.setLevel(logging.ERROR)  # quantize_static's "consider pre-processing" advice
+    # the float backbone exported from this checkpoint now, never a file beside it that
+    # may be another's (the estimator judges those by file times)
+    with tempfile.TemporaryDirectory() as folder:
+        fp32 = export_backbone_onnx(ck.model, os.path.join(folder, "fp32.onnx"), ck.input_size_px)
+        try:
+            quantize_static(
+                fp32,
+                tmp,
+                Crops(),
+                quant_format=QuantFormat.QDQ,
+                per_channel=True,
+                activation_type=QuantType.QUInt8,
+                weight_type=QuantType.QInt8,
+                calibrate_method=CalibrationMethod.MinMax,
+            )
+        finally:
+            root.setLevel(level)
     model = onnx.load(tmp)
     onnx.helper.set_model_props(model, {CHECKPOINT_SHA256_KEY: checkpoint_sha256(checkpoint_path)})
     onnx.save(model, tmp)

@@ -110,6 +110,11 @@ class TrainConfig:
         NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
 
     @property
+    def appearance(self) -> AppearanceConfig | None:
+        """The appearance randomisation training crops get, or None when it is off."""
+        return AppearanceConfig(probability=self.appearance_p) if self.appearance_p else None
+
+    @property
     def thread_count(self) -> int:
         """The torch threads training runs on (`threads`, 0 meaning every core)."""
         return self.threads or os.cpu_count() or 1
@@ -168,10 +173,9 @@ def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset 
     # in random order: batches of neighbouring frames (one sequence) would make every batch's
     # variance, and so their average, miss the spread between sequences
     pick = np.random.default_rng(cfg.seed).permutation(len(train_idx))[:n].tolist()
-    look = AppearanceConfig(probability=cfg.appearance_p) if cfg.appearance_p else None
     return FrameTensorDataset(
         dataset, [train_idx[k] for k in pick], cfg.input_size_px, seed=cfg.seed + 1,
-        roi_half_width_m=cfg.roi_half_width_m, appearance_config=look,
+        roi_half_width_m=cfg.roi_half_width_m, appearance_config=cfg.appearance,
     )  # fmt: skip
 
 
@@ -386,10 +390,10 @@ def _train(
         )
     if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
         parts = [select_estimable(dataset, p) for p in parts]
-    look = AppearanceConfig(probability=cfg.appearance_p) if cfg.appearance_p else None
     train_ds = FrameTensorDataset(
-        dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi, appearance_config=look
-    )
+        dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi,
+        appearance_config=cfg.appearance,
+    )  # fmt: skip
     cal_idx: list[int] = []
     if cfg.calibrate:  # the calibration half never takes part in model selection
         parts[1], cal_idx = validation_halves(dataset.records, parts[1], cfg.seed)
