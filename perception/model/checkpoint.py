@@ -36,6 +36,10 @@ NORMALISATION = {
     "mean": list(IMAGENET_MEAN),
     "std": list(IMAGENET_STD),
 }
+PER_CROP_NORMALISATION = {
+    "input": NORMALISATION["input"],
+    "inside_model": "per crop: minus its per-channel mean, over its overall standard deviation",
+}
 
 
 @dataclass(frozen=True)
@@ -76,10 +80,13 @@ def save_checkpoint(
         "format": CHECKPOINT_FORMAT,
         "architecture": ARCHITECTURE_ID,
         "input_size_px": int(input_size_px),
-        "normalisation": NORMALISATION,
+        "normalisation": (
+            PER_CROP_NORMALISATION if model.config.input_norm == "per_crop" else NORMALISATION
+        ),
         "network": {
             "drop_connect_rate": model.config.drop_connect_rate,
             "head_dropout_p": model.config.head_dropout_p,
+            "input_norm": model.config.input_norm,
         },
         "weights_dtype": "float16" if fp16 else "float32",
         "state_dict": state,
@@ -142,7 +149,10 @@ def load_checkpoint(
         model = ForceRegressor(NetworkConfig(**net))
     except (TypeError, PerceptionError) as exc:
         raise CheckpointMismatch(
-            path, "network", net, "NetworkConfig fields drop_connect_rate, head_dropout_p"
+            path,
+            "network",
+            net,
+            "NetworkConfig fields drop_connect_rate, head_dropout_p, input_norm",
         ) from exc
     own = model.state_dict()
     state = payload.get("state_dict", {})

@@ -13,7 +13,8 @@ value `keras.applications.EfficientNetV2` uses) = torch momentum 0.1.
 Input: float NCHW RGB in [0, 1] (what the paper feeds). Like Keras `include_preprocessing=True`
 for the B variants, the model normalises with the ImageNet mean/std inside `embed()` (fixed
 buffers, not parameters, not in the state dict), so a pretrained ImageNet backbone sees what it
-was trained on and callers never normalise. Padding is symmetric (k // 2), not TF "same".
+was trained on and callers never normalise (`input_norm="per_crop"` normalises each crop by its
+own statistics instead: INPUT_NORMS). Padding is symmetric (k // 2), not TF "same".
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ __all__ = [
     "EMBEDDING_DIM",
     "IMAGENET_MEAN",
     "IMAGENET_STD",
+    "INPUT_NORMS",
     "STAGES",
     "ForceRegressor",
     "NetworkConfig",
@@ -46,6 +48,11 @@ ARCHITECTURE_ID = "efficientnetv2-b0+gap+dense1024+dense1/v1"
 EMBEDDING_DIM = 1280
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
+INPUT_NORMS = ("imagenet", "per_crop")
+"""How `embed()` normalises its input: the ImageNet mean/std (the paper's), or each crop by
+its own per-channel mean and overall spread (a haze that blends the crop with a flat colour,
+I' = (1 - a) I + a c, then changes nothing but the residual gradient of a across the crop)."""
+_PER_CROP_EPS = 0.002  # [0, 1] units; robot-view crops spread 0.05-0.17, a flat cut-out ~0
 _BN_EPS = 1e-3
 _BN_MOMENTUM = 0.1  # torch convention; = Keras momentum 0.9 of EfficientNetV2
 
@@ -79,12 +86,15 @@ class NetworkConfig:
 
     drop_connect_rate: float = 0.2
     head_dropout_p: float = 0.2
+    input_norm: str = "imagenet"  # INPUT_NORMS
 
     def __post_init__(self) -> None:
         for name in ("drop_connect_rate", "head_dropout_p"):
             value = getattr(self, name)
             if not 0.0 <= value < 1.0:
                 raise InvalidConfig(name, value, "in [0, 1)")
+        if self.input_norm not in INPUT_NORMS:
+            raise InvalidConfig("input_norm", self.input_norm, f"one of {', '.join(INPUT_NORMS)}")
 
 
 def _bn(channels: int) -> nn.BatchNorm2d:
@@ -250,7 +260,11 @@ class ForceRegressor(nn.Module):
 
     def embed(self, x: torch.Tensor) -> torch.Tensor:
         """Image batch (N, 3, H, W) in [0, 1] -> GAP embedding (N, 1280)."""
-        x = (x - self.input_mean) / self.input_std
+        if self.config.input_norm == "per_crop":
+            x = x - x.mean((2, 3), keepdim=True)
+            x = x / (x.std((1, 2, 3), keepdim=True) + _PER_CROP_EPS)
+        else:
+            x = (x - self.input_mean) / self.input_std
         return self.backbone(x).mean((2, 3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

@@ -10,6 +10,7 @@ __all__ = ["add_arguments", "main"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from perception.model.network import INPUT_NORMS
     from perception.training.train import TrainConfig
 
     d = TrainConfig()
@@ -82,6 +83,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="CKPT",
         help="start from this checkpoint's weights (fine-tuning; same --size and --roi-mm)",
     )
+    parser.add_argument(
+        "--input-norm",
+        choices=INPUT_NORMS,
+        default=d.input_norm,
+        help="normalise the input by the ImageNet mean/std, or each crop by its own "
+        f"statistics (invariant to a flat haze; default {d.input_norm})",
+    )
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
     parser.add_argument(
         "--pretrained-backbone",
@@ -147,6 +155,7 @@ def main(args: argparse.Namespace) -> int:
         precise_bn_batches=args.precise_bn_batches,
         appearance_p=args.appearance_p,
         init_checkpoint=args.init_from,
+        input_norm=args.input_norm,
     )
     progress = not args.quiet
     if args.optuna_trials:

@@ -70,6 +70,7 @@ class TrainConfig:
     precise_bn_batches: int = 300  # BN statistics before validation (_precise_batchnorm); 0: off
     appearance_p: float = 0.0  # share of training crops given a nuisance (data.appearance)
     init_checkpoint: str = ""  # a checkpoint whose weights start the run (fine-tuning)
+    input_norm: str = "imagenet"  # how the network normalises its input (INPUT_NORMS)
 
     def __post_init__(self) -> None:
         ints = {
@@ -107,7 +108,12 @@ class TrainConfig:
             raise InvalidConfig(
                 "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
             )
-        NetworkConfig(self.drop_connect_rate, self.head_dropout_p)
+        _ = self.network_config  # raises InvalidConfig for a bad rate or input_norm
+
+    @property
+    def network_config(self) -> NetworkConfig:
+        """The network this training builds."""
+        return NetworkConfig(self.drop_connect_rate, self.head_dropout_p, self.input_norm)
 
     @property
     def appearance(self) -> AppearanceConfig | None:
@@ -402,7 +408,7 @@ def _train(
     if len(train_ds) < 2 or len(val_ds) < 1:
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 
-    model = ForceRegressor(NetworkConfig(cfg.drop_connect_rate, cfg.head_dropout_p))
+    model = ForceRegressor(cfg.network_config)
     initialised_from = None
     if cfg.init_checkpoint:
         initialised_from = _init_from_checkpoint(model, cfg)

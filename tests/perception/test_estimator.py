@@ -68,6 +68,37 @@ def test_onnx_and_torch_agree(trained):
     assert auto.backend == "onnx" and auto.fallback_reason == ""
 
 
+def test_onnx_exports_the_per_crop_normalisation(tmp_path):
+    """One network's weights under either normalisation: the exported backbone normalises as
+    torch does, so the two backends agree, and per crop is not ImageNet's."""
+    import torch
+
+    from perception.model.checkpoint import save_checkpoint
+    from perception.model.network import ForceRegressor, NetworkConfig
+
+    frames = _frames(4)
+    torch.manual_seed(0)
+    model = ForceRegressor(NetworkConfig(input_norm="per_crop"))
+    for bn in model.modules():  # a fresh net's statistics (0, 1) would read every crop alike
+        if isinstance(bn, torch.nn.BatchNorm2d):
+            bn.momentum = None  # the plain average: here, the statistics of these crops
+    with torch.no_grad():
+        model.train()(torch.stack([torch.from_numpy(f).permute(2, 0, 1) / 255 for f in frames]))
+        model.head.fc2.weight.mul_(100.0)  # a readout that varies with the crop
+    read = {}
+    for norm in ("per_crop", "imagenet"):
+        ck = tmp_path / f"{norm}.pt"
+        save_checkpoint(ck, model, 48, 0.1, 8)
+        model = ForceRegressor(NetworkConfig(input_norm="imagenet"))
+        model.load_state_dict(torch.load(ck, weights_only=True)["state_dict"])
+        for backend in ("onnx", "torch"):
+            est = ForceEstimator.from_checkpoint(ck, backend=backend, seed=1, threads=1)
+            read[norm, backend] = [e.raw_force_n for e in est.estimate_batch(frames, range(4))]
+    for norm in ("per_crop", "imagenet"):  # float rounding, 100 x in the scaled readout
+        assert read[norm, "onnx"] == pytest.approx(read[norm, "torch"], rel=2e-3, abs=1e-3)
+    assert read["per_crop", "torch"] != pytest.approx(read["imagenet", "torch"], abs=0.05)
+
+
 def test_estimate_matches_model_and_has_sigma(trained):
     import torch
 

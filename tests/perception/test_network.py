@@ -56,6 +56,23 @@ def test_mc_dropout_spreads_only_with_dropout():
 def test_bad_config_rejected():
     with pytest.raises(InvalidConfig, match="head_dropout_p"):
         NetworkConfig(head_dropout_p=1.5)
+    with pytest.raises(InvalidConfig, match=r"input_norm='clahe' is invalid; valid: one of"):
+        NetworkConfig(input_norm="clahe")
+
+
+def test_per_crop_norm_ignores_a_flat_haze():
+    """A smoke-like blend with a flat colour, I' = (1 - a) I + a c, leaves the per-crop
+    normalised network's output as it was (up to the flat-crop epsilon); ImageNet's moves."""
+    torch.manual_seed(0)
+    x = 0.3 + 0.4 * torch.rand(2, 3, 64, 64)  # the robot view's crops spread ~0.1 around 0.4
+    hazed = 0.6 * x + 0.4 * torch.tensor([0.84, 0.84, 0.86]).view(1, 3, 1, 1)
+    for norm, invariant in (("per_crop", True), ("imagenet", False)):
+        torch.manual_seed(0)
+        model = ForceRegressor(NetworkConfig(input_norm=norm)).eval()
+        with torch.no_grad():
+            clean, moved = model.embed(x), model.embed(hazed)
+        change = ((moved - clean).norm() / clean.norm()).item()
+        assert (change < 0.02) == invariant, (norm, change)
 
 
 def test_load_pretrained_backbone_from_file(tmp_path):

@@ -9,7 +9,7 @@ import torch
 
 from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import load_checkpoint, save_checkpoint
-from perception.model.network import ARCHITECTURE_ID, ForceRegressor
+from perception.model.network import ARCHITECTURE_ID, ForceRegressor, NetworkConfig
 from perception.training.train import TrainConfig
 
 
@@ -22,7 +22,7 @@ def test_two_epochs_loss_falls(trained):
     assert trained.sigma_p95_n > 0
 
 
-def test_checkpoint_contents(trained):
+def test_checkpoint_contents(trained, tmp_path):
     ck = load_checkpoint(trained.checkpoint_path, expected_input_size_px=32)
     assert ck.input_size_px == 32
     assert ck.sigma_p95_n == pytest.approx(trained.sigma_p95_n)
@@ -34,6 +34,11 @@ def test_checkpoint_contents(trained):
     assert payload["architecture"] == ARCHITECTURE_ID
     assert payload["state_dict"]["head.fc1.weight"].dtype == torch.float16  # shipped fp16
     assert payload["normalisation"]["mean"] == [0.485, 0.456, 0.406]
+    assert ck.model.config.input_norm == "imagenet"
+    del payload["network"]["input_norm"]  # a checkpoint from before the option: ImageNet's
+    older = tmp_path / "older.pt"
+    torch.save(payload, older)
+    assert load_checkpoint(older).model.config.input_norm == "imagenet"
 
 
 def test_checkpoint_of_another_architecture_or_size(trained, tmp_path):
@@ -77,11 +82,13 @@ def test_checkpoint_of_another_architecture_or_size(trained, tmp_path):
         load_checkpoint(tmp_path / "junk.pt")
 
 
-def test_fp32_roundtrip_exact(tmp_path):
+@pytest.mark.parametrize("input_norm", ["imagenet", "per_crop"])
+def test_fp32_roundtrip_exact(tmp_path, input_norm):
     torch.manual_seed(0)
-    m = ForceRegressor().eval()
+    m = ForceRegressor(NetworkConfig(input_norm=input_norm)).eval()
     save_checkpoint(tmp_path / "a.pt", m, 64, 0.1, 8, fp16=False)
     ck = load_checkpoint(tmp_path / "a.pt")
+    assert ck.model.config.input_norm == input_norm
     x = torch.rand(1, 3, 64, 64)
     with torch.no_grad():
         assert torch.equal(m(x), ck.model(x))
@@ -96,6 +103,7 @@ def test_fp32_roundtrip_exact(tmp_path):
         ("batch_size", 1),
         ("min_lr", 1.0),
         ("head_dropout_p", 1.0),
+        ("input_norm", "clahe"),
     ],
 )
 def test_bad_train_config(field, value):
@@ -370,9 +378,11 @@ def test_fine_tuning_starts_from_the_checkpoint_and_records_it(trained, tiny_dat
     src = load_checkpoint(tuned.checkpoint_path).training["initialised_from"]
     assert src["checkpoint"] == os.path.basename(trained.checkpoint_path)
     assert len(src["history"]) == 2 and src["best_epoch"] == trained.best_epoch
-    looks = dataclasses.replace(cfg, lr=1e-3, min_lr=1e-6, appearance_p=1.0, epochs=2)
+    looks = dataclasses.replace(cfg, lr=1e-3, min_lr=1e-6, appearance_p=1.0, epochs=2,
+                                input_norm="per_crop")  # fmt: skip
     r = T.train(tiny_dataset, tmp_path / "look.pt", looks, progress=False)
     assert all(np.isfinite(h.train_loss) for h in r.history)
+    assert load_checkpoint(r.checkpoint_path).model.config.input_norm == "per_crop"
     with pytest.raises(CheckpointMismatch, match="input_size_px is 32, expected 64"):
         T.train(tiny_dataset, tmp_path / "x.pt", dataclasses.replace(cfg, input_size_px=64),
                 progress=False)  # fmt: skip
@@ -390,7 +400,8 @@ def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
                       precise_bn_batches=0)  # fmt: skip
     T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
     state = torch.load(state_path(tmp_path / "m.pt"), weights_only=True)
-    del state["config"]["appearance_p"], state["config"]["init_checkpoint"]  # an older state
+    for added in ("appearance_p", "init_checkpoint", "input_norm"):
+        del state["config"][added]  # a state saved before these fields existed
     torch.save(state, state_path(tmp_path / "m.pt"))
     two = dataclasses.replace(cfg, epochs=2)
     assert len(T.train(tiny_dataset, tmp_path / "m.pt", two, progress=False, resume=True)
