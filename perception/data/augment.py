@@ -15,7 +15,7 @@ import numpy as np
 
 from perception.errors import ImageFormatError, InvalidConfig
 
-__all__ = ["AugmentConfig", "augment"]
+__all__ = ["AUGMENT_PRESETS", "AugmentConfig", "augment"]
 
 
 @dataclass(frozen=True)
@@ -40,6 +40,18 @@ class AugmentConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= hi:
                 raise InvalidConfig(name, v, f"in [0, {hi}]")
+
+
+AUGMENT_PRESETS = {
+    "paper": AugmentConfig(),
+    # rotation and mirror only: shift, shear and zoom move and rescale the indentation a tip
+    # crop reads force from, and the brightness gain saturates the highlights of brightly lit
+    # frames (the shipped robot-view model misses Red most under bright light, train and test)
+    "rigid": AugmentConfig(
+        shift_fraction=0.0, shear_deg=0.0, zoom_fraction=0.0, brightness_fraction=0.0
+    ),
+}
+"""Named augmentation ranges (`silsim train --augment-preset`)."""
 
 
 def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) -> np.ndarray:

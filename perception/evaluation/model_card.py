@@ -285,6 +285,21 @@ def _comparators_section(m: dict) -> list[str]:
     return out
 
 
+def _augment_text(cfg: dict) -> str:
+    if not cfg["augment"]:
+        return "no augmentation"
+    preset = cfg.get("augment_preset", "paper")
+    if preset == "paper":
+        return "the paper's augmentations"
+    return f"the {preset} augmentations (perception/data/augment.py)"
+
+
+def _input_norm_text(cfg: dict) -> str:
+    if cfg.get("input_norm", "imagenet") == "imagenet":
+        return ""
+    return f", input normalised {cfg['input_norm'].replace('_', ' ')}"
+
+
 def _appearance_text(cfg: dict) -> str:
     share = cfg.get("appearance_p", 0.0)
     if not share:
@@ -361,9 +376,9 @@ def model_card(
         "",
         f"Adam lr {cfg['lr']}, batch {cfg['batch_size']}, MSE loss, early stopping patience "
         f"{cfg['early_stop_patience_epochs']}, plateau x{cfg['plateau_factor']} after "
-        f"{cfg['plateau_patience_epochs']} epochs (min {cfg['min_lr']}), the paper's "
-        f"augmentations: {cfg['augment']}{_appearance_text(cfg)}; {len(hist)} epochs in "
-        f"{tr['train_time_s'] / 60:.1f} min on {tr['threads']} CPU thread(s) "
+        f"{cfg['plateau_patience_epochs']} epochs (min {cfg['min_lr']}), "
+        f"{_augment_text(cfg)}{_appearance_text(cfg)}{_input_norm_text(cfg)}; "
+        f"{len(hist)} epochs in {tr['train_time_s'] / 60:.1f} min on {tr['threads']} CPU thread(s) "
         f"(torch {tr['torch']}); best epoch {best[0]} (val MAE {best[4]:.3f} N at its epoch, "
         f"{ck['metrics'].get('val_mae_final_n', best[4]):.3f} N as shipped); stopped "
         f"early: {tr['stopped_early']}. Curve: `{Path(checkpoint).stem}_curve.png`.",

@@ -10,6 +10,7 @@ __all__ = ["add_arguments", "main"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from perception.data.augment import AUGMENT_PRESETS
     from perception.model.network import INPUT_NORMS
     from perception.training.train import TrainConfig
 
@@ -44,6 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="early-stopping patience [epochs]",
     )
     parser.add_argument("--no-augment", action="store_true", help="train without augmentation")
+    parser.add_argument(
+        "--augment-preset",
+        choices=AUGMENT_PRESETS,
+        default=d.augment_preset,
+        help="the augmentation ranges: the paper's, or rigid (rotation and mirror only; "
+        f"perception/data/augment.py; default {d.augment_preset})",
+    )
     parser.add_argument(
         "--calibrate",
         action="store_true",
@@ -146,6 +154,7 @@ def main(args: argparse.Namespace) -> int:
         split=args.split,
         early_stop_patience_epochs=args.patience,
         augment=not args.no_augment,
+        augment_preset=args.augment_preset,
         threads=args.threads,
         fp16_weights=not args.fp32,
         pretrained_backbone=args.pretrained_backbone,

@@ -28,7 +28,7 @@ import torch
 from torch.utils.data import DataLoader
 
 from perception.data.appearance import AppearanceConfig
-from perception.data.augment import AugmentConfig
+from perception.data.augment import AUGMENT_PRESETS
 from perception.data.dataset import load_dataset
 from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
 from perception.data.torch_data import FrameTensorDataset, select_estimable
@@ -71,6 +71,7 @@ class TrainConfig:
     appearance_p: float = 0.0  # share of training crops given a nuisance (data.appearance)
     init_checkpoint: str = ""  # a checkpoint whose weights start the run (fine-tuning)
     input_norm: str = "imagenet"  # how the network normalises its input (INPUT_NORMS)
+    augment_preset: str = "paper"  # the augmentation ranges (data.augment.AUGMENT_PRESETS)
 
     def __post_init__(self) -> None:
         ints = {
@@ -102,6 +103,10 @@ class TrainConfig:
             )
         if self.roi_half_width_m:
             RoiConfig(self.roi_half_width_m)
+        if self.augment_preset not in AUGMENT_PRESETS:
+            raise InvalidConfig(
+                "augment_preset", self.augment_preset, f"one of {', '.join(AUGMENT_PRESETS)}"
+            )
         if not 0 <= self.appearance_p <= 1:
             raise InvalidConfig("appearance_p", self.appearance_p, "a share in [0, 1]")
         if self.init_checkpoint and self.pretrained_backbone:
@@ -385,7 +390,7 @@ def _train(
 
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
-    aug = AugmentConfig() if cfg.augment else None
+    aug = AUGMENT_PRESETS[cfg.augment_preset] if cfg.augment else None
     size, roi = cfg.input_size_px, cfg.roi_half_width_m
     parts = [list(p) for p in split]
     if roi and "tip_px_per_m" not in dataset.optional_columns:

@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 
-from perception.data.augment import AugmentConfig, augment
+from perception.data.augment import AUGMENT_PRESETS, AugmentConfig, augment
 from perception.data.dataset import (
     ALL_COLUMNS,
     COLUMNS,
@@ -286,6 +286,25 @@ def test_augment_seeded_and_bounded():
     for s in range(10):
         ratio = augment(img, np.random.default_rng(s), bright).mean() / img.mean()
         assert 0.79 < ratio < 1.21
+
+
+def test_rigid_preset_keeps_the_size_brightness_and_place_of_what_it_turns():
+    """A centred bright disc keeps its area, its brightness and its centre under the rigid
+    preset (rotation, mirror); the paper's zoom and gain change the first two."""
+    img = np.zeros((65, 65, 3), np.uint8)
+    yy, xx = np.mgrid[:65, :65]
+    img[(yy - 32) ** 2 + (xx - 32) ** 2 <= 12**2] = 200
+    for preset, keeps in (("rigid", True), ("paper", False)):
+        areas, means = [], []
+        for s in range(12):
+            out = augment(img, np.random.default_rng(s), AUGMENT_PRESETS[preset])[..., 0]
+            ys, xs = np.nonzero(out > 100)
+            areas.append(len(ys) / np.count_nonzero(img[..., 0] > 100))
+            means.append(out[(yy - 32) ** 2 + (xx - 32) ** 2 <= 8**2].mean() / 200)  # inside
+            if keeps:
+                assert abs(ys.mean() - 32) < 0.5 and abs(xs.mean() - 32) < 0.5
+        assert (max(abs(np.array(areas) - 1)) < 0.03) == keeps, (preset, areas)
+        assert (max(abs(np.array(means) - 1)) < 0.01) == keeps, (preset, means)
 
 
 def test_torch_dataset_resizes_scales_and_augments(tiny_dataset):

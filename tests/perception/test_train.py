@@ -104,6 +104,7 @@ def test_fp32_roundtrip_exact(tmp_path, input_norm):
         ("min_lr", 1.0),
         ("head_dropout_p", 1.0),
         ("input_norm", "clahe"),
+        ("augment_preset", "mild"),
     ],
 )
 def test_bad_train_config(field, value):
