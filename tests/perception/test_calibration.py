@@ -61,6 +61,23 @@ def test_coverage_holds_on_fresh_data_and_the_gate_catches_large_errors():
     np.testing.assert_allclose(back.sigma_n(emb[:5], mc[:5], p[:5]), sigma[:5])
 
 
+def test_the_out_of_distribution_cut_is_the_farthest_held_out_calibration_frame():
+    """An extreme training embedding (in-sample: the components were fitted on it) does not
+    widen the cut; a frame beyond every calibration frame is withheld, one inside is not."""
+    rng = np.random.default_rng(1)
+    train = rng.normal(size=(3000, 16))
+    train[0] = 40.0
+    fit, part = _growing_with_force(rng, 800), _growing_with_force(rng, 800)
+    cal = fit_calibration(train, fit, part, components=8)
+    far = cal.cues(*part[:3])[:, 1]
+    assert cal.ood_distance == pytest.approx(far.max())
+    k = int(np.argmax(far))
+    emb, mc, p = part[0][k : k + 1], part[1][k : k + 1], part[2][k : k + 1]
+    inside = cal.sigma_n(emb, mc, p)[0]
+    beyond = cal.sigma_n(emb * 1.2 - 0.2 * cal.mean, mc, p)[0]  # 1.2 x as far from the mean
+    assert inside < 10 * cal.sigma_gate_n and beyond == pytest.approx(10 * cal.sigma_gate_n)
+
+
 def test_the_estimate_cue_gates_the_top_range_and_shows_the_rest():
     """Errors that grow with the force: the estimate carries the scale, so the gate withholds
     the high readings and shows the low ones, where a gate on the other cues alone must
