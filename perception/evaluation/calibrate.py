@@ -99,10 +99,10 @@ def fit_calibration(
         raise InvalidConfig("level", level, f"<= {n / (n + 1):.3f} for {n} calibration frames")
     z = NormalDist().inv_cdf(0.5 + level / 2.0)
     # out of distribution: farther than every held-out calibration frame. The training frames
-    # are in-sample (the components and the network were fitted on them): measured on a
-    # robot-view fine-tune, 1.25 x the largest of theirs let 36 % of the bench scene's large
-    # errors through, the calibration maximum 4 % (0.6 % of held-out test frames beyond it;
-    # chosen after seeing those frames, from the maximum, the 99.9th and 99th percentiles)
+    # are in-sample (the components and the network were fitted on them). Measured on a
+    # robot-view fine-tune (chosen after seeing the bench scene's frames): 1.25 x the farthest
+    # training frame let 34 % of their large errors through the gate, this cut with the whole
+    # calibration refitted 22 % (still short of the 10 % aimed at)
     ood = ood_margin * float(np.max(c_cal[:, 1]))
     # the gate: the scale that all but (1 - catch_target) of the large errors exceed
     # (conformal: the floor((n + 1)(1 - target))-th smallest of their scales), never above
