@@ -36,9 +36,12 @@ NORMALISATION = {
     "mean": list(IMAGENET_MEAN),
     "std": list(IMAGENET_STD),
 }
-PER_CROP_NORMALISATION = {
-    "input": NORMALISATION["input"],
-    "inside_model": "per crop: minus its per-channel mean, over its overall standard deviation",
+NORMALISATIONS = {  # by NetworkConfig.input_norm
+    "imagenet": NORMALISATION,
+    "per_crop": {
+        "input": NORMALISATION["input"],
+        "inside_model": "per crop: minus its per-channel mean, over its overall standard deviation",
+    },
 }
 
 
@@ -80,9 +83,7 @@ def save_checkpoint(
         "format": CHECKPOINT_FORMAT,
         "architecture": ARCHITECTURE_ID,
         "input_size_px": int(input_size_px),
-        "normalisation": (
-            PER_CROP_NORMALISATION if model.config.input_norm == "per_crop" else NORMALISATION
-        ),
+        "normalisation": NORMALISATIONS[model.config.input_norm],
         "network": {
             "drop_connect_rate": model.config.drop_connect_rate,
             "head_dropout_p": model.config.head_dropout_p,

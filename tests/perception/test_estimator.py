@@ -87,10 +87,9 @@ def test_onnx_exports_the_per_crop_normalisation(tmp_path):
         model.head.fc2.weight.mul_(100.0)  # a readout that varies with the crop
     read = {}
     for norm in ("per_crop", "imagenet"):
+        model.config = NetworkConfig(input_norm=norm)  # the same weights, the other norm
         ck = tmp_path / f"{norm}.pt"
         save_checkpoint(ck, model, 48, 0.1, 8)
-        model = ForceRegressor(NetworkConfig(input_norm="imagenet"))
-        model.load_state_dict(torch.load(ck, weights_only=True)["state_dict"])
         for backend in ("onnx", "torch"):
             est = ForceEstimator.from_checkpoint(ck, backend=backend, seed=1, threads=1)
             read[norm, backend] = [e.raw_force_n for e in est.estimate_batch(frames, range(4))]

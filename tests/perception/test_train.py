@@ -401,7 +401,7 @@ def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
                       precise_bn_batches=0)  # fmt: skip
     T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
     state = torch.load(state_path(tmp_path / "m.pt"), weights_only=True)
-    for added in ("appearance_p", "init_checkpoint", "input_norm"):
+    for added in ("appearance_p", "init_checkpoint", "input_norm", "augment_preset"):
         del state["config"][added]  # a state saved before these fields existed
     torch.save(state, state_path(tmp_path / "m.pt"))
     two = dataclasses.replace(cfg, epochs=2)
