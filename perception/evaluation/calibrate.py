@@ -195,6 +195,32 @@ def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc
     return emb, res.sigma_n, np.clip(res.force_n, 0.0, 5.0), np.array(ys), np.array(seqs)
 
 
+def _checkpoint_split(ck, ds):
+    """The checkpoint's own split of `ds` and its validation halves (selection,
+    calibration), as training cut them: the calibration half took no part in model
+    selection, so factors fitted there hold on the test part."""
+    from perception.data.splits import make_split, validation_halves
+
+    sp = ck.training.get("split", {})
+    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    seed = int(ck.training.get("config", {}).get("seed", 0))
+    return split, validation_halves(ds.records, list(split.val), seed)
+
+
+def _components_sample(train: Sequence[int], n: int = 4000) -> list[int]:
+    """The training frames the principal components are fitted on: a few thousand give
+    stable components (fit_calibration takes at most 4000), and embedding all of them
+    on the int8 path took minutes."""
+    pick = np.random.default_rng(0).permutation(len(train))[:n]
+    return [train[k] for k in sorted(pick.tolist())]
+
+
+def _cue_part(part):
+    """(embeddings, MC sigma, estimate, error) of an `_embed_part` result [N]."""
+    emb, sigma, force, truth = part[:4]
+    return emb, sigma, force, force - truth
+
+
 def calibrate_checkpoint(
     model_path: str,
     data_root: str,
@@ -210,32 +236,18 @@ def calibrate_checkpoint(
     import torch
 
     from perception.data.dataset import load_dataset
-    from perception.data.splits import make_split
     from perception.model.checkpoint import load_checkpoint
     from perception.runtime.estimator import ForceEstimator
 
     ck = load_checkpoint(model_path)
     ds = load_dataset(data_root)
-    sp = ck.training.get("split", {})
-    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    split, (sel_idx, cal_idx) = _checkpoint_split(ck, ds)
     est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
     roi = ck.roi_half_width_m > 0
-    train_emb = _embed_part(est, ds, list(split.train), roi, progress, "train embeddings")[0]
-    emb, sigma, p, y, seq = _embed_part(est, ds, list(split.val), roi, progress, "val")
-    names = sorted(set(seq.tolist()))
-    order = np.random.default_rng(seed).permutation(len(names))
-    half = {names[k] for k in order[: len(names) // 2]}
-    a = np.array([s in half for s in seq])
-    if a.all() or not a.any():
-        raise InvalidConfig("val sequences", len(names), ">= 2 (one half fits, one calibrates)")
-    cal = fit_calibration(
-        train_emb,
-        (emb[a], sigma[a], p[a], p[a] - y[a]),
-        (emb[~a], sigma[~a], p[~a], p[~a] - y[~a]),
-        level,
-        tolerance_n,
-        cues=cues,
-    )
+    train_emb = _embed_part(est, ds, _components_sample(split.train), roi, progress, "train")[0]
+    sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
+    held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
+    cal = fit_calibration(train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues)
     payload = torch.load(model_path, map_location="cpu", weights_only=True)
     payload["uncertainty"] = cal.to_payload()
     tmp = out_path + ".tmp"
@@ -255,8 +267,9 @@ def calibrate_checkpoint(
         if cal.gate_scale_n < cal.tolerance_n / cal.q - 1e-12
         else "tolerance (too few large errors to certify the catch target, or it is looser)",
         "ood_distance": cal.ood_distance,
-        "val_frames_fit": int(a.sum()),
-        "val_frames_calibrate": int((~a).sum()),
+        "val_frames_fit": int(sel[0].shape[0]),
+        "val_frames_calibrate": int(held[0].shape[0]),
+        "calibration_sequences": sorted(set(held[4].tolist())),
     }
 
 
@@ -289,7 +302,6 @@ def compare_methods(
     """
     from perception.data.dataset import load_dataset
     from perception.data.perturb import PERTURBATIONS, perturb
-    from perception.data.splits import make_split
     from perception.model.checkpoint import load_checkpoint
     from perception.runtime.estimator import ForceEstimator
     from perception.runtime.preprocess import preprocess_frame
@@ -297,20 +309,13 @@ def compare_methods(
 
     ck = load_checkpoint(model_path)
     ds = load_dataset(data_root)
-    sp = ck.training.get("split", {})
-    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    split, (sel_idx, cal_idx) = _checkpoint_split(ck, ds)
     est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
     roi = ck.roi_half_width_m > 0
-    train_emb = _embed_part(est, ds, list(split.train), roi, progress, "train embeddings")[0]
-    val = _embed_part(est, ds, list(split.val), roi, progress, "val")
+    train_emb = _embed_part(est, ds, _components_sample(split.train), roi, progress, "train")[0]
+    sel = _cue_part(_embed_part(est, ds, sel_idx, roi, progress, "val (selection half)"))
+    held = _cue_part(_embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)"))
     test = _embed_part(est, ds, list(split.test), roi, progress, "test")
-    names = sorted(set(val[4].tolist()))
-    order = np.random.default_rng(seed).permutation(len(names))
-    half = {names[k] for k in order[: len(names) // 2]}
-    a = np.array([s in half for s in val[4]])
-
-    def part(v, m):
-        return v[0][m], v[1][m], v[2][m], v[2][m] - v[3][m]
 
     # stressed test frames: every perturbation at its middle level on a seeded subset
     from perception.evaluation.evaluate import _iter_inputs
@@ -345,7 +350,7 @@ def compare_methods(
         k: gate_report(v[2], v[1], v[3], p95, z90, level, tolerance_n) for k, v in sets.items()
     }
     for name, cues in METHODS.items():
-        cal = fit_calibration(train_emb, part(val, a), part(val, ~a), level, tolerance_n, cues=cues)
+        cal = fit_calibration(train_emb, sel, held, level, tolerance_n, cues=cues)
         out["methods"][name] = {
             k: gate_report(
                 v[2], cal.sigma_n(*v[:3]), v[3], cal.sigma_gate_n, cal.z, level, tolerance_n

@@ -168,3 +168,8 @@ def test_training_with_calibration_keeps_its_half_out_of_model_selection(tmp_pat
     assert {r.sequence_id for r in ds.records} >= set(sp["calibration_sequences"])
     assert ck.uncertainty["method"] == "conformal-cues/2" and ck.uncertainty["level"] == 0.8
     assert ForceEstimator(ck, backend="torch", threads=1).calibrated is not None
+    # a later recalibration cuts the same halves: its calibration half never chose the model
+    res = calibrate_checkpoint(res.checkpoint_path, str(root), str(tmp_path / "re.pt"),
+                               level=0.8, progress=False)  # fmt: skip
+    assert res["calibration_sequences"] == sp["calibration_sequences"]
+    assert res["val_frames_fit"] == ck.training["frames"]["val"] == 10
