@@ -1,5 +1,6 @@
 """The silsim entry point: help on every subcommand, one-line user errors, exit codes."""
 
+import os
 import subprocess
 import sys
 
@@ -40,3 +41,17 @@ def test_unknown_subcommand_exits_2_without_traceback():
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     assert "invalid choice" in result.stderr
+
+
+def test_a_bench_dataset_renders_headless_with_no_gl_backend_set(tmp_path):
+    # `silsim dataset` imports mujoco (perception.data.projection) while building its parser:
+    # without the CLI's headless default that picked GLFW, which cannot render without a display
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    out = tmp_path / "bench"
+    result = subprocess.run(
+        [sys.executable, "-m", "teleop.cli", "dataset", "--out", str(out), "--sequences", "1",
+         "--size", "32", "--protocol", "tiny"],
+        capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert len((out / "labels.csv").read_text().splitlines()) > 10
