@@ -54,19 +54,23 @@ def fit_calibration(
     tolerance_n: float = 0.5,
     components: int = 32,
     cues: Sequence[str] = CUES,
-    ood_margin: float = 1.0,
+    ood_false_alarm: float = 0.01,
     catch_target: float = 0.95,
 ) -> CalibratedUncertainty:
     """Fit the cue model on `fit` = (embeddings, MC sigma [N], estimate [N], error [N]) and
     the conformal factor and gate on `cal` (same layout); principal components from
     `train_emb`. `cues` picks which cues the model may use (the others get weight 0). The gate
-    withholds `catch_target` of the calibration errors above `tolerance_n` (at least)."""
+    withholds `catch_target` of the calibration errors above `tolerance_n` (at least). A frame
+    is out of distribution beyond the Mahalanobis distance that `ood_false_alarm` of the
+    calibration frames exceed (0: beyond every one)."""
     from scipy.optimize import nnls
 
     if not 0.5 <= level < 1.0:
         raise InvalidConfig("level", level, "in [0.5, 1)")
     if not tolerance_n > 0:
         raise InvalidConfig("tolerance_n", tolerance_n, "> 0 [N]")
+    if not 0.0 <= ood_false_alarm < 0.5:
+        raise InvalidConfig("ood_false_alarm", ood_false_alarm, "a share in [0, 0.5)")
     bad = [c for c in cues if c not in CUES]
     if bad or not cues:
         raise UnknownChoice("cue", bad[0] if bad else "", CUES)
@@ -98,12 +102,17 @@ def fit_calibration(
         n = err_cal.size
         raise InvalidConfig("level", level, f"<= {n / (n + 1):.3f} for {n} calibration frames")
     z = NormalDist().inv_cdf(0.5 + level / 2.0)
-    # out of distribution: farther than every held-out calibration frame. The training frames
-    # are in-sample (the components and the network were fitted on them). Measured on a
-    # robot-view fine-tune (chosen after seeing the bench scene's frames): 1.25 x the farthest
-    # training frame let 34 % of their large errors through the gate, this cut with the whole
-    # calibration refitted 22 % (still short of the 10 % aimed at)
-    ood = ood_margin * float(np.max(c_cal[:, 1]))
+    # out of distribution: farther (Mahalanobis) than all but `ood_false_alarm` of the held-out
+    # calibration frames: a split-conformal novelty detector, which flags that share of new
+    # in-distribution frames (the training frames are in-sample: the components and the network
+    # were fitted on them). Measured on the rigid + appearance fine-tune, int8 path (the shares
+    # of the bench scene's errors > 0.5 N withheld; chosen on the first bench set, confirmed on
+    # a second one generated after): 1.25 x the farthest training frame 66 %, the farthest
+    # calibration frame 85 % / 99.4 %, this cut at 1 % 98 % / 99.9 %, with 2 % of held-out
+    # test frames beyond it (their frames correlate within a sequence)
+    ood = conformal_quantile(c_cal[:, 1], 1.0 - ood_false_alarm)
+    if not math.isfinite(ood):
+        ood = float(np.max(c_cal[:, 1]))  # too few frames to certify the share: beyond every one
     # the gate: the scale that all but (1 - catch_target) of the large errors exceed
     # (conformal: the floor((n + 1)(1 - target))-th smallest of their scales), never above
     # the scale whose interval reaches the tolerance; with too few large errors to certify

@@ -22,8 +22,9 @@ on its own (a split-conformal gate): among the calibration estimates whose |erro
 them exceed; an estimate is withheld when its scale exceeds the smaller of that and the
 scale at which the interval half-width z sigma reaches the tolerance. In sigma terms that is
 the guardrails' sigma gate `sigma_gate_n` = q x gate_scale / z. An embedding farther from the
-training set (Mahalanobis) than every held-out calibration frame is out of distribution and
-gets sigma = 10 x the gate (withheld whatever its MC spread). Fitted in
+training set (Mahalanobis) than 99 % of the held-out calibration frames is out of distribution
+(a split-conformal novelty detector: ~1 % of in-distribution frames are flagged) and gets
+sigma = 10 x the gate (withheld whatever its MC spread). Fitted in
 perception.evaluation.calibrate; numpy only at run time. Parameters of the earlier
 three-cue format (`conformal-cues/1`) load with a zero weight on the estimate.
 """

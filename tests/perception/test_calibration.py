@@ -61,21 +61,30 @@ def test_coverage_holds_on_fresh_data_and_the_gate_catches_large_errors():
     np.testing.assert_allclose(back.sigma_n(emb[:5], mc[:5], p[:5]), sigma[:5])
 
 
-def test_the_out_of_distribution_cut_is_the_farthest_held_out_calibration_frame():
-    """An extreme training embedding (in-sample: the components were fitted on it) does not
-    widen the cut; a frame beyond every calibration frame is withheld, one inside is not."""
+def test_the_out_of_distribution_cut_flags_one_percent_of_fresh_in_distribution_frames():
+    """The cut is the calibration frames' conformal 99 % distance, so ~1 % of fresh frames of
+    the same distribution lie beyond it (withheld), and a frame beyond is withheld while one
+    inside is not; an extreme training embedding (in-sample: the components were fitted on
+    it) does not widen it; at a false-alarm share of 0 the cut is the farthest frame."""
     rng = np.random.default_rng(1)
     train = rng.normal(size=(3000, 16))
     train[0] = 40.0
-    fit, part = _growing_with_force(rng, 800), _growing_with_force(rng, 800)
+    fit, part = _growing_with_force(rng, 2000), _growing_with_force(rng, 2000)
     cal = fit_calibration(train, fit, part, components=8)
     far = cal.cues(*part[:3])[:, 1]
-    assert cal.ood_distance == pytest.approx(far.max())
-    k = int(np.argmax(far))
+    assert cal.ood_distance == pytest.approx(conformal_quantile(far, 0.99))
+    emb, mc, p, _ = _growing_with_force(rng, 20000)
+    flagged = np.isclose(cal.sigma_n(emb, mc, p), 10 * cal.sigma_gate_n)
+    assert np.mean(flagged) == pytest.approx(0.01, abs=0.004)
+    k = int(np.argmin(np.abs(far - 0.9 * cal.ood_distance)))
     emb, mc, p = part[0][k : k + 1], part[1][k : k + 1], part[2][k : k + 1]
     inside = cal.sigma_n(emb, mc, p)[0]
-    beyond = cal.sigma_n(emb * 1.2 - 0.2 * cal.mean, mc, p)[0]  # 1.2 x as far from the mean
+    beyond = cal.sigma_n(emb * 1.3 - 0.3 * cal.mean, mc, p)[0]  # 1.3 x as far from the mean
     assert inside < 10 * cal.sigma_gate_n and beyond == pytest.approx(10 * cal.sigma_gate_n)
+    strict = fit_calibration(train, fit, part, components=8, ood_false_alarm=0.0)
+    assert strict.ood_distance == pytest.approx(far.max())
+    with pytest.raises(InvalidConfig, match="ood_false_alarm"):
+        fit_calibration(train, fit, part, components=8, ood_false_alarm=0.5)
 
 
 def test_the_estimate_cue_gates_the_top_range_and_shows_the_rest():
