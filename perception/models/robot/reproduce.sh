@@ -1,22 +1,32 @@
 #!/usr/bin/env bash
 # Reproduces the shipped robot-view checkpoint, its evaluation and its model card from a clean
-# checkout (about 5 h on a 2-core CPU: data ~25 min, training ~254 min on one thread,
-# evaluation ~20 min). The shipped run went over three sessions: 17 epochs at lr 5e-4 without
-# precise BN, 5 more at 1.5e-4, then on with precise BN (the default) until early stopping;
-# `--resume` takes the same steps as an unbroken run, so these three commands give its weights.
+# checkout (about 5 h 40 min on a 2-core CPU: data ~25 min, training ~254 + 40 min on one
+# thread, evaluation ~20 min). The base run went over three sessions: 17 epochs at lr 5e-4
+# without precise BN, 5 more at 1.5e-4, then on with precise BN (the default) until early
+# stopping; `--resume` takes the same steps as an unbroken run, so these three commands give
+# its weights. The shipped weights are the base fine-tuned for 5 epochs with the rigid
+# augmentation and appearance randomisation on 30 % of the crops (best: epoch 2), then
+# recalibrated on the int8 path with the out-of-distribution cut at the calibration half's
+# conformal 99 % Mahalanobis distance.
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
 DATA=${DATA:-data/robot_specimen}
 OOD=${OOD:-data/bench_ood}
 RUN=${RUN:-runs/robot}
+BASE="$RUN/effnetv2b0_robot_roi64_base.pt"
+TUNED="$RUN/effnetv2b0_robot_roi64_tuned.pt"
 CKPT="$RUN/effnetv2b0_robot_roi64.pt"
 mkdir -p "$RUN"
 silsim dataset --scene robot --out "$DATA" --sequences 96 --seed 0
 silsim dataset --out "$OOD" --sequences 3 --seed 7 --size 256
-TRAIN=(silsim train --data "$DATA" --out "$CKPT" --size 64 --roi-mm 16 --calibrate --threads 1)
-"${TRAIN[@]}" --epochs 17 --precise-bn-batches 0
-"${TRAIN[@]}" --epochs 22 --precise-bn-batches 0 --resume --set-lr 1.5e-4
-"${TRAIN[@]}" --epochs 40 --resume  # early-stops after epoch 29 (best: 19)
+TRAIN=(silsim train --data "$DATA" --size 64 --roi-mm 16 --calibrate --threads 1)
+"${TRAIN[@]}" --out "$BASE" --epochs 17 --precise-bn-batches 0
+"${TRAIN[@]}" --out "$BASE" --epochs 22 --precise-bn-batches 0 --resume --set-lr 1.5e-4
+"${TRAIN[@]}" --out "$BASE" --epochs 40 --resume  # early-stops after epoch 29 (best: 19)
+"${TRAIN[@]}" --out "$TUNED" --epochs 5 --lr 1.5e-4 --init-from "$BASE" --augment-preset rigid \
+  --appearance-p 0.3
+silsim quantize --model "$TUNED" --data "$DATA"  # the calibration embeds through it, as the loop
+python -m perception.evaluation.calibrate --model "$TUNED" --data "$DATA" --out "$CKPT" --threads 2
 silsim quantize --model "$CKPT" --data "$DATA"  # the int8 backbone the loop runs
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --perturb-frames 600 \
   --comparators all --ood-data "$OOD" --threads 1 --quiet
