@@ -9,7 +9,8 @@ it). `gate_report` measures what matters on any set of estimates: the coverage o
 tolerance that the gate withholds (with its Wilson interval).
 
     python -m perception.evaluation.calibrate --model IN.pt --data DATA --out OUT.pt \\
-        [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual] [--json]
+        [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual]
+        [--ood-false-alarm 0.01] [--json]
 """
 
 from __future__ import annotations
@@ -240,6 +241,7 @@ def calibrate_checkpoint(
     seed: int = 0,
     threads: int = 1,
     progress: bool = True,
+    ood_false_alarm: float = 0.01,
 ) -> dict[str, Any]:
     """Fit on the checkpoint's own train/val parts; write OUT with the parameters; figures."""
     import torch
@@ -256,7 +258,10 @@ def calibrate_checkpoint(
     train_emb = _embed_part(est, ds, _components_sample(split.train), roi, progress, "train")[0]
     sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
     held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
-    cal = fit_calibration(train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues)
+    cal = fit_calibration(
+        train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
+        ood_false_alarm=ood_false_alarm,
+    )  # fmt: skip
     payload = torch.load(model_path, map_location="cpu", weights_only=True)
     payload["uncertainty"] = cal.to_payload()
     tmp = out_path + ".tmp"
@@ -276,6 +281,7 @@ def calibrate_checkpoint(
         if cal.gate_scale_n < cal.tolerance_n / cal.q - 1e-12
         else "tolerance (too few large errors to certify the catch target, or it is looser)",
         "ood_distance": cal.ood_distance,
+        "ood_false_alarm": ood_false_alarm,
         "val_frames_fit": int(sel[0].shape[0]),
         "val_frames_calibrate": int(held[0].shape[0]),
         "calibration_sequences": sorted(set(held[4].tolist())),
@@ -379,6 +385,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--level", type=float, default=0.9)
     parser.add_argument("--tolerance", type=float, default=0.5, help="gate tolerance [N]")
     parser.add_argument("--cues", default=",".join(CUES))
+    parser.add_argument(
+        "--ood-false-alarm",
+        type=float,
+        default=0.01,
+        help="share of calibration frames beyond the out-of-distribution cut (0: none)",
+    )
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument(
         "--compare",
@@ -409,6 +421,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         tuple(c for c in args.cues.split(",") if c),
         threads=args.threads,
         progress=not args.json,
+        ood_false_alarm=args.ood_false_alarm,
     )
     print(json.dumps(res) if args.json else "\n".join(f"{k}: {v}" for k, v in res.items()))
     return 0

@@ -144,6 +144,9 @@ def test_calibrated_checkpoint_drives_the_estimator_and_evaluation(tiny_dataset,
         trained.checkpoint_path, str(tiny_dataset), out, level=0.8, progress=False
     )
     assert res["val_frames_fit"] + res["val_frames_calibrate"] == 16
+    loose = calibrate_checkpoint(trained.checkpoint_path, str(tiny_dataset), str(tmp_path / "l.pt"),
+                                 level=0.8, progress=False, ood_false_alarm=0.3)  # fmt: skip
+    assert loose["ood_distance"] < res["ood_distance"]  # 8 frames: 1 % falls back to the farthest
     est = ForceEstimator.from_checkpoint(out, backend="torch", threads=1)
     assert est.calibrated is not None
     assert est.guardrails.sigma_gate_n == pytest.approx(est.calibrated.sigma_gate_n)
