@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from perception.errors import InvalidConfig, UnknownChoice
+from perception.errors import InvalidConfig, PerceptionError, UnknownChoice
 from perception.evaluation.metrics import Proportion, wilson_interval
 from perception.runtime.calibrated import CUES, CalibratedUncertainty, embedding_distances
 from perception.runtime.guardrails import RED_MIN_N
@@ -378,6 +378,15 @@ def compare_methods(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command line; a user error (a missing file, a bad option) is one line, exit 2."""
+    try:
+        return _main(argv)
+    except PerceptionError as exc:
+        print(f"calibrate: {exc}", file=sys.stderr)
+        return 2
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", required=True)
     parser.add_argument("--data", required=True)

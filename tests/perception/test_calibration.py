@@ -185,3 +185,16 @@ def test_training_with_calibration_keeps_its_half_out_of_model_selection(tmp_pat
                                level=0.8, progress=False)  # fmt: skip
     assert res["calibration_sequences"] == sp["calibration_sequences"]
     assert res["val_frames_fit"] == ck.training["frames"]["val"] == 10
+
+
+def test_the_command_line_reports_a_user_error_in_one_line(trained, tiny_dataset, tmp_path, capsys):
+    from perception.evaluation.calibrate import main
+
+    out = str(tmp_path / "c.pt")
+    missing = str(tmp_path / "none.pt")
+    assert main(["--model", missing, "--data", str(tiny_dataset), "--out", out]) == 2
+    assert "file does not exist" in capsys.readouterr().err
+    args = ["--model", trained.checkpoint_path, "--data", str(tiny_dataset), "--out", out]
+    assert main([*args, "--level", "0.8", "--ood-false-alarm", "0.7", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "ood_false_alarm" in err and "[0, 0.5)" in err and "Traceback" not in err
