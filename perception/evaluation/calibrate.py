@@ -243,7 +243,8 @@ def calibrate_checkpoint(
     progress: bool = True,
     ood_false_alarm: float = 0.01,
 ) -> dict[str, Any]:
-    """Fit on the checkpoint's own train/val parts; write OUT with the parameters; figures."""
+    """Fit on the checkpoint's own training part and the validation halves its training cut
+    (`_checkpoint_split`); write OUT with the parameters; return the figures."""
     import torch
 
     from perception.data.dataset import load_dataset
