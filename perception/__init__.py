@@ -9,6 +9,9 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+# robot's import sets the headless MUJOCO_GL default; it runs before any perception module
+# imports mujoco (perception.data.projection does), and mujoco reads it once, when imported
+import robot  # noqa: F401
 from perception.errors import ConfigError, PerceptionError
 
 _LAZY = {

@@ -14,10 +14,6 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-# robot's import sets the headless MUJOCO_GL default; it must run before a subcommand's module
-# imports mujoco (perception.data.projection does, for `silsim dataset`), which reads it once
-import robot  # noqa: F401
-
 # subcommand -> (module, one-line help). "bench X" entries become `silsim bench X`.
 COMMANDS: dict[str, tuple[str, str]] = {
     "rcm-check": ("robot.cli.rcm_check", "sample the workspace, solve RCM IK, check every bound"),

@@ -18,6 +18,7 @@ the import-time graph the cycle check reads. The checker is tested on planted vi
 from __future__ import annotations
 
 import ast
+import os
 import subprocess
 import sys
 import textwrap
@@ -380,3 +381,14 @@ def test_every_public_export_resolves(package):
         except (AttributeError, ImportError) as exc:
             missing.append(f"{package}.{name}: {exc}")
     assert missing == []
+
+
+@pytest.mark.parametrize("module", ["perception.data.projection", "teleop.realtime.mj_renderer"])
+def test_a_module_that_imports_mujoco_gets_the_headless_default_first(module):
+    """mujoco picks its GL backend once, when imported; with no MUJOCO_GL and no display a
+    package's own modules must not let it pick GLFW (it cannot render headless)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
+    code = f"import os, sys, {module}; print(os.environ.get('MUJOCO_GL'), 'glfw' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=120, check=True)  # fmt: skip
+    assert out.stdout.split() == ["egl", "False"]

@@ -45,7 +45,8 @@ def test_unknown_subcommand_exits_2_without_traceback():
 
 def test_a_bench_dataset_renders_headless_with_no_gl_backend_set(tmp_path):
     # `silsim dataset` imports mujoco (perception.data.projection) while building its parser:
-    # without the CLI's headless default that picked GLFW, which cannot render without a display
+    # without the headless default set before that import it picked GLFW, which cannot render
+    # without a display
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY")}
     out = tmp_path / "bench"
     result = subprocess.run(
