@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from statistics import NormalDist
@@ -31,13 +32,20 @@ from perception.runtime.calibrated import CUES, CalibratedUncertainty, embedding
 from perception.runtime.guardrails import RED_MIN_N
 
 __all__ = [
+    "COMPONENT_FRAMES",
     "GateReport",
     "calibrate_checkpoint",
+    "components_sample",
     "conformal_quantile",
     "fit_calibration",
     "gate_report",
     "main",
 ]
+
+
+COMPONENT_FRAMES = 4000
+"""Training embeddings the principal components are fitted on, at most: a few thousand give
+stable components, and embedding all ~27 k on the int8 path took minutes."""
 
 
 def conformal_quantile(scores: np.ndarray, level: float) -> float:
@@ -76,8 +84,8 @@ def fit_calibration(
     if bad or not cues:
         raise UnknownChoice("cue", bad[0] if bad else "", CUES)
     x = np.asarray(train_emb, np.float64)
-    if x.shape[0] > 4000:  # the components of a few thousand embeddings are stable
-        x = x[np.random.default_rng(0).permutation(x.shape[0])[:4000]]
+    if x.shape[0] > COMPONENT_FRAMES:
+        x = x[np.random.default_rng(0).permutation(x.shape[0])[:COMPONENT_FRAMES]]
     mean = x.mean(0)
     _, sv, vt = np.linalg.svd(x - mean, full_matrices=False)
     k = int(min(components, vt.shape[0]))
@@ -205,24 +213,37 @@ def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc
     return emb, res.sigma_n, np.clip(res.force_n, 0.0, 5.0), np.array(ys), np.array(seqs)
 
 
-def _checkpoint_split(ck, ds):
-    """The checkpoint's own split of `ds` and its validation halves (selection,
-    calibration), as training cut them: the calibration half took no part in model
-    selection, so factors fitted there hold on the test part."""
-    from perception.data.splits import make_split, validation_halves
-
-    sp = ck.training.get("split", {})
-    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
-    seed = int(ck.training.get("config", {}).get("seed", 0))
-    return split, validation_halves(ds.records, list(split.val), seed)
-
-
-def _components_sample(train: Sequence[int], n: int = 4000) -> list[int]:
-    """The training frames the principal components are fitted on: a few thousand give
-    stable components (fit_calibration takes at most 4000), and embedding all of them
-    on the int8 path took minutes."""
-    pick = np.random.default_rng(0).permutation(len(train))[:n]
+def components_sample(train: Sequence[int], seed: int = 0) -> list[int]:
+    """The training frames (at most COMPONENT_FRAMES, seeded, in order) whose embeddings the
+    principal components are fitted on."""
+    pick = np.random.default_rng(seed).permutation(len(train))[:COMPONENT_FRAMES]
     return [train[k] for k in sorted(pick.tolist())]
+
+
+def _fit_parts(model_path: str, data_root: str, seed: int, threads: int, progress: bool):
+    """What a fit needs, on the checkpoint's own split: (checkpoint, dataset, split,
+    estimator, roi, training embeddings, selection half, calibration half), each half an
+    `_embed_part` result. The halves are those training cut (validation_halves): the
+    calibration half took no part in model selection, so factors fitted there hold on the
+    test part."""
+    from perception.data.dataset import load_dataset
+    from perception.data.splits import make_split, validation_halves
+    from perception.evaluation.evaluate import training_split_spec
+    from perception.model.checkpoint import load_checkpoint
+    from perception.runtime.estimator import ForceEstimator
+
+    ck = load_checkpoint(model_path)
+    ds = load_dataset(data_root)
+    split = make_split(ds.records, *training_split_spec(ck))
+    sel_idx, cal_idx = validation_halves(
+        ds.records, list(split.val), int(ck.training.get("config", {}).get("seed", 0))
+    )
+    est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
+    roi = ck.roi_half_width_m > 0
+    train_emb = _embed_part(est, ds, components_sample(split.train), roi, progress, "train")[0]
+    sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
+    held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
+    return ck, ds, split, est, roi, train_emb, sel, held
 
 
 def _cue_part(part):
@@ -244,21 +265,10 @@ def calibrate_checkpoint(
     ood_false_alarm: float = 0.01,
 ) -> dict[str, Any]:
     """Fit on the checkpoint's own training part and the validation halves its training cut
-    (`_checkpoint_split`); write OUT with the parameters; return the figures."""
+    (`_fit_parts`); write OUT with the parameters; return the figures."""
     import torch
 
-    from perception.data.dataset import load_dataset
-    from perception.model.checkpoint import load_checkpoint
-    from perception.runtime.estimator import ForceEstimator
-
-    ck = load_checkpoint(model_path)
-    ds = load_dataset(data_root)
-    split, (sel_idx, cal_idx) = _checkpoint_split(ck, ds)
-    est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
-    roi = ck.roi_half_width_m > 0
-    train_emb = _embed_part(est, ds, _components_sample(split.train), roi, progress, "train")[0]
-    sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
-    held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
+    *_, train_emb, sel, held = _fit_parts(model_path, data_root, seed, threads, progress)
     cal = fit_calibration(
         train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
         ood_false_alarm=ood_false_alarm,
@@ -267,8 +277,6 @@ def calibrate_checkpoint(
     payload["uncertainty"] = cal.to_payload()
     tmp = out_path + ".tmp"
     torch.save(payload, tmp)
-    import os
-
     os.replace(tmp, out_path)
     return {
         "checkpoint": out_path,
@@ -318,19 +326,13 @@ def compare_methods(
     """
     from perception.data.dataset import load_dataset
     from perception.data.perturb import PERTURBATIONS, perturb
-    from perception.model.checkpoint import load_checkpoint
-    from perception.runtime.estimator import ForceEstimator
     from perception.runtime.preprocess import preprocess_frame
     from perception.runtime.uncertainty import mc_head
 
-    ck = load_checkpoint(model_path)
-    ds = load_dataset(data_root)
-    split, (sel_idx, cal_idx) = _checkpoint_split(ck, ds)
-    est = ForceEstimator(ck, "auto", seed=seed, threads=threads)
-    roi = ck.roi_half_width_m > 0
-    train_emb = _embed_part(est, ds, _components_sample(split.train), roi, progress, "train")[0]
-    sel = _cue_part(_embed_part(est, ds, sel_idx, roi, progress, "val (selection half)"))
-    held = _cue_part(_embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)"))
+    ck, ds, split, est, roi, train_emb, sel, held = _fit_parts(
+        model_path, data_root, seed, threads, progress
+    )
+    sel, held = _cue_part(sel), _cue_part(held)
     test = _embed_part(est, ds, list(split.test), roi, progress, "test")
 
     # stressed test frames: every perturbation at its middle level on a seeded subset

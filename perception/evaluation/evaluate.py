@@ -51,6 +51,7 @@ __all__ = [
     "evaluate",
     "summarise",
     "to_jsonable",
+    "training_split_spec",
 ]
 
 PARTS = ("test", "val", "train", "all")
@@ -218,11 +219,17 @@ def _predict(
     return np.array(forces), np.array(sigmas), np.array(withheld, bool)
 
 
+def training_split_spec(ck) -> tuple[str, int]:
+    """(kind, seed) of the split a checkpoint was trained on (`make_split`'s arguments)."""
+    sp = ck.training.get("split", {})
+    return sp.get("kind", "sequence"), int(sp.get("seed", 0))
+
+
 def _part_indices(ds: ForceDataset, ck, part: str) -> tuple[list[int], list[int], dict]:
     if part == "all":
         return list(range(len(ds))), [], {"part": "all"}
     sp = ck.training.get("split", {})
-    kind, seed = sp.get("kind", "sequence"), int(sp.get("seed", 0))
+    kind, seed = training_split_spec(ck)
     split = make_split(ds.records, kind, seed)
     idx = list(split.part(part))
     info = {"part": part, "kind": kind, "seed": seed}
@@ -372,8 +379,7 @@ def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bo
 
     if cfg.part != "test":
         raise InvalidConfig("split", cfg.part, "test (comparators fit on the training part)")
-    sp = ck.training.get("split", {})
-    split = make_split(ds.records, sp.get("kind", "sequence"), int(sp.get("seed", 0)))
+    split = make_split(ds.records, *training_split_spec(ck))
     parts = {"train": list(split.train), "val": list(split.val), "test": idx}
 
     def inputs(indices):

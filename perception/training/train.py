@@ -315,13 +315,11 @@ def _run_epoch(model, loader, opt, progress: bool, desc: str) -> tuple[float, fl
 def _calibrate(model, dataset, train_idx, val_ds, cal_idx, val_emb, cfg: TrainConfig) -> dict:
     """Fit the calibrated uncertainty (perception.runtime.calibrated): cue model on the
     selection half of val, conformal factor and gate on the calibration half."""
-    from perception.evaluation.calibrate import fit_calibration
+    from perception.evaluation.calibrate import components_sample, fit_calibration
 
     roi = cfg.roi_half_width_m
-    rng = np.random.default_rng(cfg.seed)
-    pick = sorted(rng.permutation(len(train_idx))[:4000].tolist())
     tr = FrameTensorDataset(
-        dataset, [train_idx[k] for k in pick], cfg.input_size_px, roi_half_width_m=roi
+        dataset, components_sample(train_idx, cfg.seed), cfg.input_size_px, roi_half_width_m=roi
     )
     cal = FrameTensorDataset(dataset, cal_idx, cfg.input_size_px, roi_half_width_m=roi)
     weights = head_weights(model)
