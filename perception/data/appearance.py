@@ -17,11 +17,14 @@ generalisation to perturbations the network has not seen drawn that way:
   occlusion: a border-entering shaft or a disc).
 
 Each sample gets one of them with probability `probability`, at a level drawn uniformly up
-to its maximum. Images are RGB uint8 (H, W, 3); the output has the same shape and dtype.
+to its maximum. The kind is drawn uniformly, or in proportion to `kind_weights` (one weight per
+kind of `APPEARANCE_KINDS`): haze weighted up for a model that must read through smoke.
+Images are RGB uint8 (H, W, 3); the output has the same shape and dtype.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -30,7 +33,9 @@ import numpy as np
 
 from perception.errors import ImageFormatError, InvalidConfig
 
-__all__ = ["AppearanceConfig", "randomize_appearance"]
+__all__ = ["APPEARANCE_KINDS", "AppearanceConfig", "randomize_appearance"]
+
+APPEARANCE_KINDS = ("haze", "stains", "highlights", "cutouts")
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,7 @@ class AppearanceConfig:
     stain_coverage_max: float = 0.3
     highlight_area_max: float = 0.15
     cutout_area_max: float = 0.3
+    kind_weights: tuple[float, ...] | None = None  # per APPEARANCE_KINDS; None: uniform
 
     def __post_init__(self) -> None:
         for name in (
@@ -54,6 +60,17 @@ class AppearanceConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise InvalidConfig(name, v, "in [0, 1]")
+        w = self.kind_weights
+        if w is not None and (
+            len(w) != len(APPEARANCE_KINDS)
+            or not all(math.isfinite(x) and x >= 0 for x in w)
+            or sum(w) <= 0
+        ):
+            raise InvalidConfig(
+                "kind_weights",
+                w,
+                f"{len(APPEARANCE_KINDS)} weights >= 0, not all 0 ({', '.join(APPEARANCE_KINDS)})",
+            )
 
 
 def _blurred_noise(h: int, w: int, rng: np.random.Generator) -> np.ndarray:
@@ -140,6 +157,11 @@ def randomize_appearance(
         raise ImageFormatError("appearance", image.shape, str(image.dtype), "uint8 (H, W, 3)")
     if rng.random() >= config.probability:
         return image
-    field, apply = _KINDS[int(rng.integers(len(_KINDS)))]
+    w = config.kind_weights
+    if w is None:  # the uniform draw of runs made before weights existed, unchanged
+        kind = int(rng.integers(len(_KINDS)))
+    else:
+        kind = int(rng.choice(len(_KINDS), p=np.asarray(w, float) / sum(w)))
+    field, apply = _KINDS[kind]
     level = float(rng.uniform(0.0, getattr(config, field)))
     return apply(image, level, rng)

@@ -86,6 +86,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         f"(default {d.appearance_p:g})",
     )
     parser.add_argument(
+        "--appearance-weights",
+        type=_weights,
+        default=None,
+        metavar="H,S,L,C",
+        help="draw the nuisance kinds in these proportions (haze, stains, highlights, "
+        "cut-outs; e.g. 3,1,1,1 for a haze-heavy mix; default: equal)",
+    )
+    parser.add_argument(
         "--init-from",
         default="",
         metavar="CKPT",
@@ -137,6 +145,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
+def _weights(text: str) -> tuple[float, ...]:
+    """`--appearance-weights`' value: comma-separated numbers, one per nuisance kind."""
+    from perception.data.appearance import APPEARANCE_KINDS
+
+    try:
+        w = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        w = ()
+    if len(w) != len(APPEARANCE_KINDS):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: give {len(APPEARANCE_KINDS)} comma-separated numbers "
+            f"({', '.join(APPEARANCE_KINDS)})"
+        )
+    return w
+
+
 def _clean(x: float) -> float | None:
     return None if isinstance(x, float) and not math.isfinite(x) else x
 
@@ -163,6 +187,7 @@ def main(args: argparse.Namespace) -> int:
         calibrate=args.calibrate,
         precise_bn_batches=args.precise_bn_batches,
         appearance_p=args.appearance_p,
+        appearance_weights=args.appearance_weights,
         init_checkpoint=args.init_from,
         input_norm=args.input_norm,
     )

@@ -69,6 +69,7 @@ class TrainConfig:
     calibration_level: float = 0.9
     precise_bn_batches: int = 300  # BN statistics before validation (_precise_batchnorm); 0: off
     appearance_p: float = 0.0  # share of training crops given a nuisance (data.appearance)
+    appearance_weights: tuple[float, ...] | None = None  # per APPEARANCE_KINDS; None: uniform
     init_checkpoint: str = ""  # a checkpoint whose weights start the run (fine-tuning)
     input_norm: str = "imagenet"  # how the network normalises its input (INPUT_NORMS)
     augment_preset: str = "paper"  # the augmentation ranges (data.augment.AUGMENT_PRESETS)
@@ -114,6 +115,7 @@ class TrainConfig:
                 "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
             )
         _ = self.network_config  # raises InvalidConfig for a bad rate or input_norm
+        _ = self.appearance  # raises InvalidConfig for bad kind weights
 
     @property
     def network_config(self) -> NetworkConfig:
@@ -123,7 +125,9 @@ class TrainConfig:
     @property
     def appearance(self) -> AppearanceConfig | None:
         """The appearance randomisation training crops get, or None when it is off."""
-        return AppearanceConfig(probability=self.appearance_p) if self.appearance_p else None
+        if not self.appearance_p:
+            return None
+        return AppearanceConfig(probability=self.appearance_p, kind_weights=self.appearance_weights)
 
     @property
     def thread_count(self) -> int:

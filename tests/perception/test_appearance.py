@@ -60,3 +60,55 @@ def test_probability_seed_and_errors(image):
         AppearanceConfig(probability=1.5)
     with pytest.raises(ImageFormatError):
         randomize_appearance(image.astype(np.float32), rng, always)
+
+
+def _kind_counts(monkeypatch, image, config, n=2000):
+    """How often each kind is drawn: the kinds replaced by recorders."""
+    import perception.data.appearance as appearance
+
+    counts = [0] * len(_KINDS)
+
+    def recorder(k):
+        def apply(img, level, rng):
+            counts[k] += 1
+            return img
+
+        return apply
+
+    monkeypatch.setattr(
+        appearance, "_KINDS", tuple((f, recorder(k)) for k, (f, _) in enumerate(_KINDS))
+    )
+    rng = np.random.default_rng(7)
+    for _ in range(n):
+        randomize_appearance(image, rng, config)
+    return np.array(counts) / n
+
+
+def test_kind_weights_set_the_mix_and_none_draws_uniformly(monkeypatch, image):
+    weighted = _kind_counts(monkeypatch, image, AppearanceConfig(1.0, kind_weights=(3, 1, 1, 1)))
+    assert abs(weighted[0] - 0.5) < 0.04 and np.all(abs(weighted[1:] - 1 / 6) < 0.04)
+    cutouts = _kind_counts(monkeypatch, image, AppearanceConfig(1.0, kind_weights=(0, 0, 0, 2)))
+    assert list(cutouts) == [0, 0, 0, 1]
+    uniform = _kind_counts(monkeypatch, image, AppearanceConfig(1.0))
+    assert np.all(abs(uniform - 0.25) < 0.04)
+
+
+def test_no_weights_keep_the_draws_of_earlier_runs(image):
+    """Runs trained before kind weights existed (the shipped model) reproduce: the same
+    generator calls, so the same images for a seed."""
+    rng = np.random.default_rng(9)
+    got = [randomize_appearance(image, rng, AppearanceConfig(1.0)) for _ in range(8)]
+    rng = np.random.default_rng(9)
+    for out in got:
+        rng.random()  # the probability draw
+        field, apply = _KINDS[int(rng.integers(len(_KINDS)))]
+        level = float(rng.uniform(0.0, getattr(AppearanceConfig(), field)))
+        assert np.array_equal(out, apply(image, level, rng))
+
+
+@pytest.mark.parametrize(
+    "weights", [(1, 1, 1), (1, -1, 1, 1), (0, 0, 0, 0), (1, float("nan"), 1, 1)]
+)
+def test_bad_kind_weights_are_refused_naming_the_kinds(weights):
+    with pytest.raises(InvalidConfig, match="haze, stains, highlights, cutouts"):
+        AppearanceConfig(kind_weights=weights)

@@ -380,15 +380,37 @@ def test_fine_tuning_starts_from_the_checkpoint_and_records_it(trained, tiny_dat
     assert src["checkpoint"] == os.path.basename(trained.checkpoint_path)
     assert len(src["history"]) == 2 and src["best_epoch"] == trained.best_epoch
     looks = dataclasses.replace(cfg, lr=1e-3, min_lr=1e-6, appearance_p=1.0, epochs=2,
-                                input_norm="per_crop")  # fmt: skip
+                                input_norm="per_crop", appearance_weights=(3, 1, 1, 1))  # fmt: skip
     r = T.train(tiny_dataset, tmp_path / "look.pt", looks, progress=False)
     assert all(np.isfinite(h.train_loss) for h in r.history)
-    assert load_checkpoint(r.checkpoint_path).model.config.input_norm == "per_crop"
+    look = load_checkpoint(r.checkpoint_path)
+    assert look.model.config.input_norm == "per_crop"
+    assert look.training["config"]["appearance_weights"] == [3, 1, 1, 1]
     with pytest.raises(CheckpointMismatch, match="input_size_px is 32, expected 64"):
         T.train(tiny_dataset, tmp_path / "x.pt", dataclasses.replace(cfg, input_size_px=64),
                 progress=False)  # fmt: skip
     with pytest.raises(InvalidConfig, match="appearance_p"):
         TrainConfig(appearance_p=2.0)
+    with pytest.raises(InvalidConfig, match="kind_weights"):
+        TrainConfig(appearance_p=0.5, appearance_weights=(1, 1))
+
+
+def test_appearance_weights_option_parses_and_refuses_a_bad_list_in_one_line(capsys):
+    import argparse
+
+    from perception.training.cli import add_arguments
+    from teleop.cli import main as silsim
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--data", "d", "--out", "o.pt", "--appearance-weights", "3,1,1,1"])
+    assert args.appearance_weights == (3.0, 1.0, 1.0, 1.0)
+    assert parser.parse_args(["--data", "d", "--out", "o.pt"]).appearance_weights is None
+    with pytest.raises(SystemExit) as exit_:
+        silsim(["train", "--data", "d", "--out", "o.pt", "--appearance-weights", "3,x,1"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "haze, stains, highlights, cutouts" in err and "Traceback" not in err
 
 
 def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
@@ -401,7 +423,8 @@ def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
                       precise_bn_batches=0)  # fmt: skip
     T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
     state = torch.load(state_path(tmp_path / "m.pt"), weights_only=True)
-    for added in ("appearance_p", "init_checkpoint", "input_norm", "augment_preset"):
+    for added in ("appearance_p", "init_checkpoint", "input_norm", "augment_preset",
+                  "appearance_weights"):  # fmt: skip
         del state["config"][added]  # a state saved before these fields existed
     torch.save(state, state_path(tmp_path / "m.pt"))
     two = dataclasses.replace(cfg, epochs=2)
