@@ -304,9 +304,12 @@ def _appearance_text(cfg: dict) -> str:
     share = cfg.get("appearance_p", 0.0)
     if not share:
         return ""
-    return (
-        f", appearance randomisation (haze, stains, highlights, cut-outs) on {share:.0%} of crops"
-    )
+    weights = cfg.get("appearance_weights")
+    kinds = ("haze", "stains", "highlights", "cut-outs")
+    if weights:
+        mix = " : ".join(f"{k} {w:g}" for k, w in zip(kinds, weights, strict=True))
+        return f", appearance randomisation ({mix}) on {share:.0%} of crops"
+    return f", appearance randomisation ({', '.join(kinds)}) on {share:.0%} of crops"
 
 
 def _history_table(hist: list) -> list[str]:

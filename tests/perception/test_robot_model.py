@@ -58,3 +58,15 @@ def test_the_loops_cnn_follows_the_pressing_tip():
     assert np.corrcoef(y, p)[0, 1] > 0.9
     assert float(np.mean(np.abs(p - y))) < 0.4
     assert float(np.mean([e.force_est_n for e in left])) < 0.5
+
+
+def test_the_card_names_the_appearance_mix_a_run_trained_with():
+    from perception.evaluation.model_card import _appearance_text
+
+    weighted = {"appearance_p": 0.5, "appearance_weights": [3, 1, 1, 1]}
+    assert _appearance_text(weighted) == (
+        ", appearance randomisation (haze 3 : stains 1 : highlights 1 : cut-outs 1) on 50% of crops"
+    )
+    uniform = _appearance_text({"appearance_p": 0.3})
+    assert uniform.endswith("(haze, stains, highlights, cut-outs) on 30% of crops")
+    assert _appearance_text({"appearance_p": 0.0, "appearance_weights": [3, 1, 1, 1]}) == ""
