@@ -115,7 +115,12 @@ class TrainConfig:
                 "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
             )
         _ = self.network_config  # raises InvalidConfig for a bad rate or input_norm
-        _ = self.appearance  # raises InvalidConfig for bad kind weights
+        if self.appearance_weights is not None:
+            if not self.appearance_p:
+                raise InvalidConfig(
+                    "appearance_weights", self.appearance_weights, "only with appearance_p > 0"
+                )
+            AppearanceConfig(kind_weights=self.appearance_weights)  # raises for bad weights
 
     @property
     def network_config(self) -> NetworkConfig:

@@ -393,6 +393,8 @@ def test_fine_tuning_starts_from_the_checkpoint_and_records_it(trained, tiny_dat
         TrainConfig(appearance_p=2.0)
     with pytest.raises(InvalidConfig, match="kind_weights"):
         TrainConfig(appearance_p=0.5, appearance_weights=(1, 1))
+    with pytest.raises(InvalidConfig, match=r"appearance_weights.*appearance_p > 0"):
+        TrainConfig(appearance_weights=(3, 1, 1, 1))  # weights with nothing to weigh: refused
 
 
 def test_appearance_weights_option_parses_and_refuses_a_bad_list_in_one_line(capsys):
