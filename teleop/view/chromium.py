@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import tempfile
 from pathlib import Path
@@ -100,11 +101,34 @@ def screenshot(
             "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
             url,
         ]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            raise ViewerUnavailable(f"{binary} failed: {exc}") from exc
-    if proc.returncode != 0 or not png.is_file():
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        raise ViewerUnavailable(f"{binary} exited {proc.returncode}: {' | '.join(tail)}")
+        returncode, output = _run_browser(cmd, timeout_s)
+    if returncode != 0 or not png.is_file():
+        tail = output.strip().splitlines()[-3:]
+        raise ViewerUnavailable(f"{binary} exited {returncode}: {' | '.join(tail)}")
     return png
+
+
+def _run_browser(cmd: list[str], timeout_s: float) -> tuple[int, str]:
+    """(exit status, stderr or else stdout) of the browser run in a session of its own.
+
+    On a timeout the whole session is killed: the binary may be a wrapper script, and the
+    browser's zygote, GPU and renderer processes outlive a kill of the first process alone
+    (measured: a hung run left seven chromium processes behind)."""
+    try:
+        proc = subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+        )
+    except OSError as exc:
+        raise ViewerUnavailable(f"{cmd[0]} failed: {exc}") from exc
+    try:
+        out, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise ViewerUnavailable(
+            f"{cmd[0]} did not finish in {timeout_s:g} s (killed with its child processes)"
+        ) from None
+    finally:
+        if proc.poll() is None:  # interrupted (Ctrl-C): leave no browser behind
+            os.killpg(proc.pid, signal.SIGKILL)
+    return proc.returncode, err or out

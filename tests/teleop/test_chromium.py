@@ -1,0 +1,51 @@
+"""The screenshot helper's failure paths: a browser that hangs is killed with every process
+it started, and the error says so in one line."""
+
+import time
+
+import pytest
+
+from teleop.view.chromium import screenshot
+from teleop.view.errors import ViewerUnavailable
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie waiting for a reaper counts as gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_a_hung_browser_is_killed_with_its_children(tmp_path, monkeypatch):
+    """A wrapper script that starts a long-lived child (as chromium's zygote and renderers
+    are) and then hangs: after the timeout neither is left running."""
+    child_pid = tmp_path / "child.pid"
+    fake = tmp_path / "fake-chromium"
+    fake.write_text(f"#!/bin/sh\nsleep 300 &\necho $! > {child_pid}\nsleep 300\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("SILSIM_CHROMIUM", str(fake))
+    page = tmp_path / "page.html"
+    page.write_text("<html></html>")
+    t0 = time.monotonic()
+    with pytest.raises(ViewerUnavailable, match=r"did not finish in 1 s \(killed with its child"):
+        screenshot(page, tmp_path / "out.png", timeout_s=1.0)
+    assert time.monotonic() - t0 < 30  # it did not wait for the children's 300 s
+    pid = int(child_pid.read_text())
+    for _ in range(50):  # SIGKILL is delivered asynchronously
+        if not _alive(pid):
+            break
+        time.sleep(0.1)
+    assert not _alive(pid)
+
+
+def test_a_browser_that_exits_with_an_error_is_reported_with_its_last_lines(tmp_path, monkeypatch):
+    fake = tmp_path / "fake-chromium"
+    fake.write_text("#!/bin/sh\necho 'first' >&2\necho 'no display, no luck' >&2\nexit 3\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("SILSIM_CHROMIUM", str(fake))
+    page = tmp_path / "page.html"
+    page.write_text("<html></html>")
+    with pytest.raises(ViewerUnavailable, match=r"exited 3: first \| no display, no luck"):
+        screenshot(page, tmp_path / "out.png")
