@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
+from haptics.bands import FORCE_RANGE_MAX_N
 from perception.data.appearance import AppearanceConfig
 from perception.data.augment import AUGMENT_PRESETS
 from perception.data.dataset import load_dataset
@@ -532,7 +533,8 @@ def _train(
     test_err = np.zeros(0)
     if len(test_ds):
         _, test_pred = predict_embeddings(model, test_ds)
-        test_err = test_pred - test_ds.forces_n()
+        # scored as the runtime reads it: the guardrails clip every estimate to the range
+        test_err = np.clip(test_pred, 0.0, FORCE_RANGE_MAX_N) - test_ds.forces_n()
     test_mae = float(np.abs(test_err).mean()) if test_err.size else math.nan
     test_rmse = float(np.sqrt((test_err**2).mean())) if test_err.size else math.nan
     train_time = elapsed_before_s + time.perf_counter() - t_start

@@ -451,3 +451,28 @@ def test_precise_bn_sees_the_appearance_nuisances_training_had_the_same_each_pas
     assert clean.appearance_config is None and looks.appearance_config is not None
     T._precise_batchnorm(model, clean)
     assert not torch.allclose(bn.running_var, first)
+
+
+def test_the_held_out_mae_is_scored_as_the_runtime_reads_it_clipped(tiny_dataset, tmp_path,
+                                                                     monkeypatch):  # fmt: skip
+    """A network that reads -1 N everywhere: the guardrails show 0 N, so its held-out MAE
+    is the mean true force, not the mean true force + 1 (as the raw output would score)."""
+    import perception.training.train as T
+
+    real = T.predict_embeddings
+
+    def reads_minus_one(model, ds):
+        emb, pred = real(model, ds)
+        return emb, np.full_like(pred, -1.0)
+
+    monkeypatch.setattr(T, "predict_embeddings", reads_minus_one)
+    cfg = TrainConfig(input_size_px=32, epochs=1, batch_size=8, augment=False, threads=1,
+                      precise_bn_batches=0)  # fmt: skip
+    r = T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
+    from perception.data.dataset import load_dataset
+    from perception.data.splits import make_split
+
+    ds = load_dataset(tiny_dataset)
+    y = np.array([ds.records[i].force_n for i in make_split(ds.records, "sequence", 0).test])
+    assert y.mean() > 0.5  # the raw output would score y.mean() + 1
+    assert r.test_mae_n == pytest.approx(y.mean(), abs=1e-5)
