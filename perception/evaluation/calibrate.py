@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from haptics.bands import FORCE_RANGE_MAX_N
 from perception.errors import InvalidConfig, PerceptionError, UnknownChoice
 from perception.evaluation.metrics import Proportion, wilson_interval
 from perception.runtime.calibrated import CUES, CalibratedUncertainty, embedding_distances
@@ -210,7 +211,8 @@ def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc
     flush()
     emb = np.concatenate(embs) if embs else np.zeros((0, 1280), np.float32)
     res = mc_head(emb, est.head, est.mc_samples, est.rng, est.head_engine)
-    return emb, res.sigma_n, np.clip(res.force_n, 0.0, 5.0), np.array(ys), np.array(seqs)
+    force = np.clip(res.force_n, 0.0, FORCE_RANGE_MAX_N)  # as the guardrails clip it
+    return emb, res.sigma_n, force, np.array(ys), np.array(seqs)
 
 
 def components_sample(train: Sequence[int], seed: int = 0) -> list[int]:

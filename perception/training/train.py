@@ -336,7 +336,7 @@ def _calibrate(model, dataset, train_idx, val_ds, cal_idx, val_emb, cfg: TrainCo
 
     def cues(emb, ds):
         res = mc_head(emb, weights, cfg.mc_samples, np.random.default_rng(cfg.seed))
-        force = res.force_n.clip(0.0, 5.0)
+        force = res.force_n.clip(0.0, FORCE_RANGE_MAX_N)
         return emb, res.sigma_n, force, force - ds.forces_n()
 
     cal_emb, _ = predict_embeddings(model, cal)

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from haptics.bands import FORCE_RANGE_MAX_N
 from perception.errors import InvalidConfig, UnknownChoice
 from perception.evaluation import metrics as M
 from perception.evaluation.bootstrap import block_bootstrap_ci
@@ -142,7 +143,7 @@ def run_comparators(
             stack(est_parts["val"]),
             np.array([y[i] for i in est_parts["val"]]),
         )
-        p = np.clip(model.predict(stack(test)), 0.0, 5.0)
+        p = np.clip(model.predict(stack(test)), 0.0, FORCE_RANGE_MAX_N)
         out[name] = {**_score(tt, st, yt, p, cfg.seed), "alpha": model.alpha, "seeds": 1}
     if "tcn5" in cfg.which:
         windows = causal_windows(order)
@@ -152,7 +153,7 @@ def run_comparators(
                 emb, windows, y, est_parts["train"], est_parts["val"], test, seed=s,
                 epochs=cfg.tcn_epochs,
             )  # fmt: skip
-            runs.append((_score(tt, st, yt, np.clip(p, 0.0, 5.0), cfg.seed), n_ep))
+            runs.append((_score(tt, st, yt, np.clip(p, 0.0, FORCE_RANGE_MAX_N), cfg.seed), n_ep))
         first = runs[0][0]
         mean_seq = {
             k: float(np.mean([r["per_sequence_mae_n"][k] for r, _ in runs]))
