@@ -62,11 +62,17 @@ def screenshot(
     size_px: tuple[int, int] = (1400, 800),
     budget_ms: int = 5000,
     timeout_s: float = 120.0,
+    tries: int = 2,
 ) -> Path:
     """Load `page` (a local HTML file, or a loopback URL such as the live view's;
     `fragment` after `#`, e.g. "t=4.2&panel=0"), let it run `budget_ms` of virtual time,
     write the screenshot to `png`. Raises ViewerUnavailable when there is no Chromium or it
-    fails."""
+    fails.
+
+    A try that runs past `timeout_s` is killed and the next one starts afresh: now and then
+    the virtual time budget never runs out and headless Chromium waits for ever, writing
+    nothing (measured on the live view: 2 of ~300 runs hung, each a few seconds otherwise; a
+    known headless behaviour with virtual time)."""
     binary = find_chromium()
     if binary is None:
         raise ViewerUnavailable(
@@ -85,31 +91,43 @@ def screenshot(
     if not (64 <= w <= 4096 and 64 <= h <= 4096):
         raise InvalidViewOption("size_px", size_px, "two ints in [64, 4096]")
     url += f"#{fragment}" if fragment else ""
+    if tries < 1:
+        raise InvalidViewOption("tries", tries, "an int >= 1")
     png.parent.mkdir(parents=True, exist_ok=True)
     if png.exists():
         png.unlink()
-    with tempfile.TemporaryDirectory(prefix="silsim-chromium-") as profile:
-        cmd = [
-            binary,
-            *CHROMIUM_FLAGS,
-            f"--user-data-dir={profile}",
-            f"--window-size={w},{h}",
-            f"--virtual-time-budget={budget_ms}",
-            f"--screenshot={png}",
-            # offline: no name resolves and every non-loopback request goes to a dead proxy
-            "--proxy-server=http://127.0.0.1:9",
-            "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
-            url,
-        ]
-        returncode, output = _run_browser(cmd, timeout_s)
+    for _ in range(tries):
+        with tempfile.TemporaryDirectory(prefix="silsim-chromium-") as profile:
+            cmd = [
+                binary,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={w},{h}",
+                f"--virtual-time-budget={budget_ms}",
+                f"--screenshot={png}",
+                # offline: no name resolves and every non-loopback request goes to a dead proxy
+                "--proxy-server=http://127.0.0.1:9",
+                "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
+                url,
+            ]
+            result = _run_browser(cmd, timeout_s)
+        if result is not None:
+            break
+    else:
+        raise ViewerUnavailable(
+            f"{binary} did not finish in {timeout_s:g} s, {tries} tries (each killed with its "
+            "child processes)"
+        )
+    returncode, output = result
     if returncode != 0 or not png.is_file():
         tail = output.strip().splitlines()[-3:]
         raise ViewerUnavailable(f"{binary} exited {returncode}: {' | '.join(tail)}")
     return png
 
 
-def _run_browser(cmd: list[str], timeout_s: float) -> tuple[int, str]:
-    """(exit status, stderr or else stdout) of the browser run in a session of its own.
+def _run_browser(cmd: list[str], timeout_s: float) -> tuple[int, str] | None:
+    """(exit status, stderr or else stdout) of the browser run in a session of its own, or
+    None when it ran past `timeout_s`.
 
     On a timeout the whole session is killed: the binary may be a wrapper script, and the
     browser's zygote, GPU and renderer processes outlive a kill of the first process alone
@@ -125,9 +143,7 @@ def _run_browser(cmd: list[str], timeout_s: float) -> tuple[int, str]:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
-        raise ViewerUnavailable(
-            f"{cmd[0]} did not finish in {timeout_s:g} s (killed with its child processes)"
-        ) from None
+        return None
     finally:
         if proc.poll() is None:  # interrupted (Ctrl-C): leave no browser behind
             os.killpg(proc.pid, signal.SIGKILL)

@@ -74,7 +74,8 @@ def test_live_view_serves_on_loopback_and_draws(states, tmp_path):
         if find_chromium():  # a browser that connects now gets the scene from the server
             import cv2
 
-            png = screenshot(view.web_url, tmp_path / "live.png", size_px=(700, 500))
+            # a few seconds when it works; a try that hangs is killed at 30 s and retried
+            png = screenshot(view.web_url, tmp_path / "live.png", size_px=(700, 500), timeout_s=30)
             img = cv2.imread(str(png))[:, :, ::-1].astype(int)
     assert proc.poll() is not None  # the drawing process (and with it the server) is gone
     stats = view.stats
