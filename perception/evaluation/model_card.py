@@ -312,6 +312,13 @@ def _appearance_text(cfg: dict) -> str:
     return f", appearance randomisation ({', '.join(kinds)}) on {share:.0%} of crops"
 
 
+def _oversample_text(cfg: dict) -> str:
+    factor = cfg.get("oversample_factor", 1.0)
+    if factor == 1:
+        return ""
+    return f", frames at or above {cfg['oversample_from_n']:g} N drawn {factor:g} x as often"
+
+
 def _history_table(hist: list) -> list[str]:
     return [
         "| epoch | train loss | train MAE [N] | val loss | val MAE [N] | lr |",
@@ -331,7 +338,7 @@ def _initialisation_section(src: dict | None) -> list[str]:
     out = [
         f"Fine-tuned from `{src['checkpoint']}`: {len(hist)} epochs in "
         f"{(src.get('train_time_s') or 0.0) / 60:.1f} min, Adam lr {cfg.get('lr')}, best epoch "
-        f"{src.get('best_epoch')}{_appearance_text(cfg)}; its epochs:",
+        f"{src.get('best_epoch')}{_appearance_text(cfg)}{_oversample_text(cfg)}; its epochs:",
         "",
         *_history_table(hist),
         "",
@@ -380,7 +387,8 @@ def model_card(
         f"Adam lr {cfg['lr']}, batch {cfg['batch_size']}, MSE loss, early stopping patience "
         f"{cfg['early_stop_patience_epochs']}, plateau x{cfg['plateau_factor']} after "
         f"{cfg['plateau_patience_epochs']} epochs (min {cfg['min_lr']}), "
-        f"{_augment_text(cfg)}{_appearance_text(cfg)}{_input_norm_text(cfg)}; "
+        f"{_augment_text(cfg)}{_appearance_text(cfg)}{_oversample_text(cfg)}"
+        f"{_input_norm_text(cfg)}; "
         f"{len(hist)} epochs in {tr['train_time_s'] / 60:.1f} min on {tr['threads']} CPU thread(s) "
         f"(torch {tr['torch']}); best epoch {best[0]} (val MAE {best[4]:.3f} N at its epoch, "
         f"{ck['metrics'].get('val_mae_final_n', best[4]):.3f} N as shipped); stopped "

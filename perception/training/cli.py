@@ -94,6 +94,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "cut-outs; e.g. 3,1,1,1 for a haze-heavy mix; default: equal)",
     )
     parser.add_argument(
+        "--oversample-from-n",
+        type=float,
+        default=d.oversample_from_n,
+        metavar="F",
+        help="draw training frames at or above F newtons --oversample-factor times as often "
+        "(the top of the range is a small share of the frames; default: off)",
+    )
+    parser.add_argument(
+        "--oversample-factor",
+        type=float,
+        default=d.oversample_factor,
+        metavar="K",
+        help=f"how much more often (default {d.oversample_factor:g}; > 1 with --oversample-from-n)",
+    )
+    parser.add_argument(
         "--init-from",
         default="",
         metavar="CKPT",
@@ -188,6 +203,8 @@ def main(args: argparse.Namespace) -> int:
         precise_bn_batches=args.precise_bn_batches,
         appearance_p=args.appearance_p,
         appearance_weights=args.appearance_weights,
+        oversample_from_n=args.oversample_from_n,
+        oversample_factor=args.oversample_factor,
         init_checkpoint=args.init_from,
         input_norm=args.input_norm,
     )

@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 import torch
-from torch.utils.data import DataLoader
+from torch.utils.data import DataLoader, WeightedRandomSampler
 
 from haptics.bands import FORCE_RANGE_MAX_N
 from perception.data.appearance import AppearanceConfig
@@ -74,6 +74,8 @@ class TrainConfig:
     init_checkpoint: str = ""  # a checkpoint whose weights start the run (fine-tuning)
     input_norm: str = "imagenet"  # how the network normalises its input (INPUT_NORMS)
     augment_preset: str = "paper"  # the augmentation ranges (data.augment.AUGMENT_PRESETS)
+    oversample_from_n: float = 0.0  # training frames at or above this force [N] are drawn
+    oversample_factor: float = 1.0  # this many times as often as the others (1: plain shuffle)
 
     def __post_init__(self) -> None:
         ints = {
@@ -116,6 +118,18 @@ class TrainConfig:
                 "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
             )
         _ = self.network_config  # raises InvalidConfig for a bad rate or input_norm
+        if not (self.oversample_factor >= 1 and 0 <= self.oversample_from_n <= FORCE_RANGE_MAX_N):
+            raise InvalidConfig(
+                "oversample_factor/oversample_from_n",
+                (self.oversample_factor, self.oversample_from_n),
+                f"a factor >= 1 and a force in [0, {FORCE_RANGE_MAX_N:g}] N",
+            )
+        if (self.oversample_factor > 1) != (self.oversample_from_n > 0):
+            raise InvalidConfig(
+                "oversample_factor/oversample_from_n",
+                (self.oversample_factor, self.oversample_from_n),
+                "both set (a factor > 1 and a force > 0) or neither",
+            )
         if self.appearance_weights is not None:
             if not self.appearance_p:
                 raise InvalidConfig(
@@ -263,11 +277,20 @@ def _init_from_checkpoint(model: ForceRegressor, cfg: TrainConfig) -> dict:
     }
 
 
-def _loader(ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int) -> DataLoader:
+def _loader(
+    ds: FrameTensorDataset, batch: int, shuffle: bool, seed: int, cfg: TrainConfig | None = None
+) -> DataLoader:
+    """Batches of `ds`, shuffled or in order; with `cfg` oversampling (training), frames at
+    or above `cfg.oversample_from_n` are drawn `cfg.oversample_factor` times as often, with
+    replacement, an epoch still `len(ds)` frames."""
     g = torch.Generator().manual_seed(seed)
     # A final batch of one breaks BatchNorm in train mode: drop it when training.
     drop_last = shuffle and len(ds) % batch == 1
-    return DataLoader(ds, batch_size=batch, shuffle=shuffle, generator=g, drop_last=drop_last)
+    if cfg is None or cfg.oversample_factor == 1:
+        return DataLoader(ds, batch_size=batch, shuffle=shuffle, generator=g, drop_last=drop_last)
+    weights = np.where(ds.forces_n() >= cfg.oversample_from_n, cfg.oversample_factor, 1.0)
+    sampler = WeightedRandomSampler(weights.tolist(), len(ds), replacement=True, generator=g)
+    return DataLoader(ds, batch_size=batch, sampler=sampler, generator=g, drop_last=drop_last)
 
 
 def _rng_state(train_loader: DataLoader, train_ds: FrameTensorDataset) -> dict:
@@ -439,7 +462,7 @@ def _train(
         patience=cfg.plateau_patience_epochs,
         min_lr=cfg.min_lr,
     )
-    train_loader = _loader(train_ds, cfg.batch_size, True, cfg.seed)
+    train_loader = _loader(train_ds, cfg.batch_size, True, cfg.seed, cfg)
     val_loader = _loader(val_ds, 64, False, 0)
 
     history: list[EpochRecord] = []

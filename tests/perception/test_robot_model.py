@@ -70,3 +70,12 @@ def test_the_card_names_the_appearance_mix_a_run_trained_with():
     uniform = _appearance_text({"appearance_p": 0.3})
     assert uniform.endswith("(haze, stains, highlights, cut-outs) on 30% of crops")
     assert _appearance_text({"appearance_p": 0.0, "appearance_weights": [3, 1, 1, 1]}) == ""
+
+
+def test_the_card_names_the_oversampling_a_run_trained_with():
+    from perception.evaluation.model_card import _oversample_text
+
+    oversampled = {"oversample_from_n": 4.0, "oversample_factor": 3.0}
+    assert _oversample_text(oversampled) == ", frames at or above 4 N drawn 3 x as often"
+    assert _oversample_text({"oversample_from_n": 0.0, "oversample_factor": 1.0}) == ""
+    assert _oversample_text({}) == ""  # a run from before the option

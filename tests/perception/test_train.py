@@ -426,7 +426,7 @@ def test_resume_reads_a_field_added_since_the_state_was_saved_as_its_default(
     T.train(tiny_dataset, tmp_path / "m.pt", cfg, progress=False)
     state = torch.load(state_path(tmp_path / "m.pt"), weights_only=True)
     for added in ("appearance_p", "init_checkpoint", "input_norm", "augment_preset",
-                  "appearance_weights"):  # fmt: skip
+                  "appearance_weights", "oversample_from_n", "oversample_factor"):  # fmt: skip
         del state["config"][added]  # a state saved before these fields existed
     torch.save(state, state_path(tmp_path / "m.pt"))
     two = dataclasses.replace(cfg, epochs=2)
@@ -476,3 +476,76 @@ def test_the_held_out_mae_is_scored_as_the_runtime_reads_it_clipped(tiny_dataset
     y = np.array([ds.records[i].force_n for i in make_split(ds.records, "sequence", 0).test])
     assert y.mean() > 0.5  # the raw output would score y.mean() + 1
     assert r.test_mae_n == pytest.approx(y.mean(), abs=1e-5)
+
+
+def test_oversampling_draws_the_loaded_frames_k_times_as_often(tiny_dataset):
+    """Per frame, those at or above the force are drawn ~K times as often; an epoch keeps its
+    length; without oversampling the loader is the plain shuffle it was."""
+    import perception.training.train as T
+    from perception.data.dataset import load_dataset
+    from perception.data.torch_data import FrameTensorDataset
+
+    dataset = load_dataset(tiny_dataset)
+    ds = FrameTensorDataset(dataset, list(range(len(dataset.records))), 32)
+    forces = ds.forces_n()
+    from_n = float(np.median(forces))
+    loaded = forces >= from_n
+    assert 0 < loaded.sum() < len(ds)
+    cfg = TrainConfig(oversample_from_n=from_n, oversample_factor=3.0)
+    draws = np.zeros(len(ds))
+    loader = T._loader(ds, 8, True, 0, cfg)
+    for _ in range(300):
+        idx = list(loader.sampler)
+        assert len(idx) == len(ds)
+        np.add.at(draws, idx, 1)
+    ratio = draws[loaded].mean() / draws[~loaded].mean()
+    assert 2.7 < ratio < 3.3
+    plain = T._loader(ds, 8, True, 0, TrainConfig())
+    assert isinstance(plain.sampler, torch.utils.data.RandomSampler)
+    assert sorted(plain.sampler) == list(range(len(ds)))  # each frame once an epoch
+
+
+def test_oversampled_training_resumes_bit_for_bit_and_is_recorded(tiny_dataset, tmp_path):
+    import perception.training.train as T
+
+    cfg = TrainConfig(input_size_px=32, epochs=2, batch_size=8, seed=3, threads=1,
+                      fp16_weights=False, precise_bn_batches=0, oversample_from_n=0.5,
+                      oversample_factor=4.0)  # fmt: skip
+    whole = T.train(tiny_dataset, tmp_path / "whole.pt", cfg, progress=False)
+    T.train(tiny_dataset, tmp_path / "split.pt", dataclasses.replace(cfg, epochs=1), progress=False)
+    resumed = T.train(tiny_dataset, tmp_path / "split.pt", cfg, progress=False, resume=True)
+    for a, b in zip(whole.history, resumed.history, strict=True):
+        assert a[:6] == b[:6]
+    plain = T.train(tiny_dataset, tmp_path / "plain.pt", dataclasses.replace(
+        cfg, oversample_from_n=0.0, oversample_factor=1.0), progress=False)  # fmt: skip
+    assert plain.history[0][1] != whole.history[0][1]  # other frames drawn, another loss
+    saved = load_checkpoint(whole.checkpoint_path).training["config"]
+    assert (saved["oversample_from_n"], saved["oversample_factor"]) == (0.5, 4.0)
+
+
+@pytest.mark.parametrize(
+    ("from_n", "factor", "match"),
+    [
+        (4.0, 0.5, "a factor >= 1"),
+        (6.0, 2.0, r"a force in \[0, 5\] N"),
+        (4.0, 1.0, "both set"),  # a force with nothing to multiply: refused
+        (0.0, 3.0, "both set"),
+    ],
+)
+def test_bad_oversampling_is_refused(from_n, factor, match):
+    with pytest.raises(InvalidConfig, match=match):
+        TrainConfig(oversample_from_n=from_n, oversample_factor=factor)
+
+
+def test_oversampling_options_parse():
+    import argparse
+
+    from perception.training.cli import add_arguments
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--data", "d", "--out", "o.pt", "--oversample-from-n", "4",
+                              "--oversample-factor", "3"])  # fmt: skip
+    assert (args.oversample_from_n, args.oversample_factor) == (4.0, 3.0)
+    args = parser.parse_args(["--data", "d", "--out", "o.pt"])
+    assert (args.oversample_from_n, args.oversample_factor) == (0.0, 1.0)
