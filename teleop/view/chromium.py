@@ -62,7 +62,7 @@ def screenshot(
     size_px: tuple[int, int] = (1400, 800),
     budget_ms: int = 5000,
     timeout_s: float = 120.0,
-    tries: int = 2,
+    tries: int = 3,
 ) -> Path:
     """Load `page` (a local HTML file, or a loopback URL such as the live view's;
     `fragment` after `#`, e.g. "t=4.2&panel=0"), let it run `budget_ms` of virtual time,
@@ -71,8 +71,9 @@ def screenshot(
 
     A try that runs past `timeout_s` is killed and the next one starts afresh: now and then
     the virtual time budget never runs out and headless Chromium waits for ever, writing
-    nothing (measured on the live view: 2 of ~300 runs hung, each a few seconds otherwise; a
-    known headless behaviour with virtual time)."""
+    nothing (measured on the live view's page: 7 of ~480 runs hung, 1-3 % from one session
+    to the next, each of the others a few seconds; a known headless behaviour with virtual
+    time; in 182 runs with a second try, all 5 that hung came back from it)."""
     binary = find_chromium()
     if binary is None:
         raise ViewerUnavailable(

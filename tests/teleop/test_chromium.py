@@ -29,11 +29,11 @@ def test_a_hung_browser_is_killed_with_its_children(tmp_path, monkeypatch):
     page = tmp_path / "page.html"
     page.write_text("<html></html>")
     t0 = time.monotonic()
-    with pytest.raises(ViewerUnavailable, match=r"did not finish in 1 s, 2 tries \(each killed"):
+    with pytest.raises(ViewerUnavailable, match=r"did not finish in 1 s, 3 tries \(each killed"):
         screenshot(page, tmp_path / "out.png", timeout_s=1.0)
     assert time.monotonic() - t0 < 30  # it did not wait for the children's 300 s
     pids = [int(x) for x in child_pid.read_text().split()]
-    assert len(pids) == 2  # tried twice
+    assert len(pids) == 3  # tried three times
     for _ in range(50):  # SIGKILL is delivered asynchronously
         if not any(_alive(pid) for pid in pids):
             break
