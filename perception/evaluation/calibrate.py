@@ -10,7 +10,10 @@ tolerance that the gate withholds (with its Wilson interval).
 
     python -m perception.evaluation.calibrate --model IN.pt --data DATA --out OUT.pt \\
         [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual]
-        [--ood-false-alarm 0.01] [--json]
+        [--ood-false-alarm 0.01] [--test-time-mirror on|off] [--json]
+
+`--test-time-mirror` sets the written checkpoint's test-time mirror (perception.runtime.
+estimator) and fits on embeddings made that way; without it the input checkpoint's is kept.
 """
 
 from __future__ import annotations
@@ -222,12 +225,21 @@ def components_sample(train: Sequence[int], seed: int = 0) -> list[int]:
     return [train[k] for k in sorted(pick.tolist())]
 
 
-def _fit_parts(model_path: str, data_root: str, seed: int, threads: int, progress: bool):
+def _fit_parts(
+    model_path: str,
+    data_root: str,
+    seed: int,
+    threads: int,
+    progress: bool,
+    test_time_mirror: bool | None = None,
+):
     """What a fit needs, on the checkpoint's own split: (checkpoint, dataset, split,
     estimator, roi, training embeddings, selection half, calibration half), each half an
     `_embed_part` result. The halves are those training cut (validation_halves): the
     calibration half took no part in model selection, so factors fitted there hold on the
-    test part."""
+    test part. `test_time_mirror` (None: the checkpoint's) sets how the frames are embedded."""
+    import dataclasses
+
     from perception.data.dataset import load_dataset
     from perception.data.splits import make_split, validation_halves
     from perception.evaluation.evaluate import training_split_spec
@@ -235,6 +247,8 @@ def _fit_parts(model_path: str, data_root: str, seed: int, threads: int, progres
     from perception.runtime.estimator import ForceEstimator
 
     ck = load_checkpoint(model_path)
+    if test_time_mirror is not None:
+        ck = dataclasses.replace(ck, test_time_mirror=test_time_mirror)
     ds = load_dataset(data_root)
     split = make_split(ds.records, *training_split_spec(ck))
     sel_idx, cal_idx = validation_halves(
@@ -265,18 +279,23 @@ def calibrate_checkpoint(
     threads: int = 1,
     progress: bool = True,
     ood_false_alarm: float = 0.01,
+    test_time_mirror: bool | None = None,
 ) -> dict[str, Any]:
     """Fit on the checkpoint's own training part and the validation halves its training cut
-    (`_fit_parts`); write OUT with the parameters; return the figures."""
+    (`_fit_parts`); write OUT with the parameters (and `test_time_mirror`, None: the input
+    checkpoint's); return the figures."""
     import torch
 
-    *_, train_emb, sel, held = _fit_parts(model_path, data_root, seed, threads, progress)
+    ck, *_, train_emb, sel, held = _fit_parts(
+        model_path, data_root, seed, threads, progress, test_time_mirror
+    )
     cal = fit_calibration(
         train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
         ood_false_alarm=ood_false_alarm,
     )  # fmt: skip
     payload = torch.load(model_path, map_location="cpu", weights_only=True)
     payload["uncertainty"] = cal.to_payload()
+    payload["test_time_mirror"] = ck.test_time_mirror
     tmp = out_path + ".tmp"
     torch.save(payload, tmp)
     os.replace(tmp, out_path)
@@ -293,6 +312,7 @@ def calibrate_checkpoint(
         else "tolerance (too few large errors to certify the catch target, or it is looser)",
         "ood_distance": cal.ood_distance,
         "ood_false_alarm": ood_false_alarm,
+        "test_time_mirror": ck.test_time_mirror,
         "val_frames_fit": int(sel[0].shape[0]),
         "val_frames_calibrate": int(held[0].shape[0]),
         "calibration_sequences": sorted(set(held[4].tolist())),
@@ -407,6 +427,11 @@ def _main(argv: Sequence[str] | None) -> int:
     )
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument(
+        "--test-time-mirror",
+        choices=("on", "off"),
+        help="average each crop with its left-right mirror (default: the checkpoint's)",
+    )
+    parser.add_argument(
         "--compare",
         action="store_true",
         help="measure every method (held-out, stress, --ood-data) instead of writing --out",
@@ -436,6 +461,7 @@ def _main(argv: Sequence[str] | None) -> int:
         threads=args.threads,
         progress=not args.json,
         ood_false_alarm=args.ood_false_alarm,
+        test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
     )
     print(json.dumps(res) if args.json else "\n".join(f"{k}: {v}" for k, v in res.items()))
     return 0

@@ -5,7 +5,8 @@ format id, architecture id, input size [px], input normalisation, network config
 (fp16 for shipping, or fp32), the validation sigma 95th percentile [N] (the uncertainty gate),
 MC-dropout sample count, training metadata and metrics; optionally the ROI a tip-centred
 model was trained on (`roi_half_width_m`, perception.runtime.roi; absent: full frames) and
-the calibrated uncertainty (`uncertainty`, perception.runtime.calibrated). Loading one of
+the calibrated uncertainty (`uncertainty`, perception.runtime.calibrated) and whether the
+estimator averages each crop with its mirror (`test_time_mirror`). Loading one of
 another format, architecture or input size raises CheckpointMismatch.
 """
 
@@ -60,6 +61,9 @@ class Checkpoint:
     """Half width [m] of the tip-centred ROI the model was trained on (0: full frames)."""
     uncertainty: dict[str, Any] = field(default_factory=dict)
     """Calibrated uncertainty parameters (empty: the raw MC-dropout sigma and p95 gate)."""
+    test_time_mirror: bool = False
+    """Embed each crop and its left-right mirror and read force from their mean embedding
+    (test-time augmentation; the estimator, and the calibration fitted on it)."""
 
 
 def save_checkpoint(
@@ -73,6 +77,7 @@ def save_checkpoint(
     fp16: bool = False,
     roi_half_width_m: float = 0.0,
     uncertainty: dict[str, Any] | None = None,
+    test_time_mirror: bool = False,
 ) -> None:
     """Write a checkpoint (atomically: a crash never leaves half a file)."""
     state = {
@@ -97,6 +102,7 @@ def save_checkpoint(
         "metrics": _plain(metrics or {}),
         "roi_half_width_m": float(roi_half_width_m),
         "uncertainty": uncertainty or {},
+        "test_time_mirror": bool(test_time_mirror),
     }
     path = os.fspath(path)
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
@@ -173,6 +179,9 @@ def load_checkpoint(
         )
     model.load_state_dict({k: v.to(own[k].dtype) for k, v in state.items()})
     model.eval()
+    mirror = payload.get("test_time_mirror", False)
+    if not isinstance(mirror, bool):
+        raise CheckpointMismatch(path, "test_time_mirror", mirror, "true or false")
     return Checkpoint(
         path=path,
         model=model,
@@ -183,4 +192,5 @@ def load_checkpoint(
         metrics=dict(payload.get("metrics", {})),
         roi_half_width_m=float(payload.get("roi_half_width_m", 0.0)),
         uncertainty=dict(payload.get("uncertainty") or {}),
+        test_time_mirror=mirror,
     )

@@ -9,6 +9,13 @@ says why). The head runs in one code path for all (perception.runtime.uncertaint
 torch engine, masks drawn by numpy), so MC sampling is identical; the float backends agree
 within 1e-4 N (tested).
 
+Test-time mirror (a checkpoint's `test_time_mirror`): `embed` runs each crop and its
+left-right mirror through the backbone in one batch and returns their mean embedding, so the
+head, the calibrated uncertainty and the comparators all read that one embedding. Measured
+on the robot view's validation sequences (shipped weights, int8): MAE 0.092 -> 0.084 N,
+middle-level smoke 0.42 -> 0.37 N, glare 0.23 -> 0.19 N; the up-down mirror read the top of
+the range 0.65 N low (the training augmentation mirrors left-right only), so it is not used.
+
 One estimate per instrument: `estimate_tips(frame, {side: TipView}, t)` cuts a region of
 interest around each visible tip (perception.runtime.roi, at the size the checkpoint was
 trained on) and runs all of them in one batch; a tip that is occluded or out of view gets an
@@ -193,8 +200,15 @@ class ForceEstimator:
         return emb
 
     def embed(self, batch: np.ndarray) -> np.ndarray:
-        """Preprocessed float32 (N, 3, S, S) -> embeddings (N, 1280)."""
+        """Preprocessed float32 (N, 3, S, S) -> embeddings (N, 1280); with the checkpoint's
+        test-time mirror, the mean of each crop's and its left-right mirror's."""
         self._size_thread_pools()  # for the head after it too (raw)
+        if not self.checkpoint.test_time_mirror:
+            return self._backbone(batch)
+        both = self._backbone(np.concatenate([batch, batch[..., ::-1]]))
+        return 0.5 * (both[: len(batch)] + both[len(batch) :])
+
+    def _backbone(self, batch: np.ndarray) -> np.ndarray:
         if self._onnx is not None:
             return self._onnx(batch)
         import torch

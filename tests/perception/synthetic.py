@@ -26,6 +26,25 @@ def disc_image(force_n: float, size_px: int, rng: np.random.Generator, view: str
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
+def responsive_model(frames, config):
+    """A fresh ForceRegressor (NetworkConfig `config`, eval mode) whose readout varies with
+    the crop, unlike a fresh or two-epoch net's: BatchNorm statistics of `frames` (RGB uint8;
+    a fresh net's (0, 1) would read every crop alike) and a 100 x scaled readout."""
+    import torch
+
+    from perception.model.network import ForceRegressor
+
+    torch.manual_seed(0)
+    model = ForceRegressor(config)
+    for bn in model.modules():
+        if isinstance(bn, torch.nn.BatchNorm2d):
+            bn.momentum = None  # the plain average: here, the statistics of these crops
+    with torch.no_grad():
+        model.train()(torch.stack([torch.from_numpy(f).permute(2, 0, 1) / 255 for f in frames]))
+        model.head.fc2.weight.mul_(100.0)
+    return model.eval()
+
+
 def write_synthetic(
     root,
     n_sequences: int = 8,

@@ -198,3 +198,28 @@ def test_the_command_line_reports_a_user_error_in_one_line(trained, tiny_dataset
     assert main([*args, "--level", "0.8", "--ood-false-alarm", "0.7", "--json"]) == 2
     err = capsys.readouterr().err
     assert "ood_false_alarm" in err and "[0, 0.5)" in err and "Traceback" not in err
+
+
+def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_dataset, tmp_path):
+    from perception.data.dataset import load_dataset
+    from perception.evaluation.calibrate import main
+    from perception.model.checkpoint import load_checkpoint, save_checkpoint
+    from perception.model.network import NetworkConfig
+    from tests.perception.synthetic import responsive_model
+
+    ds = load_dataset(tiny_dataset)
+    model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
+    src = str(tmp_path / "src.pt")
+    save_checkpoint(src, model, 48, 0.1, 8)
+    data, kept_path, on = str(tiny_dataset), str(tmp_path / "k.pt"), str(tmp_path / "on.pt")
+    kept = calibrate_checkpoint(src, data, kept_path, level=0.8, progress=False)
+    argv = ["--model", src, "--data", data, "--out", on, "--level", "0.8", "--json"]
+    assert main([*argv, "--test-time-mirror", "on"]) == 0
+    assert kept["test_time_mirror"] is False and not load_checkpoint(kept_path).test_time_mirror
+    assert load_checkpoint(on).test_time_mirror is True
+    # fitted on the mirrored embeddings, whose mean is not the plain ones'
+    mean_on = np.asarray(load_checkpoint(on).uncertainty["mean"])
+    mean_kept = np.asarray(load_checkpoint(kept_path).uncertainty["mean"])
+    assert np.abs(mean_on - mean_kept).max() > 0.05
+    back = calibrate_checkpoint(on, data, str(tmp_path / "b.pt"), level=0.8, progress=False)
+    assert back["test_time_mirror"] is True  # without the option the input's is kept

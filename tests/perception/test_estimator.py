@@ -10,7 +10,7 @@ from perception.errors import ImageFormatError, InvalidConfig, NonFiniteFrame, U
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import Band, GuardrailConfig, apply_guardrails, band_of
-from tests.perception.synthetic import disc_image
+from tests.perception.synthetic import disc_image, responsive_model
 
 
 def test_bands():
@@ -71,20 +71,12 @@ def test_onnx_and_torch_agree(trained):
 def test_onnx_exports_the_per_crop_normalisation(tmp_path):
     """One network's weights under either normalisation: the exported backbone normalises as
     torch does, so the two backends agree, and per crop is not ImageNet's."""
-    import torch
 
     from perception.model.checkpoint import save_checkpoint
-    from perception.model.network import ForceRegressor, NetworkConfig
+    from perception.model.network import NetworkConfig
 
     frames = _frames(4)
-    torch.manual_seed(0)
-    model = ForceRegressor(NetworkConfig(input_norm="per_crop"))
-    for bn in model.modules():  # a fresh net's statistics (0, 1) would read every crop alike
-        if isinstance(bn, torch.nn.BatchNorm2d):
-            bn.momentum = None  # the plain average: here, the statistics of these crops
-    with torch.no_grad():
-        model.train()(torch.stack([torch.from_numpy(f).permute(2, 0, 1) / 255 for f in frames]))
-        model.head.fc2.weight.mul_(100.0)  # a readout that varies with the crop
+    model = responsive_model(frames, NetworkConfig(input_norm="per_crop"))
     read = {}
     for norm in ("per_crop", "imagenet"):
         model.config = NetworkConfig(input_norm=norm)  # the same weights, the other norm
@@ -184,3 +176,44 @@ def test_a_call_from_another_thread_equals_the_main_threads():
     t.join(120.0)
     np.testing.assert_array_equal(out["raw"][0], here[0])
     np.testing.assert_array_equal(out["raw"][1], here[1])
+
+
+def test_the_test_time_mirror_reads_the_mean_embedding_of_a_crop_and_its_mirror(tmp_path):
+    import torch
+
+    from perception.errors import CheckpointMismatch
+    from perception.model.checkpoint import save_checkpoint
+    from perception.model.network import NetworkConfig
+    from perception.runtime.preprocess import preprocess_frame
+    from perception.runtime.uncertainty import mc_head
+
+    frames = _frames(3)
+    frames[0] = frames[0].copy()
+    frames[0][:, :20] = (255, 0, 0)  # red on the left only: not its own mirror
+    model = responsive_model(frames, NetworkConfig())
+    save_checkpoint(tmp_path / "plain.pt", model, 48, 0.1, 8)
+    save_checkpoint(tmp_path / "mirror.pt", model, 48, 0.1, 8, test_time_mirror=True)
+    plain = ForceEstimator.from_checkpoint(tmp_path / "plain.pt", backend="torch", threads=1)
+    mirrored = ForceEstimator.from_checkpoint(tmp_path / "mirror.pt", backend="torch", threads=1)
+    assert not plain.checkpoint.test_time_mirror and mirrored.checkpoint.test_time_mirror
+    x = np.stack([preprocess_frame(f, plain.size_px) for f in frames])
+    e, e_mirror = plain.embed(x), plain.embed(np.ascontiguousarray(x[..., ::-1]))
+    assert np.abs(e - e_mirror).max() > 0.5  # the mirror changes what the net sees
+    # within float rounding: torch's kernels round a batch of 6 unlike one of 3
+    assert mirrored.embed(x) == pytest.approx(0.5 * (e + e_mirror), rel=1e-3, abs=5e-3)
+    symmetric = np.ascontiguousarray(x[:1] + x[:1, ..., ::-1]) / 2
+    assert mirrored.embed(symmetric) == pytest.approx(plain.embed(symmetric), rel=1e-3, abs=5e-3)
+    got = mirrored.estimate_batch(frames, [0.0, 0.1, 0.2])
+    direct = mc_head(0.5 * (e + e_mirror), plain.head, 0, np.random.default_rng(0), "torch")
+    assert [g.raw_force_n for g in got] == pytest.approx(direct.force_n.tolist(), abs=0.05)
+    assert [g.raw_force_n for g in got] != pytest.approx(
+        [g.raw_force_n for g in plain.estimate_batch(frames, [0.0, 0.1, 0.2])], abs=0.5
+    )
+    payload = torch.load(tmp_path / "plain.pt", map_location="cpu", weights_only=True)
+    del payload["test_time_mirror"]  # a checkpoint written before the field: off
+    torch.save(payload, tmp_path / "old.pt")
+    assert load_checkpoint(tmp_path / "old.pt").test_time_mirror is False
+    payload["test_time_mirror"] = "yes"
+    torch.save(payload, tmp_path / "bad.pt")
+    with pytest.raises(CheckpointMismatch, match="test_time_mirror"):
+        load_checkpoint(tmp_path / "bad.pt")
