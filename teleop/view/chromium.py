@@ -74,12 +74,6 @@ def screenshot(
     nothing (measured on the live view's page: 7 of ~480 runs hung, 1-3 % from one session
     to the next, each of the others a few seconds; a known headless behaviour with virtual
     time; in 182 runs with a second try, all 5 that hung came back from it)."""
-    binary = find_chromium()
-    if binary is None:
-        raise ViewerUnavailable(
-            f"no Chromium found (tried {', '.join(CHROMIUM_NAMES)}; apt-get install "
-            "chromium-headless-shell, or set SILSIM_CHROMIUM)"
-        )
     png = Path(png).resolve()
     if isinstance(page, str) and page.startswith(_LOOPBACK):
         url = page
@@ -94,6 +88,12 @@ def screenshot(
     url += f"#{fragment}" if fragment else ""
     if tries < 1:
         raise InvalidViewOption("tries", tries, "an int >= 1")
+    binary = find_chromium()  # after the options: a bad one is reported with or without it
+    if binary is None:
+        raise ViewerUnavailable(
+            f"no Chromium found (tried {', '.join(CHROMIUM_NAMES)}; apt-get install "
+            "chromium-headless-shell, or set SILSIM_CHROMIUM)"
+        )
     png.parent.mkdir(parents=True, exist_ok=True)
     if png.exists():
         png.unlink()
