@@ -346,6 +346,16 @@ def _initialisation_section(src: dict | None) -> list[str]:
     return out + _initialisation_section(src.get("initialised_from"))
 
 
+def _mirror_text(ck: dict) -> str:
+    """The test-time mirror, when the checkpoint asks for it (perception.runtime.estimator)."""
+    if not ck.get("test_time_mirror", False):
+        return ""
+    return (
+        ", read with its left-right mirror (the backbone embeds both in one batch; the head "
+        "and the calibrated uncertainty read their mean embedding)"
+    )
+
+
 def model_card(
     checkpoint: str,
     metrics: dict,
@@ -370,7 +380,8 @@ def model_card(
         f"`{Path(checkpoint).name}`: {ck['architecture']} (EfficientNetV2-B0 backbone + GAP + "
         "Dense(1024, ReLU) + Dense(1)), 7,171,473 trainable parameters, trained here from "
         f"scratch (no ImageNet weights can be had), {ck['weights_dtype']} weights, input "
-        f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]; MC-dropout on the head "
+        f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]{_mirror_text(ck)}; "
+        "MC-dropout on the head "
         f"({ck['mc_samples']} samples) gives sigma; guardrails clip to "
         f"[0, {FORCE_RANGE_MAX_N:g}] N and withhold the value (High/Unknown) at "
         f">= {RED_MIN_N:g} N or sigma > {_gate_text(ck)}.",

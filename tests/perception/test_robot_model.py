@@ -79,3 +79,10 @@ def test_the_card_names_the_oversampling_a_run_trained_with():
     assert _oversample_text(oversampled) == ", frames at or above 4 N drawn 3 x as often"
     assert _oversample_text({"oversample_from_n": 0.0, "oversample_factor": 1.0}) == ""
     assert _oversample_text({}) == ""  # a run from before the option
+
+
+def test_the_card_names_the_test_time_mirror_a_checkpoint_asks_for():
+    from perception.evaluation.model_card import _mirror_text
+
+    assert "left-right mirror" in _mirror_text({"test_time_mirror": True})
+    assert _mirror_text({"test_time_mirror": False}) == _mirror_text({}) == ""
