@@ -36,6 +36,8 @@ class BenchRow(NamedTuple):
     head_single_ms: float
     guardrails_ms: float
     mc_samples: int
+    """The head's dropout draws per prediction (0 when the calibrated sigma gives them no
+    weight: perception.runtime.estimator)."""
     two_tips_median_ms: float = float("nan")
     """`estimate_tips` for both instruments (ROI crops in one batch, through guardrails)."""
     two_tips_p95_ms: float = float("nan")
@@ -116,7 +118,7 @@ def bench(
                     t1 = time.perf_counter()
                     emb = est.embed(x)
                     t2 = time.perf_counter()
-                    res = mc_head(emb, est.head, est.mc_samples, est.rng, est.head_engine)
+                    res = mc_head(emb, est.head, est.mc_draws, est.rng, est.head_engine)
                     t3 = time.perf_counter()
                     apply_guardrails(res.force_n[0], res.sigma_n[0], 0.0, est.guardrails)
                     t4 = time.perf_counter()
@@ -151,7 +153,7 @@ def bench(
                         _ms(head)[0],
                         _ms(single)[0],
                         _ms(guard)[0],
-                        est.mc_samples,
+                        est.mc_draws,
                         *_ms(both),
                     )
                 )

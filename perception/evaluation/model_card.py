@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 from haptics.bands import FORCE_RANGE_MAX_N, RED_MIN_N
-from perception.runtime.calibrated import CalibratedUncertainty
+from perception.runtime.calibrated import CUES, CalibratedUncertainty
 
 __all__ = ["main", "model_card"]
 
@@ -158,18 +159,25 @@ def _perturb_section(m: dict) -> list[str]:
     return out
 
 
+def _two_tips_text(row: dict) -> str:
+    """Both instruments' median / p95 [ms] (benches from before it was measured: a dash)."""
+    med, p95 = row.get("two_tips_median_ms", math.nan), row.get("two_tips_p95_ms", math.nan)
+    return "–" if math.isnan(med) else f"{med:.1f} / {p95:.1f}"
+
+
 def _bench_section(bench: dict) -> list[str]:
     out = [
         f"Batch 1, {bench['repeats']} calls per case, camera frame {bench['frame_px']} px, "
         f"model: {Path(str(bench['model'])).name} at its size, random weights elsewhere.",
         "",
         "| input [px] | backend | threads | median [ms] | p95 [ms] | network [ms] | "
-        "MC head x8 [ms] |",
-        "|---|---|---|---|---|---|---|",
+        "head (dropout draws) [ms] | two tips median / p95 [ms] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     out += [
         f"| {r['size_px']} | {r['backend']} | {r['threads']} | {r['median_ms']:.1f} | "
-        f"{r['p95_ms']:.1f} | {r['network_ms']:.1f} | {r['head_mc_ms']:.1f} |"
+        f"{r['p95_ms']:.1f} | {r['network_ms']:.1f} | {r['head_mc_ms']:.1f} "
+        f"({r['mc_samples']}) | {_two_tips_text(r)} |"
         for r in bench["results"]
     ]
     return out
@@ -346,6 +354,26 @@ def _initialisation_section(src: dict | None) -> list[str]:
     return out + _initialisation_section(src.get("initialised_from"))
 
 
+def _sigma_text(ck: dict) -> str:
+    """Where sigma comes from: the MC-dropout spread, or the calibrated cues (and whether the
+    spread is among those the fit weighs: the estimator draws it only then)."""
+    u = ck.get("uncertainty") or {}
+    if not u:
+        return f"MC-dropout on the head ({ck['mc_samples']} samples) gives sigma"
+    cal = CalibratedUncertainty.from_payload(u)
+    words = {
+        "mc_sigma_n": "the head's MC-dropout spread",
+        "mahalanobis": "the embedding's Mahalanobis distance",
+        "residual": "its distance off the principal subspace",
+        "force_n": "the estimate",
+    }
+    weighed = [words[c] for c, w in zip(CUES, cal.coef, strict=True) if w > 0]
+    text = f"sigma is calibrated (perception/runtime/calibrated.py) on {' and '.join(weighed)}"
+    if cal.reads_mc_sigma:
+        return f"{text} (MC-dropout, {ck['mc_samples']} samples)"
+    return f"{text}; the fit gave the head's MC-dropout spread no weight, so it is not drawn"
+
+
 def _mirror_text(ck: dict) -> str:
     """The test-time mirror, when the checkpoint asks for it (perception.runtime.estimator)."""
     if not ck.get("test_time_mirror", False):
@@ -381,8 +409,7 @@ def model_card(
         "Dense(1024, ReLU) + Dense(1)), 7,171,473 trainable parameters, trained here from "
         f"scratch (no ImageNet weights can be had), {ck['weights_dtype']} weights, input "
         f"{ck['input_size_px']} x {ck['input_size_px']} RGB in [0, 1]{_mirror_text(ck)}; "
-        "MC-dropout on the head "
-        f"({ck['mc_samples']} samples) gives sigma; guardrails clip to "
+        f"{_sigma_text(ck)}; guardrails clip to "
         f"[0, {FORCE_RANGE_MAX_N:g}] N and withhold the value (High/Unknown) at "
         f">= {RED_MIN_N:g} N or sigma > {_gate_text(ck)}.",
         "",

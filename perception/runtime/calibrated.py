@@ -78,6 +78,12 @@ class CalibratedUncertainty:
     gate_scale_n: float  # scale above which an estimate is withheld [N]
 
     @property
+    def reads_mc_sigma(self) -> bool:
+        """Whether the fit gave the MC-dropout spread any weight (else the estimator need not
+        draw it: the sigma is the same without)."""
+        return bool(self.coef[CUES.index("mc_sigma_n")] > 0.0)
+
+    @property
     def sigma_gate_n(self) -> float:
         """The guardrails' sigma gate [N]: sigma at the gate scale."""
         return self.q * self.gate_scale_n / self.z

@@ -116,6 +116,12 @@ class ForceEstimator:
             if checkpoint.uncertainty
             else None
         )
+        # the head's dropout draws: none when the calibrated sigma gives them no weight (the
+        # shipped fit weighs the Mahalanobis distance and the estimate only), same sigma
+        self.mc_draws = (
+            0 if self.calibrated is not None and not self.calibrated.reads_mc_sigma
+            else self.mc_samples
+        )  # fmt: skip
         if self.calibrated is not None:
             gate = self.calibrated.sigma_gate_n
         else:
@@ -305,7 +311,7 @@ class ForceEstimator:
         sigma when the checkpoint carries one (perception.runtime.calibrated), else the raw
         MC-dropout spread."""
         emb = self.embed(batch)
-        res = mc_head(emb, self.head, self.mc_samples, self.rng, self.head_engine)
+        res = mc_head(emb, self.head, self.mc_draws, self.rng, self.head_engine)
         if self.calibrated is None:
             return res.force_n, res.sigma_n
         return res.force_n, self.calibrated.sigma_n(emb, res.sigma_n, res.force_n)

@@ -223,3 +223,32 @@ def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_d
     assert np.abs(mean_on - mean_kept).max() > 0.05
     back = calibrate_checkpoint(on, data, str(tmp_path / "b.pt"), level=0.8, progress=False)
     assert back["test_time_mirror"] is True  # without the option the input's is kept
+
+
+def test_the_estimator_draws_no_dropout_when_the_calibrated_sigma_does_not_read_it(
+    tiny_dataset, trained, tmp_path
+):
+    import torch
+
+    from perception.runtime.estimator import ForceEstimator
+    from tests.perception.synthetic import disc_image
+
+    reads = str(tmp_path / "reads.pt")
+    calibrate_checkpoint(trained.checkpoint_path, str(tiny_dataset), reads, level=0.8,
+                         progress=False, cues=("mc_sigma_n", "mahalanobis"))  # fmt: skip
+    payload = torch.load(reads, map_location="cpu", weights_only=True)
+    assert payload["uncertainty"]["coef"][0] > 0  # this fit weighs the MC spread
+    est = ForceEstimator.from_checkpoint(reads, backend="torch", threads=1)
+    assert est.calibrated.reads_mc_sigma and est.mc_draws == est.mc_samples == 8
+    payload["uncertainty"]["coef"][0] = 0.0  # a fit that gives it no weight
+    blind = str(tmp_path / "blind.pt")
+    torch.save(payload, blind)
+    skip = ForceEstimator.from_checkpoint(blind, backend="torch", threads=1)
+    assert not skip.calibrated.reads_mc_sigma and skip.mc_draws == 0
+    drawn = ForceEstimator.from_checkpoint(blind, backend="torch", threads=1)
+    drawn.mc_draws = 8  # as before: drawn, then weighed by zero
+    rng = np.random.default_rng(5)
+    x = np.stack([disc_image(f, 48, rng, "frontal") for f in (0.5, 2.0, 4.0)])
+    batch = skip.prepare(list(x))
+    (f0, s0), (f1, s1) = skip.raw(batch), drawn.raw(batch)
+    assert f0 == pytest.approx(f1, abs=1e-6) and s0 == pytest.approx(s1, abs=1e-9)
