@@ -14,6 +14,8 @@ tolerance that the gate withholds (with its Wilson interval).
 
 `--test-time-mirror` sets the written checkpoint's test-time mirror (perception.runtime.
 estimator) and fits on embeddings made that way; without it the input checkpoint's is kept.
+A mirrored output keeps the input's calibration without the mirror (`uncertainty_unmirrored`,
+what the live loop reads: it cannot afford the mirror's second crop).
 """
 
 from __future__ import annotations
@@ -247,8 +249,10 @@ def _fit_parts(
     from perception.runtime.estimator import ForceEstimator
 
     ck = load_checkpoint(model_path)
-    if test_time_mirror is not None:
-        ck = dataclasses.replace(ck, test_time_mirror=test_time_mirror)
+    if test_time_mirror is not None:  # the fit reads no earlier calibration
+        ck = dataclasses.replace(
+            ck, test_time_mirror=test_time_mirror, uncertainty={}, uncertainty_unmirrored={}
+        )
     ds = load_dataset(data_root)
     split = make_split(ds.records, *training_split_spec(ck))
     sel_idx, cal_idx = validation_halves(
@@ -294,8 +298,13 @@ def calibrate_checkpoint(
         ood_false_alarm=ood_false_alarm,
     )  # fmt: skip
     payload = torch.load(model_path, map_location="cpu", weights_only=True)
+    was_mirrored = payload.get("test_time_mirror", False)
+    unmirrored = payload.get("uncertainty_unmirrored" if was_mirrored else "uncertainty")
     payload["uncertainty"] = cal.to_payload()
     payload["test_time_mirror"] = ck.test_time_mirror
+    payload.pop("uncertainty_unmirrored", None)
+    if ck.test_time_mirror and unmirrored:  # the input's reading without the mirror stays
+        payload["uncertainty_unmirrored"] = unmirrored
     tmp = out_path + ".tmp"
     torch.save(payload, tmp)
     os.replace(tmp, out_path)

@@ -6,7 +6,8 @@ format id, architecture id, input size [px], input normalisation, network config
 MC-dropout sample count, training metadata and metrics; optionally the ROI a tip-centred
 model was trained on (`roi_half_width_m`, perception.runtime.roi; absent: full frames) and
 the calibrated uncertainty (`uncertainty`, perception.runtime.calibrated) and whether the
-estimator averages each crop with its mirror (`test_time_mirror`). Loading one of
+estimator averages each crop with its mirror (`test_time_mirror`; then, optionally, the
+calibration for reading without it, `uncertainty_unmirrored`). Loading one of
 another format, architecture or input size raises CheckpointMismatch.
 """
 
@@ -64,6 +65,9 @@ class Checkpoint:
     test_time_mirror: bool = False
     """Embed each crop and its left-right mirror and read force from their mean embedding
     (test-time augmentation; the estimator, and the calibration fitted on it)."""
+    uncertainty_unmirrored: dict[str, Any] = field(default_factory=dict)
+    """On a mirrored checkpoint, the calibration fitted without the mirror (for a caller that
+    cannot afford it, e.g. the live loop); empty if there is none."""
 
 
 def save_checkpoint(
@@ -193,4 +197,5 @@ def load_checkpoint(
         roi_half_width_m=float(payload.get("roi_half_width_m", 0.0)),
         uncertainty=dict(payload.get("uncertainty") or {}),
         test_time_mirror=mirror,
+        uncertainty_unmirrored=dict(payload.get("uncertainty_unmirrored") or {}),
     )

@@ -9,7 +9,8 @@ says why). The head runs in one code path for all (perception.runtime.uncertaint
 torch engine, masks drawn by numpy), so MC sampling is identical; the float backends agree
 within 1e-4 N (tested).
 
-Test-time mirror (a checkpoint's `test_time_mirror`): `embed` runs each crop and its
+Test-time mirror (a checkpoint's `test_time_mirror`, or the `test_time_mirror` argument when
+the checkpoint carries a calibration for that reading): `embed` runs each crop and its
 left-right mirror through the backbone in one batch and returns their mean embedding, so the
 head, the calibrated uncertainty and the comparators all read that one embedding. Measured
 on the robot view's validation sequences (shipped weights, int8): MAE 0.092 -> 0.084 N,
@@ -36,7 +37,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from perception.errors import InvalidConfig, InvalidTimestamp, UnknownChoice
+from perception.errors import CheckpointError, InvalidConfig, InvalidTimestamp, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.runtime.calibrated import CalibratedUncertainty
 from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
@@ -69,6 +70,21 @@ def onnx_path_for(checkpoint_path: str) -> str:
 def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
     """The estimate of a tip that cannot be seen: no number (NaN), withheld, High/Unknown."""
     return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
+
+
+def _uncertainty_for(checkpoint: Checkpoint, mirror: bool) -> dict:
+    """The checkpoint's calibration for embeddings read with (or without) the mirror; an
+    uncalibrated checkpoint reads either way (the raw MC spread)."""
+    if not checkpoint.uncertainty or mirror == checkpoint.test_time_mirror:
+        return checkpoint.uncertainty
+    if not mirror and checkpoint.uncertainty_unmirrored:
+        return checkpoint.uncertainty_unmirrored
+    raise CheckpointError(
+        checkpoint.path,
+        f"its uncertainty is not calibrated {'with' if mirror else 'without'} the test-time "
+        "mirror: `python -m perception.evaluation.calibrate --model CKPT --data DATA --out OUT "
+        f"--test-time-mirror {'on' if mirror else 'off'}`",
+    )
 
 
 def _checked_time(t_exposure_s: object, source: str) -> float:
@@ -104,6 +120,7 @@ class ForceEstimator:
         seed: int = 0,
         threads: int = 1,
         guardrails: GuardrailConfig | None = None,
+        test_time_mirror: bool | None = None,
     ) -> None:
         import torch
 
@@ -114,9 +131,13 @@ class ForceEstimator:
         self.mc_samples = checkpoint.mc_samples if mc_samples is None else int(mc_samples)
         if self.mc_samples < 0:
             raise InvalidConfig("mc_samples", mc_samples, ">= 0 (0 or 1: no sigma)")
+        self.test_time_mirror = (
+            checkpoint.test_time_mirror if test_time_mirror is None else bool(test_time_mirror)
+        )
+        uncertainty = _uncertainty_for(checkpoint, self.test_time_mirror)
         self.calibrated = (
-            CalibratedUncertainty.from_payload(checkpoint.uncertainty, checkpoint.path)
-            if checkpoint.uncertainty
+            CalibratedUncertainty.from_payload(uncertainty, checkpoint.path)
+            if uncertainty
             else None
         )
         # the head's dropout draws: none when the calibrated sigma gives them no weight (the
@@ -174,7 +195,6 @@ class ForceEstimator:
         """The int8 backbone's session, made from this very checkpoint (its SHA-256 is in
         the file: file times do not survive a git checkout); None when it is not there or
         not this checkpoint's and not `required`, else CheckpointError saying how to make it."""
-        from perception.errors import CheckpointError
         from perception.runtime.onnx_runtime import OnnxEmbedder
 
         path = int8_onnx_path_for(self.checkpoint.path)
@@ -209,10 +229,10 @@ class ForceEstimator:
         return emb
 
     def embed(self, batch: np.ndarray) -> np.ndarray:
-        """Preprocessed float32 (N, 3, S, S) -> embeddings (N, 1280); with the checkpoint's
-        test-time mirror, the mean of each crop's and its left-right mirror's."""
+        """Preprocessed float32 (N, 3, S, S) -> embeddings (N, 1280); with the test-time
+        mirror, the mean of each crop's and its left-right mirror's."""
         self._size_thread_pools()  # for the head after it too (raw)
-        if not self.checkpoint.test_time_mirror:
+        if not self.test_time_mirror:
             return self._backbone(batch)
         both = self._backbone(np.concatenate([batch, batch[..., ::-1]]))
         return 0.5 * (both[: len(batch)] + both[len(batch) :])

@@ -43,7 +43,12 @@ class CnnEstimator(Estimator):
     needs_frame = True
 
     def __init__(
-        self, checkpoint: str | os.PathLike | None = None, *, seed: int = 0, backend: str = "auto"
+        self,
+        checkpoint: str | os.PathLike | None = None,
+        *,
+        seed: int = 0,
+        backend: str = "auto",
+        test_time_mirror: bool | None = None,
     ) -> None:
         from perception.errors import PerceptionError
         from perception.runtime.estimator import ForceEstimator
@@ -53,7 +58,9 @@ class CnnEstimator(Estimator):
         if not path.is_file():
             raise CheckpointNotFound(str(path))
         try:
-            self.model = ForceEstimator.from_checkpoint(path, backend, seed=seed, threads=1)
+            self.model = ForceEstimator.from_checkpoint(
+                path, backend, seed=seed, threads=1, test_time_mirror=test_time_mirror
+            )
         except PerceptionError as exc:
             raise CheckpointNotFound(str(path), str(exc)) from None
         self.checkpoint = path

@@ -87,7 +87,12 @@ class RealtimeSession:
         self.scenario = _repeated(sc, seconds) if repeat else sc
         self.sim_s = seconds
         self.estimator_name = estimator
-        self.estimator = make_estimator(estimator, seed=seed, checkpoint=model, oracle=sc.oracle)
+        # without the test-time mirror: its second crop per tip took the camera-to-haptic
+        # median past its target here (docs/realtime.md); the checkpoint's own calibration
+        # for that reading comes with it
+        self.estimator = make_estimator(
+            estimator, seed=seed, checkpoint=model, oracle=sc.oracle, test_time_mirror=False
+        )
         try:
             self.loop = LockstepLoop(self.scenario, self.estimator, seed=seed, seconds=seconds)
             for ch in self.loop.channels.values():  # same device, a log that stays bounded

@@ -252,3 +252,46 @@ def test_the_estimator_draws_no_dropout_when_the_calibrated_sigma_does_not_read_
     batch = skip.prepare(list(x))
     (f0, s0), (f1, s1) = skip.raw(batch), drawn.raw(batch)
     assert f0 == pytest.approx(f1, abs=1e-6) and s0 == pytest.approx(s1, abs=1e-9)
+
+
+def test_a_mirrored_calibration_keeps_the_reading_without_it_for_the_live_loop(
+    tiny_dataset, tmp_path
+):
+    from perception.data.dataset import load_dataset
+    from perception.errors import CheckpointError
+    from perception.model.checkpoint import load_checkpoint, save_checkpoint
+    from perception.model.network import NetworkConfig
+    from perception.runtime.estimator import ForceEstimator
+    from tests.perception.synthetic import responsive_model
+
+    ds = load_dataset(tiny_dataset)
+    model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
+    data, src = str(tiny_dataset), str(tmp_path / "src.pt")
+    save_checkpoint(src, model, 48, 0.1, 8)
+    plain, mirrored = str(tmp_path / "plain.pt"), str(tmp_path / "mirrored.pt")
+    calibrate_checkpoint(src, data, plain, level=0.8, progress=False)
+    with pytest.raises(CheckpointError, match="not calibrated with the test-time mirror"):
+        ForceEstimator.from_checkpoint(plain, backend="torch", test_time_mirror=True)
+    calibrate_checkpoint(plain, data, mirrored, level=0.8, progress=False, test_time_mirror=True)
+    ck = load_checkpoint(mirrored)
+    assert ck.uncertainty_unmirrored == load_checkpoint(plain).uncertainty  # kept
+    assert ck.uncertainty != ck.uncertainty_unmirrored  # and the mirrored one fitted anew
+    default = ForceEstimator(ck, backend="torch")
+    live = ForceEstimator(ck, backend="torch", test_time_mirror=False)
+    as_plain = ForceEstimator(load_checkpoint(plain), backend="torch")
+    assert default.test_time_mirror and not live.test_time_mirror
+    assert live.calibrated.to_payload() == as_plain.calibrated.to_payload()
+    assert live.calibrated.to_payload() != default.calibrated.to_payload()
+    x = as_plain.prepare([ds.image(i) for i in range(4)])
+    (f_live, s_live), (f_plain, s_plain) = live.raw(x), as_plain.raw(x)
+    assert f_live == pytest.approx(f_plain) and s_live == pytest.approx(s_plain)
+    again = str(tmp_path / "again.pt")  # a mirrored input keeps its reading without it
+    calibrate_checkpoint(mirrored, data, again, level=0.8, progress=False)
+    assert load_checkpoint(again).uncertainty_unmirrored == ck.uncertainty_unmirrored
+    off = str(tmp_path / "off.pt")  # back to plain: nothing to keep
+    calibrate_checkpoint(mirrored, data, off, level=0.8, progress=False, test_time_mirror=False)
+    assert load_checkpoint(off).uncertainty_unmirrored == {}
+    bare = str(tmp_path / "bare.pt")  # mirrored from an uncalibrated input: no live reading
+    calibrate_checkpoint(src, data, bare, level=0.8, progress=False, test_time_mirror=True)
+    with pytest.raises(CheckpointError, match="--test-time-mirror off"):
+        ForceEstimator.from_checkpoint(bare, backend="torch", test_time_mirror=False)

@@ -217,3 +217,15 @@ def test_the_test_time_mirror_reads_the_mean_embedding_of_a_crop_and_its_mirror(
     torch.save(payload, tmp_path / "bad.pt")
     with pytest.raises(CheckpointMismatch, match="test_time_mirror"):
         load_checkpoint(tmp_path / "bad.pt")
+
+
+def test_the_loops_cnn_passes_the_test_time_mirror_choice_on(tmp_path):
+    from perception.model.checkpoint import save_checkpoint
+    from perception.model.network import NetworkConfig
+    from teleop.estimators.factory import make_estimator
+
+    model = responsive_model(_frames(3), NetworkConfig())
+    save_checkpoint(tmp_path / "m.pt", model, 48, 0.1, 8, test_time_mirror=True)
+    assert make_estimator("cnn", checkpoint=tmp_path / "m.pt").model.test_time_mirror
+    live = make_estimator("cnn", checkpoint=tmp_path / "m.pt", test_time_mirror=False)
+    assert live.model.test_time_mirror is False  # uncalibrated: reads either way

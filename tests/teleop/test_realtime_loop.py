@@ -83,3 +83,20 @@ def test_cnn_stage_split_equals_the_loops_cnn_estimator():
         for x, y in ((a.force_n, b.force_n), (a.sigma_n, b.sigma_n)):
             assert (math.isnan(x) and math.isnan(y)) or x == pytest.approx(y, abs=1e-6)
     assert np.isfinite(got["right"].force_n)  # the pressing tip is in view
+
+
+def test_the_live_loop_reads_without_the_test_time_mirror(monkeypatch):
+    """The mirror's second crop per tip took the latency past its target: the real-time
+    session asks the estimator for the checkpoint's reading without it."""
+    from teleop.realtime import session as rt_session
+
+    asked = {}
+    real = rt_session.make_estimator
+
+    def spy(name, **kwargs):
+        asked.update(kwargs)
+        return real(name, **kwargs)
+
+    monkeypatch.setattr(rt_session, "make_estimator", spy)
+    rt_session.RealtimeSession("press_cycle", estimator="oracle", sim_s=0.5)
+    assert asked["test_time_mirror"] is False
