@@ -53,6 +53,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="another data set whose frames are out of distribution for the model (e.g. the "
         "bench set for a robot-view model): the gate's catch rate there",
     )
+    parser.add_argument(
+        "--test-time-mirror",
+        choices=("on", "off"),
+        help="read each crop with its left-right mirror or not, on the checkpoint's "
+        "calibration for that reading (default: as the checkpoint asks; off: the live loop's)",
+    )
     parser.add_argument("--json", action="store_true", help="print the summary table as JSON")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -76,6 +82,7 @@ def main(args: argparse.Namespace) -> int:
         comparators=names,
         ood_data=args.ood_data,
         comparator_seeds=args.comparator_seeds,
+        test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
     )
     rep = evaluate(args.data, args.model, args.out, cfg)
     summary = {

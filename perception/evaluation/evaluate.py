@@ -75,6 +75,7 @@ class EvaluateConfig:
     tolerance_n: float = 0.5  # |error| the gate should catch [N]
     progress: bool = True
     threads: int = 0  # 0: every core
+    test_time_mirror: bool | None = None  # None: as the checkpoint asks (ForceEstimator)
 
     def __post_init__(self) -> None:
         if self.part not in PARTS:
@@ -257,7 +258,9 @@ def evaluate(
     ck = load_checkpoint(checkpoint_path)
     ds = load_dataset(data_root)
     idx, train_idx, split_info = _part_indices(ds, ck, cfg.part)
-    est = ForceEstimator(ck, cfg.backend, seed=cfg.seed, threads=cfg.threads)
+    est = ForceEstimator(
+        ck, cfg.backend, seed=cfg.seed, threads=cfg.threads, test_time_mirror=cfg.test_time_mirror
+    )
     os.makedirs(out_dir, exist_ok=True)
     roi = ck.roi_half_width_m > 0
     idx, images, unknown = _inputs(est, ds, idx, roi, cfg.progress)
@@ -286,6 +289,7 @@ def evaluate(
         "unknown_frames": len(unknown),
         "roi_half_width_m": ck.roi_half_width_m,
         "backend": est.backend,
+        "test_time_mirror": est.test_time_mirror,
         "input_size_px": ck.input_size_px,
         "sigma_gate_n": est.guardrails.sigma_gate_n,  # the gate applied: calibrated if fitted
         "withheld_fraction": float(withheld.mean()),

@@ -295,3 +295,34 @@ def test_a_mirrored_calibration_keeps_the_reading_without_it_for_the_live_loop(
     calibrate_checkpoint(src, data, bare, level=0.8, progress=False, test_time_mirror=True)
     with pytest.raises(CheckpointError, match="--test-time-mirror off"):
         ForceEstimator.from_checkpoint(bare, backend="torch", test_time_mirror=False)
+
+
+def test_evaluate_reads_a_mirrored_checkpoint_either_way(tiny_dataset, tmp_path, capsys):
+    from perception.data.dataset import load_dataset
+    from perception.evaluation.evaluate import EvaluateConfig, evaluate
+    from perception.model.checkpoint import save_checkpoint
+    from perception.model.network import NetworkConfig
+    from teleop.cli import main as silsim
+    from tests.perception.synthetic import responsive_model
+
+    ds = load_dataset(tiny_dataset)
+    model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
+    data, src, plain = str(tiny_dataset), str(tmp_path / "src.pt"), str(tmp_path / "plain.pt")
+    save_checkpoint(src, model, 48, 0.1, 8)
+    calibrate_checkpoint(src, data, plain, level=0.8, progress=False)
+    mirrored = str(tmp_path / "mirrored.pt")
+    calibrate_checkpoint(plain, data, mirrored, level=0.8, progress=False, test_time_mirror=True)
+    cfg = dict(baselines=False, progress=False, threads=1, backend="torch")
+    read = {
+        m: evaluate(data, mirrored, tmp_path / str(m), EvaluateConfig(**cfg, test_time_mirror=m))
+        for m in (None, False)
+    }
+    assert read[None].metrics["test_time_mirror"] is True
+    assert read[False].metrics["test_time_mirror"] is False
+    assert read[False].metrics["mae_n"] != pytest.approx(read[None].metrics["mae_n"], rel=1e-3)
+    as_plain = evaluate(data, plain, tmp_path / "p", EvaluateConfig(**cfg)).metrics
+    assert read[False].metrics["mae_n"] == pytest.approx(as_plain["mae_n"])
+    argv = ["evaluate", "--data", data, "--model", plain, "--out", str(tmp_path / "x"), "--quiet"]
+    assert silsim([*argv, "--no-baselines", "--test-time-mirror", "on"]) == 2
+    err = capsys.readouterr().err
+    assert "not calibrated with the test-time mirror" in err and "Traceback" not in err
