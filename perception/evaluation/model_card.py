@@ -378,10 +378,16 @@ def _mirror_text(ck: dict) -> str:
     """The test-time mirror, when the checkpoint asks for it (perception.runtime.estimator)."""
     if not ck.get("test_time_mirror", False):
         return ""
-    return (
+    text = (
         ", read with its left-right mirror (the backbone embeds both in one batch; the head "
         "and the calibrated uncertainty read their mean embedding)"
     )
+    if ck.get("uncertainty_unmirrored"):
+        text += (
+            " except in the real-time loop, which reads the crop alone on the calibration "
+            "fitted for that reading"
+        )
+    return text
 
 
 def model_card(
@@ -485,7 +491,7 @@ def model_card(
         ]
     if bench:
         lines += [
-            "## Per-prediction latency (preprocess + network + MC head + guardrails)",
+            "## Per-prediction latency (preprocess + network + head + guardrails)",
             "",
             *_bench_section(bench),
             "",

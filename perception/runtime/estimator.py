@@ -17,8 +17,8 @@ on the robot view's validation sequences (shipped weights, int8): MAE 0.092 -> 0
 middle-level smoke 0.42 -> 0.37 N, glare 0.23 -> 0.19 N; the up-down mirror read the top of
 the range 0.65 N low (the training augmentation mirrors left-right only), so it is not used.
 Held out it meets the smoke target, but it doubles the backbone's crops and in the live loop
-took the camera-to-haptic median past its target, so the shipped checkpoint does not ask for
-it (docs/perception.md).
+took the camera-to-haptic median past its target: the shipped checkpoint asks for it and also
+carries the calibration without it, which the real-time session reads (docs/perception.md).
 
 One estimate per instrument: `estimate_tips(frame, {side: TipView}, t)` cuts a region of
 interest around each visible tip (perception.runtime.roi, at the size the checkpoint was

@@ -85,4 +85,6 @@ def test_the_card_names_the_test_time_mirror_a_checkpoint_asks_for():
     from perception.evaluation.model_card import _mirror_text
 
     assert "left-right mirror" in _mirror_text({"test_time_mirror": True})
+    both = _mirror_text({"test_time_mirror": True, "uncertainty_unmirrored": {"q": 1.0}})
+    assert "real-time loop" in both and "real-time" not in _mirror_text({"test_time_mirror": True})
     assert _mirror_text({"test_time_mirror": False}) == _mirror_text({}) == ""
