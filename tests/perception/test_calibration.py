@@ -200,10 +200,11 @@ def test_the_command_line_reports_a_user_error_in_one_line(trained, tiny_dataset
     assert "ood_false_alarm" in err and "[0, 0.5)" in err and "Traceback" not in err
 
 
-def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_dataset, tmp_path):
+def _responsive_checkpoint(tiny_dataset, tmp_path) -> tuple[str, str]:
+    """(data, checkpoint): an uncalibrated 48 px network whose readout varies with the crop
+    (a two-epoch net's barely does, so a mirror would not show)."""
     from perception.data.dataset import load_dataset
-    from perception.evaluation.calibrate import main
-    from perception.model.checkpoint import load_checkpoint, save_checkpoint
+    from perception.model.checkpoint import save_checkpoint
     from perception.model.network import NetworkConfig
     from tests.perception.synthetic import responsive_model
 
@@ -211,7 +212,15 @@ def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_d
     model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
     src = str(tmp_path / "src.pt")
     save_checkpoint(src, model, 48, 0.1, 8)
-    data, kept_path, on = str(tiny_dataset), str(tmp_path / "k.pt"), str(tmp_path / "on.pt")
+    return str(tiny_dataset), src
+
+
+def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_dataset, tmp_path):
+    from perception.evaluation.calibrate import main
+    from perception.model.checkpoint import load_checkpoint
+
+    data, src = _responsive_checkpoint(tiny_dataset, tmp_path)
+    kept_path, on = str(tmp_path / "k.pt"), str(tmp_path / "on.pt")
     kept = calibrate_checkpoint(src, data, kept_path, level=0.8, progress=False)
     argv = ["--model", src, "--data", data, "--out", on, "--level", "0.8", "--json"]
     assert main([*argv, "--test-time-mirror", "on"]) == 0
@@ -259,15 +268,11 @@ def test_a_mirrored_calibration_keeps_the_reading_without_it_for_the_live_loop(
 ):
     from perception.data.dataset import load_dataset
     from perception.errors import CheckpointError
-    from perception.model.checkpoint import load_checkpoint, save_checkpoint
-    from perception.model.network import NetworkConfig
+    from perception.model.checkpoint import load_checkpoint
     from perception.runtime.estimator import ForceEstimator
-    from tests.perception.synthetic import responsive_model
 
+    data, src = _responsive_checkpoint(tiny_dataset, tmp_path)
     ds = load_dataset(tiny_dataset)
-    model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
-    data, src = str(tiny_dataset), str(tmp_path / "src.pt")
-    save_checkpoint(src, model, 48, 0.1, 8)
     plain, mirrored = str(tmp_path / "plain.pt"), str(tmp_path / "mirrored.pt")
     calibrate_checkpoint(src, data, plain, level=0.8, progress=False)
     with pytest.raises(CheckpointError, match="not calibrated with the test-time mirror"):
@@ -298,17 +303,11 @@ def test_a_mirrored_calibration_keeps_the_reading_without_it_for_the_live_loop(
 
 
 def test_evaluate_reads_a_mirrored_checkpoint_either_way(tiny_dataset, tmp_path, capsys):
-    from perception.data.dataset import load_dataset
     from perception.evaluation.evaluate import EvaluateConfig, evaluate
-    from perception.model.checkpoint import save_checkpoint
-    from perception.model.network import NetworkConfig
     from teleop.cli import main as silsim
-    from tests.perception.synthetic import responsive_model
 
-    ds = load_dataset(tiny_dataset)
-    model = responsive_model([ds.image(i) for i in range(0, 64, 4)], NetworkConfig())
-    data, src, plain = str(tiny_dataset), str(tmp_path / "src.pt"), str(tmp_path / "plain.pt")
-    save_checkpoint(src, model, 48, 0.1, 8)
+    data, src = _responsive_checkpoint(tiny_dataset, tmp_path)
+    plain = str(tmp_path / "plain.pt")
     calibrate_checkpoint(src, data, plain, level=0.8, progress=False)
     mirrored = str(tmp_path / "mirrored.pt")
     calibrate_checkpoint(plain, data, mirrored, level=0.8, progress=False, test_time_mirror=True)
