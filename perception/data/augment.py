@@ -2,7 +2,9 @@
 
 Rotation up to +-20 deg, shifts up to 20 % of width/height, shear, zoom in/out up to 20 %,
 horizontal flip, brightness +-20 %. Geometric parts compose into one affine warp (one
-interpolation); borders replicate the edge pixels (Keras `fill_mode="nearest"`).
+interpolation); borders replicate the edge pixels (Keras `fill_mode="nearest"`). The paper's
+brightness gain saturates; `brightness_clips=False` caps the gain where the brightest pixel
+reaches 255 instead, so the shading the force is read from keeps its shape.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class AugmentConfig:
     zoom_fraction: float = 0.2
     horizontal_flip: bool = True
     brightness_fraction: float = 0.2
+    brightness_clips: bool = True  # False: the gain stops where the brightest pixel is 255
 
     def __post_init__(self) -> None:
         for name, hi in (
@@ -49,6 +52,16 @@ AUGMENT_PRESETS = {
     # frames (the shipped robot-view model misses Red most under bright light, train and test)
     "rigid": AugmentConfig(
         shift_fraction=0.0, shear_deg=0.0, zoom_fraction=0.0, brightness_fraction=0.0
+    ),
+    # rigid, plus a gain that never clips: the robot-view model reads bright sequences low and
+    # dark ones high at the top of the range (Red-band bias vs the light draw: r = -0.66 over
+    # the 17 validation and test sequences that reach Red)
+    "rigid-light": AugmentConfig(
+        shift_fraction=0.0,
+        shear_deg=0.0,
+        zoom_fraction=0.0,
+        brightness_fraction=0.4,
+        brightness_clips=False,
     ),
 }
 """Named augmentation ranges (`silsim train --augment-preset`)."""
@@ -78,4 +91,6 @@ def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) 
     out = cv2.warpAffine(
         image, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
     )
+    if not c.brightness_clips:
+        gain = min(gain, 255.0 / max(int(out.max()), 1))
     return cv2.convertScaleAbs(out, alpha=gain)  # saturating x gain

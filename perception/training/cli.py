@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--augment-preset",
         choices=AUGMENT_PRESETS,
         default=d.augment_preset,
-        help="the augmentation ranges: the paper's, or rigid (rotation and mirror only; "
+        help="the augmentation ranges: the paper's, rigid (rotation and mirror only) or "
+        "rigid-light (rigid and a brightness gain that never clips; "
         f"perception/data/augment.py; default {d.augment_preset})",
     )
     parser.add_argument(

@@ -307,6 +307,25 @@ def test_rigid_preset_keeps_the_size_brightness_and_place_of_what_it_turns():
         assert (max(abs(np.array(means) - 1)) < 0.01) == keeps, (preset, means)
 
 
+def test_gain_that_does_not_clip_keeps_the_shading_shape():
+    """`brightness_clips=False` (the rigid-light preset) scales every pixel by one gain and
+    stops it where the brightest pixel reaches 255; the paper's gain saturates highlights."""
+    ramp = np.tile(np.linspace(40, 230, 64).astype(np.uint8)[None, :, None], (64, 1, 3))
+    capped = AugmentConfig(0, 0, 0, 0, False, 0.4, brightness_clips=False)
+    clipped = AugmentConfig(0, 0, 0, 0, False, 0.4)
+    gains, saturated = [], 0
+    for s in range(40):
+        out = augment(ramp, np.random.default_rng(s), capped).astype(float)
+        gain = out[0, -1, 0] / 230.0
+        assert out.max() <= 255 and gain <= 255 / 230 + 1e-9
+        assert np.allclose(out[0], ramp[0] * gain, atol=1.0)  # one gain (each value rounded)
+        gains.append(gain)
+        saturated += int((augment(ramp, np.random.default_rng(s), clipped) == 255).sum() > 3)
+    assert min(gains) < 0.7 and max(gains) == pytest.approx(255 / 230, abs=0.003)
+    assert saturated > 0  # the same draws clip under the paper's gain
+    assert AUGMENT_PRESETS["rigid-light"].brightness_clips is False
+
+
 def test_torch_dataset_resizes_scales_and_augments(tiny_dataset):
     import torch
 
