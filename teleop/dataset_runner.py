@@ -2,7 +2,8 @@
 `silsim dataset --scene robot` (perception may not import teleop, so it takes this runner).
 
 Scripted masters follow perception's ProtocolController on the measured force of their
-instrument; the start pose and camera module come from the plan; lighting, tissue colour,
+instrument; the start pose and camera module come from the plan, the tissue's fine zone sits
+under the pressing instrument (`fine_zone_centre_xy_m`); lighting, tissue colour,
 camera jitter, the endoscope's optics (lens distortion, vignetting, white balance, noise) and,
 in the cross-specimen regime, stiffness from the simulation's randomiser;
 the oracle estimator (so the loop renders only the frames the recorder keeps).
@@ -19,7 +20,7 @@ from teleop.loop import LockstepLoop
 from teleop.masters.base import Master, MasterState
 from teleop.masters.scripted import DEFAULT_BUTTONS
 from teleop.masters.segments import Segment
-from teleop.scenarios.scenario import MasterScript, load_scenario
+from teleop.scenarios.scenario import MasterScript, StartPose, load_scenario
 
 SIDES = ("left", "right")
 
@@ -62,6 +63,17 @@ class _Deferred:
         self.target.close()
 
 
+def fine_zone_centre_xy_m(plan: RobotSequencePlan, start: StartPose) -> tuple[float, float]:
+    """Under the pressing instrument's start (before its jitter): the shell is accurate within
+    ~4 mm of its fine zone, and the left start is 25 mm from the right one. With both pressing,
+    the scenario's centre (near the right tip): the left reads the coarse shell's force."""
+    if plan.tools == ("left",):
+        return (start.tip_left_m[0], start.tip_left_m[1])
+    if plan.tools == ("right",):
+        return (start.tip_right_m[0], start.tip_right_m[1])
+    return start.tissue_centre_xy_m
+
+
 def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, make_recorder):
     base = load_scenario("indentation")
 
@@ -74,6 +86,7 @@ def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, 
         tip_right_m=moved(base.start.tip_right_m, plan.tip_offset_right_m),
         view_dir=plan.view_dir,
         camera_depth_m=plan.camera_depth_m,
+        tissue_centre_xy_m=fine_zone_centre_xy_m(plan, base.start),
     )
     hold = (Segment("hold", protocol.duration_s),)
     scenario = dataclasses.replace(
@@ -104,5 +117,6 @@ def run_sequence(plan: RobotSequencePlan, protocol: RobotProtocol, regime: str, 
         "young_pa": float(loop.sim.scene.tissue.young_pa),
         "foundation_scale": float(loop.sim.scene.tissue.foundation_scale),
         "light_intensity": float(draw.light_intensity),
+        "tissue_centre_xy_m": list(start.tissue_centre_xy_m),
         "distortion_k": list(draw.optics.distortion_k) if draw.optics is not None else None,
     }

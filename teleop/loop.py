@@ -29,7 +29,7 @@ import numpy as np
 
 from haptics import HapticMapper, VirtualOmega7, load_preset
 from haptics.command import HapticCommand
-from robot.geometry import SIDES
+from robot.geometry import SIDES, SITE_CENTRE_W_M
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
 from robot.kinematics.workspace import Workspace
@@ -147,7 +147,8 @@ class LockstepLoop:
         self.keep_solutions = keep_solutions
         st = scenario.start
         scene_cfg = SceneConfig(
-            home=HomePose(st.tip_left_m, st.tip_right_m, st.view_dir, st.camera_depth_m)
+            home=HomePose(st.tip_left_m, st.tip_right_m, st.view_dir, st.camera_depth_m),
+            tissue_centre_w_m=(*st.tissue_centre_xy_m, SITE_CENTRE_W_M[2]),
         )
         self.sim = Simulation(SimConfig(scene=scene_cfg, render_size_px=lp.render_size_px))
         self.steps_per_tick = round(self.dt_ctrl_s / self.sim.dt_s)

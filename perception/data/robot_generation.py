@@ -74,11 +74,13 @@ def generate_robot_dataset(
             "regime": regime,
             "tools": tools,
             "scene": "robot",
+            # data sets before it pressed the left tool 8 mm from the shell's pinned border
+            "tissue_fine_zone": "under the pressing instrument",
         }
         if meta and any(meta.get(k) != v for k, v in wanted.items()):
             raise DatasetWriteError(
                 root,
-                "folder holds a dataset of another seed/protocol/regime/tools/scene "
+                "folder holds a dataset of another seed/protocol/regime/tools/scene/tissue "
                 f"({ {k: meta.get(k) for k in wanted} }); use a new --out or the same options",
             )
         writer.set_meta(

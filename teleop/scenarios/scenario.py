@@ -46,12 +46,20 @@ class StartPose:
     camera_depth_m: float = 0.010
     jaw_left_rad: float = 0.0
     jaw_right_rad: float = 0.0
+    tissue_centre_xy_m: tuple[float, float] = (0.0, 0.0)
+    """Where the tissue's fine zone is centred (world x, y) [m]. The shell is accurate within
+    ~4 mm of it: the left start (-22 mm) is 8 mm from the pinned border, ~3x too stiff there."""
 
     def __post_init__(self) -> None:
         for name in ("tip_left_m", "tip_right_m", "view_dir"):
             v = getattr(self, name)
             if len(v) != 3 or not all(isinstance(x, int | float) and math.isfinite(x) for x in v):
                 raise ScenarioFormatError("", f"start.{name}", "needs three finite numbers")
+        c = self.tissue_centre_xy_m
+        if len(c) != 2 or not all(isinstance(x, int | float) and abs(x) <= 0.025 for x in c):
+            raise ScenarioFormatError(
+                "", "start.tissue_centre_xy_m", "needs two numbers in [-0.025, 0.025] m"
+            )
         if not 0.0 <= self.camera_depth_m <= 0.1:
             raise ScenarioFormatError("", "start.camera_depth_m", "must be in [0, 0.1] m")
         for name in ("jaw_left_rad", "jaw_right_rad"):

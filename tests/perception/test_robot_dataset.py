@@ -1,5 +1,6 @@
 """Robot-view data from the real loop: scripted masters on the protocol, per-instrument rows."""
 
+import dataclasses
 import os
 
 import numpy as np
@@ -15,6 +16,7 @@ from perception.data.robot_plan import (
 )
 from perception.errors import DatasetWriteError, UnknownChoice
 from teleop.dataset_runner import run_sequence
+from teleop.scenarios.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +51,33 @@ def test_rows_per_instrument_with_pixels_visibility_and_depth(robot_set):
     info = meta["sequence_info"]["rob0000"]
     assert info["tools"] == ["right"] and info["young_pa"] == 2.85e5
     assert info["distortion_k"][0] < 0  # the lens is drawn per sequence (barrel)
+
+
+def test_either_instrument_presses_the_same_tissue(robot_set, tmp_path):
+    """The shell's fine zone sits under the pressing instrument, so the left one's force per
+    depth is the right one's (pressing the left start on the site's fine zone read ~3x)."""
+    root, _ = robot_set
+    # the left start hovers 5 mm higher than the right: a longer settle lets it reach its level
+    slower = dataclasses.replace(ROBOT_PROTOCOLS["tiny"], settle_s=4.0)
+    generate_robot_dataset(
+        tmp_path, run_sequence, sequences=1, seed=0, protocol=slower, tools="left", progress=False
+    )
+
+    def stiffness_n_per_m(ds, tool):
+        rows = [r for r in ds.records if r.tool == tool and r.force_n > 0.5]
+        assert len(rows) > 5
+        return np.median([r.force_n / r.depth_m for r in rows])
+
+    left, right = load_dataset(tmp_path), load_dataset(root)
+    assert stiffness_n_per_m(left, "left") == pytest.approx(
+        stiffness_n_per_m(right, "right"), rel=0.15
+    )
+    start = load_scenario("indentation").start
+    info = left.manifest["meta"]["sequence_info"]["rob0000"]
+    assert info["tissue_centre_xy_m"] == list(start.tip_left_m[:2])
+    assert right.manifest["meta"]["sequence_info"]["rob0000"]["tissue_centre_xy_m"] == list(
+        start.tip_right_m[:2]
+    )
 
 
 def test_resume_is_a_no_op_and_other_options_are_refused(robot_set):

@@ -32,6 +32,9 @@ def test_a_user_file_loads(tmp_path):
     p.write_text(GOOD)
     sc = load_scenario(p)
     assert sc.name == "mine" and sc.masters[0].segments[0].start[2] == -0.3
+    assert sc.start.tissue_centre_xy_m == (0.0, 0.0)  # the fine zone at the site by default
+    p.write_text(GOOD.replace("[start]", "[start]\ntissue_centre_xy_m = [-0.022, 0.004]"))
+    assert load_scenario(p).start.tissue_centre_xy_m == (-0.022, 0.004)
 
 
 @pytest.mark.parametrize(
@@ -63,6 +66,8 @@ def test_bad_keys_name_the_key_and_the_valid_ones(tmp_path, text, key, valid):
         (GOOD + "\n[oracle]\nnoise_std_n = -1\n", "oracle.noise_std_n"),
         (GOOD + "\n[mapping]\ntip_speed_max_m_per_s = 1.0\n", "mapping.tip_speed_max"),
         (GOOD.replace("[masters.right]", "[masters.right]\nrate_hz = 500"), "rate_hz"),
+        (GOOD.replace("[start]", "[start]\ntissue_centre_xy_m = [0.04, 0.0]"), "tissue_centre"),
+        (GOOD.replace("[start]", "[start]\ntissue_centre_xy_m = [0.0]"), "tissue_centre"),
     ],
 )
 def test_out_of_range_values(tmp_path, text, key):
