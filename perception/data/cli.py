@@ -52,7 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--tools",
         choices=TOOL_CHOICES,
         default="either",
-        help="robot scene: which instrument presses (either: alternating per sequence)",
+        help="robot scene: which instrument presses (either: alternating per sequence); the "
+        "tissue's fine zone goes under it (both: it stays by the right, and the left reads the "
+        "coarse shell near its pinned border, ~3x too stiff)",
     )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
