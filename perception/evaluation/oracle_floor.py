@@ -4,9 +4,9 @@ force when the tissue's stiffness is drawn per sequence and is not visible.
 A depth oracle knows each frame's exact indentation depth but not the specimen's stiffness;
 its best guess is the mean force over the stiffness prior at that depth, E[F | depth]. Its
 error on true forces is the floor an image-only estimator cannot beat from depth cues alone
-(in the `cross-specimen` regime; in `specimen` it is small where the shell is accurate: the
-data set recorded before its fine zone followed the pressing instrument gave 0.27 N, the left
-instrument's sequences pressing near the pinned border, see docs/physics.md).
+(in the `cross-specimen` regime; in `specimen` it is close to 0: 0.008 N on the test frames of
+`silsim dataset --scene robot --sequences 96 --seed 0`, 0.27 N on that data set as recorded
+before the tissue's fine zone followed the pressing instrument, see docs/physics.md).
 
 Two ways to get E[F | depth], one logic (`DepthOracle`: binned mean force vs depth, made
 non-decreasing, interpolated):
