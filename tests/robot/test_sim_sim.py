@@ -9,6 +9,7 @@ from robot.errors import InvalidSimOption, SimulationDiverged, ToolPunchedThroug
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
 from robot.sim.guards import warning_counts
+from robot.sim.press_probe import press_force_n
 from robot.sim.scene import build_scene
 from robot.sim.scripts import PressAndWobble
 from robot.sim.simulation import SimConfig, Simulation
@@ -211,31 +212,20 @@ def test_tool_through_the_wall_is_detected(scene, ik) -> None:
     assert err.value.below_m > sim.config.punch_limit_m and err.value.time_s > 0.3
 
 
-def _force_at_depth_n(side: str, site_xy_m, centre_xy_m, ik, depth_m: float = 0.004) -> float:
-    """Force [N] on one tip pressed straight down `depth_m` into the shell at `site_xy_m`, the
-    shell's fine zone centred at `centre_xy_m` (1 s ramp, 0.5 s hold); the other tip at home."""
-    from robot.geometry import SITE_CENTRE_W_M
-    from robot.sim.scene import SceneConfig
-
-    cfg = SceneConfig(tissue_centre_w_m=(*centre_xy_m, SITE_CENTRE_W_M[2]))
-    sim = Simulation(SimConfig(scene=cfg, render_size_px=64), scene=build_scene(cfg))
-    top = cfg.tissue_top_z_m + cfg.tip_radius_m
-    home = cfg.home
-    for k in range(300):
-        tip = np.array([*site_xy_m, top + 0.004 - (0.004 + depth_m) * min(k / 200, 1.0)])
-        left, right = (tip, home.tip_right_w) if side == "left" else (home.tip_left_w, tip)
-        sim.set_solution(ik.solve(left, right, [0, 0, -1.0], home.camera_depth_m))
-        sim.step()
-    return float(sim.contact_force(side).force_n)
-
-
 def test_the_shell_reads_the_same_force_wherever_its_fine_zone_is(ik) -> None:
     """The same 4 mm press gives the same force under either instrument when the fine zone
     is under it; the left start with the fine zone left at the site is ~3x too stiff (8 mm
     from the pinned border, coarse cells), which the robot data set once recorded."""
-    right = _force_at_depth_n("right", (0.003, -0.003), (0.0, 0.0), ik)
-    left_under = _force_at_depth_n("left", (-0.022, 0.004), (-0.022, 0.004), ik)
-    left_off = _force_at_depth_n("left", (-0.022, 0.004), (0.0, 0.0), ik)
+    right = press_force_n("right", (0.003, -0.003), (0.0, 0.0), ik=ik)
+    left_under = press_force_n("left", (-0.022, 0.004), (-0.022, 0.004), ik=ik)
+    left_off = press_force_n("left", (-0.022, 0.004), (0.0, 0.0), ik=ik)
     assert 1.0 < right < 2.0
     assert left_under == pytest.approx(right, rel=0.05)
     assert left_off > 2.0 * right
+
+
+def test_a_press_probe_with_a_bad_side_or_depth_is_refused(ik) -> None:
+    with pytest.raises(InvalidSimOption, match="side"):
+        press_force_n("third", (0.0, 0.0), ik=ik)
+    with pytest.raises(InvalidSimOption, match="depth_m"):
+        press_force_n("left", (0.0, 0.0), depth_m=0.02, ik=ik)
