@@ -8,7 +8,9 @@ Definitions (per instrument, then summed or maxed over both):
   warned tick (0 when the warning was already on). `warning_lag_s`: the largest lag over
   the excursions that were warned at all (None if there were none).
 - `force_mae_n`: mean |estimate - true force at the frame's exposure| over the estimates whose
-  number is shown (not withheld, tip in view).
+  number is shown (not withheld, tip in view). The gate withholds most where the force is
+  high, so `force_mae_in_view_n` gives the same mean over every estimate of a tip in view,
+  withheld ones included (what the network read there).
 - `miss_red_rate`: of the estimates whose true force is Red, the share not flagged (neither
   Red nor withheld); `false_red_rate`: of those whose true force is not Red, the share
   flagged (estimate >= red_min_n or withheld). None when there is no such estimate.
@@ -132,7 +134,10 @@ def summarize(
             t, c[f"force_true_{s}_n"], w, red_min_n, inference_period_s, bound, s
         )
     shown = [e for e in estimates if not e.withheld and e.in_view and math.isfinite(e.force_est_n)]
-    mae = float(np.mean([abs(e.force_est_n - e.force_true_n) for e in shown])) if shown else None
+    read = [e for e in estimates if e.in_view and math.isfinite(e.force_est_n)]
+
+    def mae_n(es: list[EstimateRecord]) -> float | None:
+        return float(np.mean([abs(e.force_est_n - e.force_true_n) for e in es])) if es else None
 
     def flagged(e: EstimateRecord) -> bool:
         return e.withheld or not math.isfinite(e.force_est_n) or e.force_est_n >= red_min_n
@@ -142,7 +147,8 @@ def summarize(
     lags = [x.lag_s for x in excursions if x.lag_s is not None]
     peak = {s: float(c[f"force_true_{s}_n"].max(initial=0.0)) for s in SIDES}
     return {
-        "force_mae_n": mae,
+        "force_mae_n": mae_n(shown),
+        "force_mae_in_view_n": mae_n(read),
         "miss_red_rate": _rate(sum(not flagged(e) for e in true_red), len(true_red)),
         "false_red_rate": _rate(sum(flagged(e) for e in not_red), len(not_red)),
         "warnings": warnings,

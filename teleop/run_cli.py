@@ -62,7 +62,8 @@ def print_summary(s: dict, file=None) -> None:
     )
     print(
         f"  peak true force {s['peak_force_true_n']:.2f} N; force MAE {f(s['force_mae_n'])} N "
-        f"over {s['estimates_shown']} of {s['estimates']} estimates shown",
+        f"over {s['estimates_shown']} of {s['estimates']} estimates shown, "
+        f"{f(s['force_mae_in_view_n'])} N over every one in view (withheld too)",
         file=file,
     )
     print(

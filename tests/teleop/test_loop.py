@@ -6,10 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from teleop.metrics import columns
+from teleop.metrics import columns, summarize
 from teleop.run import run_scenario
 from teleop.scenarios import available_scenarios
 from teleop.tick import TickState
+from teleop.trace import EstimateRecord
 
 
 @pytest.mark.parametrize("name", available_scenarios())
@@ -52,11 +53,27 @@ def test_same_scenario_and_seed_give_the_same_trace(tmp_path):
     s = json.loads((a / "summary.json").read_text())
     for key in (
         "scenario", "seed", "estimator", "sim_s", "wall_s", "real_time_factor", "force_mae_n",
-        "miss_red_rate", "false_red_rate", "warnings", "red_excursions_true",
+        "force_mae_in_view_n", "miss_red_rate", "false_red_rate", "warnings", "red_excursions_true",
         "red_excursions_warned", "warning_lag_s", "peak_force_true_n", "rcm_error_max_m",
         "collisions", "clamps", "frames_rendered", "estimates",
     ):  # fmt: skip
         assert key in s
+
+
+def test_the_force_error_shown_and_the_force_error_read():
+    """`force_mae_n` counts the numbers shown; `force_mae_in_view_n` also the withheld ones
+    (the gate withholds most where the force is high); a tip out of view counts in neither."""
+    rows = run_scenario("indentation", estimator="oracle", seconds=0.5).result.rows
+
+    def est(withheld, in_view, error_n):
+        return EstimateRecord("right", 0.1, 0.14, 3.0 + error_n, 0.1, withheld, in_view, 3.0)
+
+    estimates = [est(False, True, 0.1), est(False, True, -0.3), est(True, True, 1.4)]
+    estimates.append(est(False, False, 2.0))
+    s = summarize(rows, estimates, red_min_n=4.5, inference_period_s=1 / 6, latency_s=0.04)
+    assert s["force_mae_n"] == pytest.approx(0.2)
+    assert s["force_mae_in_view_n"] == pytest.approx(0.6)
+    assert s["estimates_shown"] == 2
 
 
 def test_overload_with_the_noiseless_oracle_meets_the_bounds():
