@@ -1,6 +1,6 @@
 """Print (JSON) the force of a straight press at 2, 4 and 6 mm: the right instrument at its
 start, the left at its start with the shell's fine zone at the site or under it, and the
-bimanual scenario's left site (docs/physics.md, "Off the fine zone"). ~6 s.
+bimanual scenario's left site (docs/physics.md, "Off the fine zone"). ~12 s.
 
     python examples/fine_zone_press.py
 """

@@ -14,7 +14,7 @@ from robot.errors import InvalidSimOption
 from robot.geometry import SIDES, SITE_CENTRE_W_M
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
-from robot.sim.scene import SceneConfig, build_scene
+from robot.sim.scene import SceneConfig
 from robot.sim.simulation import SimConfig, Simulation
 
 __all__ = ["press_force_n"]
@@ -38,15 +38,13 @@ def press_force_n(
         raise InvalidSimOption("depth_m", depth_m, "in (0, 10] mm")
     ik = ik or RcmIkSolver(load_model())
     cfg = SceneConfig(tissue_centre_w_m=(*centre_xy_m, SITE_CENTRE_W_M[2]))
-    sim = Simulation(SimConfig(scene=cfg, render_size_px=64), scene=build_scene(cfg))
     touch_z = cfg.tissue_top_z_m + cfg.tip_radius_m
     home = cfg.home
-    for k in range(_RAMP_STEPS + _HOLD_STEPS):
-        z = touch_z + 0.004 - (0.004 + depth_m) * min(k / _RAMP_STEPS, 1.0)
-        tip = np.array([*site_xy_m, z])
-        left, right = (tip, home.tip_right_w) if side == "left" else (home.tip_left_w, tip)
-        sim.set_solution(ik.solve(left, right, [0.0, 0.0, -1.0], home.camera_depth_m))
-        sim.step()
-    force = float(sim.contact_force(side).force_n)
-    sim.close()
-    return force
+    with Simulation(SimConfig(scene=cfg, render_size_px=64)) as sim:
+        for k in range(_RAMP_STEPS + _HOLD_STEPS):
+            z = touch_z + 0.004 - (0.004 + depth_m) * min(k / _RAMP_STEPS, 1.0)
+            tip = np.array([*site_xy_m, z])
+            left, right = (tip, home.tip_right_w) if side == "left" else (home.tip_left_w, tip)
+            sim.set_solution(ik.solve(left, right, [0.0, 0.0, -1.0], home.camera_depth_m))
+            sim.step()
+        return float(sim.contact_force(side).force_n)
