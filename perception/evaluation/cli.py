@@ -92,6 +92,7 @@ def main(args: argparse.Namespace) -> int:
         "regime": rep.metrics["regime"],
         "uncertainty": rep.metrics["uncertainty"],
         "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
+        "depth_oracle": _oracle_summary(rep.metrics.get("oracle_floor")),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [
             {k: r[k] for k in ("kind", "level", "mae_n")}
@@ -106,6 +107,12 @@ def main(args: argparse.Namespace) -> int:
     print("  ".join(f"{c:>10}" for c in cols))
     for row in rep.metrics["table"]:
         print("  ".join(f"{_fmt(row[c]):>10}" for c in cols))
+    if summary["depth_oracle"]:
+        o = summary["depth_oracle"]
+        print(
+            f"depth oracle on these frames: MAE {_fmt(o['mae_n'])} N, Miss-Red "
+            f"{o['miss_red']['k']}/{o['miss_red']['n']}, False-Red {_fmt(o['false_red']['rate'])}"
+        )
     for r in summary["comparators"]:
         print(
             f"{r['model']:>14}: median MAE across sequences {_fmt(r['median_seq_mae_n'])} N, "
@@ -114,6 +121,13 @@ def main(args: argparse.Namespace) -> int:
     for r in summary["perturbations"]:
         print(f"{r['kind']:>12} {r['level']:>5g}: MAE {_fmt(r['mae_n'])} N")
     return 0
+
+
+def _oracle_summary(floor: dict | None) -> dict | None:
+    """What a reader of exact indentation depth scores on the same frames (None: no depths)."""
+    if not floor:
+        return None
+    return {k: floor[k] for k in ("mae_n", "miss_red", "false_red")}
 
 
 def _fmt(v: object) -> str:

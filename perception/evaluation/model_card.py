@@ -230,6 +230,12 @@ def _regime_section(m: dict) -> list[str]:
             f"MAE is {_f(m['mae_n'] / floor['mae_n'], 2)} x that floor"
             + (" (target <= 1.2 x)." if m.get("regime") == "cross-specimen" else "."),
         ]
+    if floor.get("miss_red"):
+        lines.append(
+            f"The same oracle's Miss-Red {_rate(floor['miss_red'])}, False-Red "
+            f"{_rate(floor['false_red'])}: held levels just above {RED_MIN_N} N are missed by "
+            "an error of a few hundredths of a newton."
+        )
     return lines
 
 

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from perception.errors import InvalidConfig
+from perception.evaluation.metrics import Proportion, band_metrics
 
 __all__ = [
     "DEPTH_MAX_M",
@@ -89,7 +90,9 @@ def fit_depth_oracle(depth_m, force_n, bin_m: float = 0.0002) -> DepthOracle:
 
 
 class OracleFloor(NamedTuple):
-    """The depth oracle's error on the evaluated frames."""
+    """The depth oracle's error on the evaluated frames, and its Red-band rates there: a held
+    level a hair above 4.5 N is missed by an error of a few hundredths of a newton, so even
+    this oracle's Miss-Red is the floor of the model's, not 0."""
 
     mae_n: float
     rmse_n: float
@@ -97,6 +100,8 @@ class OracleFloor(NamedTuple):
     n_fit_frames: int
     mae_by_1n_bin: dict[str, float]
     method: str
+    miss_red: Proportion
+    false_red: Proportion
 
 
 def _by_bin(y: np.ndarray, err: np.ndarray) -> dict[str, float]:
@@ -116,7 +121,9 @@ def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> Oracle
     keep = np.isfinite(d)
     if not keep.any():
         raise InvalidConfig("eval_depth_m", "all NaN", "finite depths for the evaluated frames")
-    err = oracle.predict(d[keep]) - y[keep]
+    estimate = oracle.predict(d[keep])
+    err = estimate - y[keep]
+    bands = band_metrics(y[keep], estimate)
     return OracleFloor(
         float(np.mean(np.abs(err))),
         float(math.sqrt(np.mean(err**2))),
@@ -124,6 +131,8 @@ def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> Oracle
         int(np.isfinite(np.asarray(fit_depth_m, np.float64)).sum()),
         _by_bin(y[keep], err),
         "E[force | depth] from the training part (0.2 mm bins, non-decreasing), on these frames",
+        bands.miss_red,
+        bands.false_red,
     )
 
 

@@ -94,6 +94,9 @@ def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert out["table"][0]["model"] == "cnn"
+    red_frames = json.loads(open(out["metrics"]).read())["cnn"]["bands"]["miss_red"]["n"]
+    assert out["depth_oracle"]["mae_n"] < 0.05
+    assert out["depth_oracle"]["miss_red"]["n"] == red_frames
     with pytest.raises(InvalidConfig):
         EvaluateConfig(part="holdout")
     rc = silsim(
@@ -120,6 +123,7 @@ def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_pa
     assert m["false_red"] == m["cnn"]["bands"]["false_red"]["rate"]
     assert m["regime"] == "unknown" and "oracle_floor_mae_n" not in m
     assert m["oracle_floor"]["mae_n"] < 0.05  # one stiffness: depth tells the force
+    assert m["oracle_floor"]["miss_red"]["n"] == m["cnn"]["bands"]["miss_red"]["n"]
     ci = m["ci95"]["mae_n"]
     assert ci["low"] <= m["mae_n"] <= ci["high"] and ci["block_s"] == 1.0
     cross = tmp_path / "cross"

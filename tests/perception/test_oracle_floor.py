@@ -13,6 +13,7 @@ def test_oracle_is_exact_when_force_follows_depth():
     f = 5.0 * (d / 0.009) ** 1.5
     floor = oracle_floor(d[:3000], f[:3000], d[3000:], f[3000:])
     assert floor.mae_n < 0.02 and floor.n_frames == 1000 and floor.n_fit_frames == 3000
+    assert floor.miss_red.n == int(np.sum(f[3000:] >= 4.5)) and floor.miss_red.rate < 0.1
 
 
 def test_two_stiffnesses_at_one_depth_leave_a_floor():
@@ -23,6 +24,10 @@ def test_two_stiffnesses_at_one_depth_leave_a_floor():
     # E[F | d] is their mean: each errs by half the gap, 0.5 * d / 0.009 N on average 0.25 N
     assert floor.mae_n == pytest.approx(0.25, abs=0.01)
     assert floor.mae_by_1n_bin["0-1"] < floor.mae_by_1n_bin["4-5"]
+    # the stiff specimen's Red frames (>= 4.5 N from 8.1 mm) read at the mean: all but the
+    # deepest are missed, and the soft one never reaches 4.5 N to raise a false Red
+    assert floor.miss_red.n == int(np.sum(force >= 4.5)) > 40
+    assert floor.miss_red.rate > 0.9 and floor.false_red.k == 0
 
 
 def test_oracle_is_non_decreasing_and_skips_nan():
