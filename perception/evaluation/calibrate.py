@@ -10,12 +10,19 @@ tolerance that the gate withholds (with its Wilson interval).
 
     python -m perception.evaluation.calibrate --model IN.pt --data DATA --out OUT.pt \\
         [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual]
-        [--ood-false-alarm 0.01] [--test-time-mirror on|off] [--json]
+        [--ood-false-alarm 0.01] [--test-time-mirror on|off] [--nuisance-copies] [--json]
 
 `--test-time-mirror` sets the written checkpoint's test-time mirror (perception.runtime.
 estimator) and fits on embeddings made that way; without it the input checkpoint's is kept.
 A mirrored output keeps the input's calibration without the mirror (`uncertainty_unmirrored`,
 what the live loop reads: it cannot afford the mirror's second crop).
+
+`--nuisance-copies` fits on every validation crop twice: as recorded, and with one of
+training's appearance nuisances (perception.data.appearance: haze, stains, highlights,
+cut-outs), so the cue model, the conformal factor and the gate see what such a nuisance does
+to the error; the out-of-distribution cut stays on the clean calibration frames (the
+nuisance copies would push it out). The stress perturbations are drawn by other generators
+and stay unseen.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from haptics.bands import FORCE_RANGE_MAX_N
+from perception.data.appearance import AppearanceConfig, randomize_appearance
 from perception.errors import InvalidConfig, PerceptionError, UnknownChoice
 from perception.evaluation.metrics import Proportion, wilson_interval
 from perception.runtime.calibrated import CUES, CalibratedUncertainty, embedding_distances
@@ -39,6 +47,7 @@ from perception.runtime.guardrails import RED_MIN_N
 
 __all__ = [
     "COMPONENT_FRAMES",
+    "NUISANCE",
     "GateReport",
     "calibrate_checkpoint",
     "components_sample",
@@ -52,6 +61,9 @@ __all__ = [
 COMPONENT_FRAMES = 4000
 """Training embeddings the principal components are fitted on, at most: a few thousand give
 stable components, and embedding all ~27 k on the int8 path took minutes."""
+
+NUISANCE = AppearanceConfig(probability=1.0)
+"""The nuisance copies' draw: one appearance nuisance on every crop, kinds uniform."""
 
 
 def conformal_quantile(scores: np.ndarray, level: float) -> float:
@@ -71,13 +83,15 @@ def fit_calibration(
     cues: Sequence[str] = CUES,
     ood_false_alarm: float = 0.01,
     catch_target: float = 0.95,
+    ood_frames: int | None = None,
 ) -> CalibratedUncertainty:
     """Fit the cue model on `fit` = (embeddings, MC sigma [N], estimate [N], error [N]) and
     the conformal factor and gate on `cal` (same layout); principal components from
     `train_emb`. `cues` picks which cues the model may use (the others get weight 0). The gate
     withholds `catch_target` of the calibration errors above `tolerance_n` (at least). A frame
     is out of distribution beyond the Mahalanobis distance that `ood_false_alarm` of the
-    calibration frames exceed (0: beyond every one)."""
+    calibration frames exceed (0: beyond every one), over the first `ood_frames` of them
+    (None: all; the clean ones when nuisance copies follow)."""
     from scipy.optimize import nnls
 
     if not 0.5 <= level < 1.0:
@@ -125,9 +139,10 @@ def fit_calibration(
     # a second one generated after): 1.25 x the farthest training frame 66 %, the farthest
     # calibration frame 85 % / 99.4 %, this cut at 1 % 98 % / 99.9 %, with 2 % of held-out
     # test frames beyond it (their frames correlate within a sequence)
-    ood = conformal_quantile(c_cal[:, 1], 1.0 - ood_false_alarm)
+    maha_cal = c_cal[: len(c_cal) if ood_frames is None else ood_frames, 1]
+    ood = conformal_quantile(maha_cal, 1.0 - ood_false_alarm)
     if not math.isfinite(ood):
-        ood = float(np.max(c_cal[:, 1]))  # too few frames to certify the share: beyond every one
+        ood = float(np.max(maha_cal))  # too few frames to certify the share: beyond every one
     # the gate: the scale that all but (1 - catch_target) of the large errors exceed
     # (conformal: the floor((n + 1)(1 - target))-th smallest of their scales), never above
     # the scale whose interval reaches the tolerance; with too few large errors to certify
@@ -186,8 +201,17 @@ def gate_report(
     )
 
 
-def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc: str):
-    """Embeddings, MC sigma [N], clipped estimates [N] and truth [N] of the estimable frames."""
+def _embed_part(
+    est,
+    ds,
+    indices: Sequence[int],
+    roi: bool,
+    progress: bool,
+    desc: str,
+    nuisance_seed: int | None = None,
+):
+    """Embeddings, MC sigma [N], clipped estimates [N] and truth [N] of the estimable frames;
+    with `nuisance_seed`, of their nuisance copies (`NUISANCE`, drawn from that seed)."""
     from tqdm import tqdm
 
     from perception.evaluation.evaluate import _iter_inputs
@@ -196,6 +220,7 @@ def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc
 
     embs, ys, seqs = [], [], []
     batch: list[np.ndarray] = []
+    rng = None if nuisance_seed is None else np.random.default_rng(nuisance_seed)
 
     def flush() -> None:
         if batch:
@@ -208,6 +233,8 @@ def _embed_part(est, ds, indices: Sequence[int], roi: bool, progress: bool, desc
     ):  # fmt: skip
         if im is None:
             continue
+        if rng is not None:
+            im = randomize_appearance(im, rng, NUISANCE)
         batch.append(preprocess_frame(im, est.size_px))
         ys.append(ds.records[i].force_n)
         seqs.append(ds.records[i].sequence_id)
@@ -234,12 +261,14 @@ def _fit_parts(
     threads: int,
     progress: bool,
     test_time_mirror: bool | None = None,
+    nuisance_copies: bool = False,
 ):
     """What a fit needs, on the checkpoint's own split: (checkpoint, dataset, split,
     estimator, roi, training embeddings, selection half, calibration half), each half an
-    `_embed_part` result. The halves are those training cut (validation_halves): the
-    calibration half took no part in model selection, so factors fitted there hold on the
-    test part. `test_time_mirror` (None: the checkpoint's) sets how the frames are embedded."""
+    `_embed_part` result, followed by its nuisance copies with `nuisance_copies`. The halves
+    are those training cut (validation_halves): the calibration half took no part in model
+    selection, so factors fitted there hold on the test part. `test_time_mirror` (None: the
+    checkpoint's) sets how the frames are embedded."""
     import dataclasses
 
     from perception.data.dataset import load_dataset
@@ -263,7 +292,15 @@ def _fit_parts(
     train_emb = _embed_part(est, ds, components_sample(split.train), roi, progress, "train")[0]
     sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
     held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
+    if nuisance_copies:
+        sel = _union(sel, _embed_part(est, ds, sel_idx, roi, progress, "nuisance", seed + 1))
+        held = _union(held, _embed_part(est, ds, cal_idx, roi, progress, "nuisance", seed + 2))
     return ck, ds, split, est, roi, train_emb, sel, held
+
+
+def _union(part, copies):
+    """An `_embed_part` result followed by its copies' rows, array by array."""
+    return tuple(np.concatenate([a, b]) for a, b in zip(part, copies, strict=True))
 
 
 def _cue_part(part):
@@ -284,23 +321,25 @@ def calibrate_checkpoint(
     progress: bool = True,
     ood_false_alarm: float = 0.01,
     test_time_mirror: bool | None = None,
+    nuisance_copies: bool = False,
 ) -> dict[str, Any]:
     """Fit on the checkpoint's own training part and the validation halves its training cut
-    (`_fit_parts`); write OUT with the parameters (and `test_time_mirror`, None: the input
-    checkpoint's); return the figures."""
+    (`_fit_parts`, with their nuisance copies if asked); write OUT with the parameters (and
+    `test_time_mirror`, None: the input checkpoint's); return the figures."""
     import torch
 
     ck, *_, train_emb, sel, held = _fit_parts(
-        model_path, data_root, seed, threads, progress, test_time_mirror
+        model_path, data_root, seed, threads, progress, test_time_mirror, nuisance_copies
     )
+    clean_held = len(held[0]) // 2 if nuisance_copies else len(held[0])
     cal = fit_calibration(
         train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
-        ood_false_alarm=ood_false_alarm,
+        ood_false_alarm=ood_false_alarm, ood_frames=clean_held,
     )  # fmt: skip
     payload = torch.load(model_path, map_location="cpu", weights_only=True)
     was_mirrored = payload.get("test_time_mirror", False)
     unmirrored = payload.get("uncertainty_unmirrored" if was_mirrored else "uncertainty")
-    payload["uncertainty"] = cal.to_payload()
+    payload["uncertainty"] = {**cal.to_payload(), "nuisance_copies": nuisance_copies}
     payload["test_time_mirror"] = ck.test_time_mirror
     payload.pop("uncertainty_unmirrored", None)
     if ck.test_time_mirror and unmirrored:  # the input's reading without the mirror stays
@@ -322,6 +361,7 @@ def calibrate_checkpoint(
         "ood_distance": cal.ood_distance,
         "ood_false_alarm": ood_false_alarm,
         "test_time_mirror": ck.test_time_mirror,
+        "nuisance_copies": nuisance_copies,
         "val_frames_fit": int(sel[0].shape[0]),
         "val_frames_calibrate": int(held[0].shape[0]),
         "calibration_sequences": sorted(set(held[4].tolist())),
@@ -436,6 +476,12 @@ def _main(argv: Sequence[str] | None) -> int:
     )
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument(
+        "--nuisance-copies",
+        action="store_true",
+        help="also fit on a copy of every validation crop with one training appearance "
+        "nuisance (haze, stains, highlights, cut-outs)",
+    )
+    parser.add_argument(
         "--test-time-mirror",
         choices=("on", "off"),
         help="average each crop with its left-right mirror (default: the checkpoint's)",
@@ -471,6 +517,7 @@ def _main(argv: Sequence[str] | None) -> int:
         progress=not args.json,
         ood_false_alarm=args.ood_false_alarm,
         test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
+        nuisance_copies=args.nuisance_copies,
     )
     print(json.dumps(res) if args.json else "\n".join(f"{k}: {v}" for k, v in res.items()))
     return 0

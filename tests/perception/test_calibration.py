@@ -87,6 +87,55 @@ def test_the_out_of_distribution_cut_flags_one_percent_of_fresh_in_distribution_
         fit_calibration(train, fit, part, components=8, ood_false_alarm=0.5)
 
 
+_SPREAD = np.r_[np.full(8, 2.0), np.full(8, 0.5)]  # the training cloud's principal axes first
+
+
+def _clean(rng, n):
+    """Frames of the training cloud, all read to within ~0.05 N of a 2 N truth."""
+    err = rng.normal(size=n) * 0.05
+    return rng.normal(size=(n, 16)) * _SPREAD, 0.05 + 0.01 * rng.random(n), 2.0 + err, err
+
+
+def _nuisance_copies(part, rng):
+    """The same frames under a nuisance: their embedding moved off the training cloud's
+    principal subspace (the residual cue sees it, the Mahalanobis distance in the subspace
+    does not), and an error of ~0.9 N that the clean frames never show."""
+    emb, sigma, p, err = part
+    shifted = emb.copy()
+    shifted[:, 8:] += 1.5
+    extra = rng.normal(size=len(p)) * 0.9
+    return shifted, sigma, p + extra, err + extra
+
+
+def test_fitting_on_nuisance_copies_teaches_the_gate_what_a_nuisance_does():
+    """A gate fitted on clean frames only shows nearly every nuisance-made error (no clean
+    frame taught the residual cue to mean error); fitted on the clean frames and their
+    nuisance copies it withholds them and still shows most clean frames. The out-of-
+    distribution cut reads only the first `ood_frames` calibration frames (the clean ones)."""
+    rng = np.random.default_rng(5)
+    train = rng.normal(size=(3000, 16)) * _SPREAD
+    fit, part = _clean(rng, 2000), _clean(rng, 2000)
+    union = [tuple(np.concatenate([a, b]) for a, b in zip(x, _nuisance_copies(x, rng), strict=True))
+             for x in (fit, part)]  # fmt: skip
+    clean = fit_calibration(train, fit, part, components=8)
+    both = fit_calibration(train, *union, components=8, ood_frames=2000)
+    emb, mc, p, err = _nuisance_copies(_clean(rng, 4000), rng)
+    fresh = _clean(rng, 4000)
+    caught, shown = {}, {}
+    for name, cal in (("clean", clean), ("both", both)):
+        rep = gate_report(p, cal.sigma_n(emb, mc, p), p - err, cal.sigma_gate_n, cal.z, 0.9, 0.5)
+        caught[name] = rep.caught_by_sigma.rate
+        e, m, q, r = fresh
+        shown[name] = 1 - gate_report(q, cal.sigma_n(e, m, q), q - r, cal.sigma_gate_n, cal.z,
+                                      0.9, 0.5).withheld_share  # fmt: skip
+    assert caught["clean"] < 0.1 and caught["both"] >= 0.95
+    assert shown["clean"] > 0.95 and shown["both"] > 0.9
+    far = clean.cues(*part[:3])[:, 1]
+    assert both.ood_distance == pytest.approx(conformal_quantile(far, 0.99))
+    first = fit_calibration(train, fit, part, components=8, ood_frames=100)
+    assert first.ood_distance == pytest.approx(conformal_quantile(far[:100], 0.99))
+
+
 def test_the_estimate_cue_gates_the_top_range_and_shows_the_rest():
     """Errors that grow with the force: the estimate carries the scale, so the gate withholds
     the high readings and shows the low ones, where a gate on the other cues alone must
@@ -232,6 +281,22 @@ def test_a_calibration_with_the_test_time_mirror_fits_on_it_and_writes_it(tiny_d
     assert np.abs(mean_on - mean_kept).max() > 0.05
     back = calibrate_checkpoint(on, data, str(tmp_path / "b.pt"), level=0.8, progress=False)
     assert back["test_time_mirror"] is True  # without the option the input's is kept
+
+
+def test_a_calibration_with_nuisance_copies_fits_on_twice_the_frames(tiny_dataset, tmp_path):
+    from perception.evaluation.calibrate import main
+    from perception.model.checkpoint import load_checkpoint
+
+    data, src = _responsive_checkpoint(tiny_dataset, tmp_path)
+    plain = calibrate_checkpoint(src, data, str(tmp_path / "p.pt"), level=0.8, progress=False)
+    out = str(tmp_path / "n.pt")
+    assert main(["--model", src, "--data", data, "--out", out, "--level", "0.8", "--json",
+                 "--nuisance-copies"]) == 0  # fmt: skip
+    n = load_checkpoint(out).uncertainty
+    assert n["nuisance_copies"] is True and not plain["nuisance_copies"]
+    # the copies double both halves; the out-of-distribution cut reads the clean frames only
+    assert n["ood_distance"] == pytest.approx(plain["ood_distance"])
+    assert n["q"] != pytest.approx(plain["q"])
 
 
 def test_the_estimator_draws_no_dropout_when_the_calibrated_sigma_does_not_read_it(
