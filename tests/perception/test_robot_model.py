@@ -19,6 +19,10 @@ def test_the_default_checkpoint_is_the_robot_view_model():
     assert meta["scene"] == "robot" and meta["regime"] == "specimen"
     assert ck.training["split"]["kind"] == "sequence"
     assert ck.uncertainty is not None  # calibrated sigma and gate (--calibrate)
+    # read with the mirror offline, alone in the live loop: a fit for each, both fitted on
+    # nuisance copies (without them the gate let most stress-made errors through)
+    assert ck.test_time_mirror and ck.uncertainty_unmirrored
+    assert ck.uncertainty["nuisance_copies"] and ck.uncertainty_unmirrored["nuisance_copies"]
 
 
 def test_robot_model_card_is_exactly_what_the_measured_files_give():
