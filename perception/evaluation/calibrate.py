@@ -139,7 +139,7 @@ def fit_calibration(
     # a second one generated after): 1.25 x the farthest training frame 66 %, the farthest
     # calibration frame 85 % / 99.4 %, this cut at 1 % 98 % / 99.9 %, with 2 % of held-out
     # test frames beyond it (their frames correlate within a sequence)
-    maha_cal = c_cal[: len(c_cal) if ood_frames is None else ood_frames, 1]
+    maha_cal = c_cal[:ood_frames, 1]  # None: every calibration frame
     ood = conformal_quantile(maha_cal, 1.0 - ood_false_alarm)
     if not math.isfinite(ood):
         ood = float(np.max(maha_cal))  # too few frames to certify the share: beyond every one
@@ -331,7 +331,7 @@ def calibrate_checkpoint(
     ck, *_, train_emb, sel, held = _fit_parts(
         model_path, data_root, seed, threads, progress, test_time_mirror, nuisance_copies
     )
-    clean_held = len(held[0]) // 2 if nuisance_copies else len(held[0])
+    clean_held = len(held[0]) // 2 if nuisance_copies else None  # the copies follow the clean
     cal = fit_calibration(
         train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
         ood_false_alarm=ood_false_alarm, ood_frames=clean_held,

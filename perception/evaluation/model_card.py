@@ -231,10 +231,15 @@ def _regime_section(m: dict) -> list[str]:
             + (" (target <= 1.2 x)." if m.get("regime") == "cross-specimen" else "."),
         ]
     if floor.get("miss_red"):
+        why = (
+            "it cannot see the stiffness drawn per sequence"
+            if m.get("regime") == "cross-specimen"
+            else f"held levels just above {RED_MIN_N} N are missed by an error of a few "
+            "hundredths of a newton"
+        )
         lines.append(
             f"The same oracle's Miss-Red {_rate(floor['miss_red'])}, False-Red "
-            f"{_rate(floor['false_red'])}: held levels just above {RED_MIN_N} N are missed by "
-            "an error of a few hundredths of a newton."
+            f"{_rate(floor['false_red'])}: {why}."
         )
     return lines
 

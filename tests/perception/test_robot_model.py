@@ -92,3 +92,16 @@ def test_the_card_names_the_test_time_mirror_a_checkpoint_asks_for():
     both = _mirror_text({"test_time_mirror": True, "uncertainty_unmirrored": {"q": 1.0}})
     assert "real-time loop" in both and "real-time" not in _mirror_text({"test_time_mirror": True})
     assert _mirror_text({"test_time_mirror": False}) == _mirror_text({}) == ""
+
+
+def test_the_card_says_why_the_depth_oracle_misses_red_in_each_regime():
+    """In `specimen` the oracle misses levels a hair above 4.5 N; in `cross-specimen` it
+    misses the stiffness it cannot see (the shipped measured files of both regimes)."""
+    from perception.evaluation.model_card import _regime_section
+
+    def text(name):
+        return "\n".join(_regime_section(json.loads((ROBOT_MODEL_DIR / "eval" / name).read_text())))
+
+    specimen, cross = text("metrics.json"), text("cross_specimen_metrics.json")
+    assert "just above 4.5 N" in specimen and "stiffness" not in specimen
+    assert "cannot see the stiffness" in cross and "just above" not in cross
