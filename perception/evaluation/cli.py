@@ -91,6 +91,7 @@ def main(args: argparse.Namespace) -> int:
         "table": rep.metrics["table"],
         "regime": rep.metrics["regime"],
         "uncertainty": rep.metrics["uncertainty"],
+        "warning_bands": rep.metrics["warning_bands"],
         "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
         "depth_oracle": _oracle_summary(rep.metrics.get("oracle_floor")),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
@@ -107,6 +108,12 @@ def main(args: argparse.Namespace) -> int:
     print("  ".join(f"{c:>10}" for c in cols))
     for row in rep.metrics["table"]:
         print("  ".join(f"{_fmt(row[c]):>10}" for c in cols))
+    w = summary["warning_bands"]
+    print(
+        f"as the interface shows it (a withheld number warns): Miss-Red "
+        f"{w['miss_red']['k']}/{w['miss_red']['n']}, warned while not Red "
+        f"{w['false_warning']['k']}/{w['false_warning']['n']}"
+    )
     if summary["depth_oracle"]:
         o = summary["depth_oracle"]
         print(

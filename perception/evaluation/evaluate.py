@@ -4,7 +4,9 @@ The part (default `test`) is rebuilt from the split recorded in the checkpoint (
 the held-out sequences are exactly those never trained on; `all` evaluates every frame (a
 separate held-out dataset). Estimates are the runtime's: preprocess, backbone, MC head,
 clipped to [0, 5] N; metrics use that number even when the gate withholds it (the withheld
-fraction is reported beside). Baselines are fitted on the training part of the same split.
+fraction is reported beside, and `warning_bands` gives Miss-Red and the false warnings as the
+interface shows them: a withheld number warns). Baselines are fitted on the training part of
+the same split.
 
 Top level of metrics.json (the contract): `mae_n`, `r2`, `miss_red`, `false_red`,
 `median_seq_mae_n`, `regime` (the data set's tissue regime) and, for `cross-specimen`,
@@ -293,6 +295,7 @@ def evaluate(
         "input_size_px": ck.input_size_px,
         "sigma_gate_n": est.guardrails.sigma_gate_n,  # the gate applied: calibrated if fitted
         "withheld_fraction": float(withheld.mean()),
+        "warning_bands": M.warning_rates(y, withheld),
         "sigma_median_n": float(np.median(sigma)),
         "cnn": cnn,
     }
@@ -427,6 +430,7 @@ def _stress(
             gate = _gate(est, p, sig, y[pick], cfg)
             reg = M.regression_metrics(y[pick], p)
             bands = M.band_metrics(y[pick], p)
+            warned = M.warning_rates(y[pick], withheld)
             rows.append(
                 {
                     "kind": kind,
@@ -440,6 +444,7 @@ def _stress(
                     "miss_red": bands.miss_red.rate,
                     "false_red": bands.false_red.rate,
                     "withheld_fraction": float(withheld.mean()),
+                    "miss_red_unwarned": warned.miss_red.rate,
                     "coverage": gate.coverage,
                     "caught_error_above_tolerance": gate.caught.rate,
                     "n_error_above_tolerance": gate.n_error_above_tolerance,

@@ -3,11 +3,13 @@
 Regression: MSE, MAE, RMSE, MdAE, MSLE, R2. Bands (haptics.bands, the project's one
 definition: Green f < 3.0 N, Yellow 3.0 <= f < 4.5 N, Red f >= 4.5 N): confusion matrix,
 Miss-Red (true Red, predicted not Red) and False-Red (predicted Red, true not Red) rates with
-Wilson score 95 % intervals. Threshold-crossing lag at the two band edges per sequence
-(positive = estimate late). Calibration by prediction deciles (slope, intercept of
-mean true vs mean predicted). Bland-Altman bias, 95 % limits of agreement and the
-proportional-bias slope (difference vs mean; 95 % CI by the normal approximation). Cross-
-correlation peak and lag per sequence (positive = estimate delayed). Per-bin MAE/RMSE.
+Wilson score 95 % intervals, and the same two rates as the interface reads them (a withheld
+number warns: `warning_rates`, as the loop's summary counts them). Threshold-crossing lag at
+the two band edges per sequence (positive = estimate late). Calibration by prediction
+deciles (slope, intercept of mean true vs mean predicted). Bland-Altman bias, 95 % limits of
+agreement and the proportional-bias slope (difference vs mean; 95 % CI by the normal
+approximation). Cross-correlation peak and lag per sequence (positive = estimate delayed).
+Per-bin MAE/RMSE.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ __all__ = [
     "CrossingLag",
     "Proportion",
     "RegressionMetrics",
+    "WarningRates",
     "band_indices",
     "band_metrics",
     "bland_altman",
@@ -41,6 +44,7 @@ __all__ = [
     "per_bin_errors",
     "per_sequence_metrics",
     "regression_metrics",
+    "warning_rates",
     "wilson_interval",
 ]
 
@@ -135,6 +139,27 @@ def band_metrics(y_true, y_pred) -> BandMetrics:
     false = wilson_interval(int(np.sum(~red_true & (bp == 2))), int(np.sum(~red_true)))
     acc = float(np.trace(conf) / conf.sum()) if conf.sum() else math.nan
     return BandMetrics(conf.tolist(), miss, false, acc)
+
+
+class WarningRates(NamedTuple):
+    """The bands as the surgeon meets them: a withheld number (Red estimate, or the gate)
+    shows High/Unknown and warns. Miss-Red: true Red without the warning; false warning: not
+    Red, warned (teleop.metrics' miss_red_rate and false_red_rate, offline)."""
+
+    miss_red: Proportion
+    false_warning: Proportion
+
+
+def warning_rates(y_true, withheld) -> WarningRates:
+    """`withheld`: per frame, whether the runtime withheld the number (guardrails)."""
+    y = np.asarray(y_true, np.float64).ravel()
+    w = np.asarray(withheld, bool).ravel()
+    if y.shape != w.shape:
+        raise ValueError(f"y_true {y.shape} and withheld {w.shape} differ in length")
+    red_true = band_indices(y) == 2
+    miss = wilson_interval(int(np.sum(red_true & ~w)), int(np.sum(red_true)))
+    false = wilson_interval(int(np.sum(~red_true & w)), int(np.sum(~red_true)))
+    return WarningRates(miss, false)
 
 
 def _first_crossing(t: np.ndarray, f: np.ndarray, thr: float) -> float | None:

@@ -99,6 +99,7 @@ def _metrics_section(m: dict) -> list[str]:
         f"- Band confusion (rows true Green/Yellow/Red, columns predicted): "
         f"`{bands['confusion']}`; Miss-Red {_rate(bands['miss_red'])}; "
         f"False-Red {_rate(bands['false_red'])} (Wilson intervals).",
+        *_warning_line(m.get("warning_bands")),
         f"- Calibration by deciles: slope {_f(cal['slope'])}, intercept "
         f"{_f(cal['intercept_n'])} N.",
         f"- Bland-Altman: bias {_f(ba['bias_n'])} N, limits of agreement "
@@ -242,6 +243,17 @@ def _regime_section(m: dict) -> list[str]:
             f"{_rate(floor['false_red'])}: {why}."
         )
     return lines
+
+
+def _warning_line(w: dict | None) -> list[str]:
+    """The band rates as the interface shows them (absent from files written before them)."""
+    if not w:
+        return []
+    return [
+        f"- As the interface shows it (a withheld number warns High/Unknown, as the loop's "
+        f"summary counts): Miss-Red {_rate(w['miss_red'])}; warned while not Red "
+        f"{_rate(w['false_warning'])}."
+    ]
 
 
 def _gate_row(name: str, g: dict) -> str:

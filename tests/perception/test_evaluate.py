@@ -44,6 +44,13 @@ def test_evaluate_writes_metrics_and_plots(tiny_dataset, trained, tmp_path):
     ):
         assert os.path.getsize(out / f"{name}.png") > 1000
     assert set(m["cnn"]["crossing_lag"]) == {"3.0", "4.5"}
+    # as the interface shows it: every withheld frame warns, Red estimates among them
+    w, bands = m["warning_bands"], m["cnn"]["bands"]
+    warned = w["false_warning"]["k"] + w["miss_red"]["n"] - w["miss_red"]["k"]
+    assert warned == round(m["withheld_fraction"] * m["n_frames"])
+    assert w["miss_red"]["n"] == bands["miss_red"]["n"]
+    assert warned >= sum(row[2] for row in bands["confusion"])
+    assert all("miss_red_unwarned" in r for r in m["perturbations"])
 
 
 def test_summarise_perfect_estimate():
@@ -97,6 +104,7 @@ def test_cli_evaluate_json(tiny_dataset, trained, tmp_path, capsys):
     red_frames = json.loads(open(out["metrics"]).read())["cnn"]["bands"]["miss_red"]["n"]
     assert out["depth_oracle"]["mae_n"] < 0.05
     assert out["depth_oracle"]["miss_red"]["n"] == red_frames
+    assert out["warning_bands"]["miss_red"]["n"] == red_frames
     with pytest.raises(InvalidConfig):
         EvaluateConfig(part="holdout")
     rc = silsim(

@@ -14,6 +14,7 @@ from perception.evaluation.metrics import (
     per_bin_errors,
     per_sequence_metrics,
     regression_metrics,
+    warning_rates,
     wilson_interval,
 )
 
@@ -61,6 +62,17 @@ def test_band_confusion_and_red_rates():
     assert edge.confusion == [[0, 0, 0], [1, 0, 0], [0, 0, 2]]
     with pytest.raises(ValueError, match="NaN/inf"):
         band_metrics([1.0], [math.nan])
+
+
+def test_warning_rates_count_a_withheld_number_as_the_warning():
+    y = [1.0, 3.5, 4.6, 4.8, 4.5, 2.0]
+    withheld = [False, True, False, True, True, True]
+    w = warning_rates(y, withheld)
+    assert (w.miss_red.k, w.miss_red.n) == (1, 3)  # 4.6 N shown as a number
+    assert (w.false_warning.k, w.false_warning.n) == (2, 3)  # 3.5 and 2.0 N warned
+    assert math.isnan(warning_rates([1.0], [True]).miss_red.rate)  # no Red frame
+    with pytest.raises(ValueError, match="differ in length"):
+        warning_rates(y, withheld[:-1])
 
 
 def test_crossing_lags_per_sequence():

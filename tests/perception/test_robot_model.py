@@ -105,3 +105,12 @@ def test_the_card_says_why_the_depth_oracle_misses_red_in_each_regime():
     specimen, cross = text("metrics.json"), text("cross_specimen_metrics.json")
     assert "just above 4.5 N" in specimen and "stiffness" not in specimen
     assert "cannot see the stiffness" in cross and "just above" not in cross
+
+
+def test_the_card_gives_the_red_rates_as_the_interface_shows_them():
+    from perception.evaluation.model_card import _warning_line
+
+    p = {"k": 2, "n": 40, "rate": 0.05, "ci_low": 0.014, "ci_high": 0.165}
+    (line,) = _warning_line({"miss_red": p, "false_warning": p})
+    assert "withheld number warns" in line and line.count("5.0 % (2/40") == 2
+    assert _warning_line(None) == []  # a metrics file written before these rates
