@@ -152,10 +152,8 @@ class WarningRates(NamedTuple):
 
 def warning_rates(y_true, withheld) -> WarningRates:
     """`withheld`: per frame, whether the runtime withheld the number (guardrails)."""
-    y = np.asarray(y_true, np.float64).ravel()
-    w = np.asarray(withheld, bool).ravel()
-    if y.shape != w.shape:
-        raise ValueError(f"y_true {y.shape} and withheld {w.shape} differ in length")
+    y, w = _arrays(y_true, withheld)
+    w = w.astype(bool)
     red_true = band_indices(y) == 2
     miss = wilson_interval(int(np.sum(red_true & ~w)), int(np.sum(red_true)))
     false = wilson_interval(int(np.sum(~red_true & w)), int(np.sum(~red_true)))
