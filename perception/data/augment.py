@@ -68,9 +68,10 @@ AUGMENT_PRESETS = {
 
 
 def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) -> np.ndarray:
-    """One random augmentation of an RGB uint8 (H, W, 3) image; same shape and dtype."""
-    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
-        raise ImageFormatError("augment", image.shape, str(image.dtype), "uint8 (H, W, 3)")
+    """One random augmentation of an RGB uint8 (H, W, 3) image; same shape and dtype. A 4th
+    channel (OF-2's flow magnitude) takes the geometric part only, never the brightness."""
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise ImageFormatError("augment", image.shape, str(image.dtype), "uint8 (H, W, 3 or 4)")
     h, w = image.shape[:2]
     c = config
     angle = math.radians(rng.uniform(-c.rotation_deg, c.rotation_deg))
@@ -91,6 +92,8 @@ def augment(image: np.ndarray, rng: np.random.Generator, config: AugmentConfig) 
     out = cv2.warpAffine(
         image, matrix, (w, h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
     )
+    rgb = out[..., :3]
     if not c.brightness_clips:
-        gain = min(gain, 255.0 / max(int(out.max()), 1))
-    return cv2.convertScaleAbs(out, alpha=gain)  # saturating x gain
+        gain = min(gain, 255.0 / max(int(rgb.max()), 1))
+    rgb = cv2.convertScaleAbs(rgb, alpha=gain)  # saturating x gain
+    return rgb if out.shape[2] == 3 else np.dstack([rgb, out[..., 3]])

@@ -42,7 +42,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--comparators",
         default="",
         help="comma list of the study's comparators to score beside the CNN on the same "
-        "split: flow_ridge, contour_ridge, tcn5 (or 'all'); writes metrics.json['comparators']",
+        "split: flow_ridge, contour_ridge, tcn5, of2 (or 'all': of2 too when --of2-model is "
+        "given); writes metrics.json['comparators']",
+    )
+    parser.add_argument(
+        "--of2-model",
+        default="",
+        metavar="CKPT",
+        help="the OF-2 comparator's checkpoint (`silsim train --flow-channel`)",
+    )
+    parser.add_argument(
+        "--of2-control",
+        default="",
+        metavar="CKPT",
+        help="OF-2's control: the same fine-tune without --flow-channel (scored beside it)",
     )
     parser.add_argument(
         "--comparator-seeds", type=int, default=5, help="seeds of TCN-5 (default 5)"
@@ -64,12 +77,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from perception.evaluation.comparators import COMPARATORS
+    from perception.evaluation.comparators import COMPARATORS, TRAINED_HERE
     from perception.evaluation.evaluate import EvaluateConfig, evaluate
 
     names = tuple(c for c in args.comparators.split(",") if c)
     if names == ("all",):
-        names = COMPARATORS
+        names = COMPARATORS if args.of2_model else TRAINED_HERE
     cfg = EvaluateConfig(
         part=args.split,
         perturb=args.perturb,
@@ -82,6 +95,8 @@ def main(args: argparse.Namespace) -> int:
         comparators=names,
         ood_data=args.ood_data,
         comparator_seeds=args.comparator_seeds,
+        of2_model=args.of2_model,
+        of2_control=args.of2_control,
         test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
     )
     rep = evaluate(args.data, args.model, args.out, cfg)

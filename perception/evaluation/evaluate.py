@@ -73,6 +73,8 @@ class EvaluateConfig:
     baseline_size_px: int = 128
     comparators: tuple[str, ...] = ()  # perception.evaluation.comparators.COMPARATORS
     comparator_seeds: int = 5
+    of2_model: str = ""  # the OF-2 comparator's checkpoint (`silsim train --flow-channel`)
+    of2_control: str = ""  # its control: the same fine-tune without the flow channel
     ood_data: str = ""  # another data set whose frames are out of distribution for the model
     tolerance_n: float = 0.5  # |error| the gate should catch [N]
     progress: bool = True
@@ -88,6 +90,18 @@ class EvaluateConfig:
                 (self.batch_size, self.perturb_max_frames),
                 ">= 1 / >= 0",
             )
+        if self.comparators:
+            _ = self.comparator_config  # raises for an unknown name or a missing OF-2 model
+
+    @property
+    def comparator_config(self):
+        """The comparators' configuration (perception.evaluation.comparators)."""
+        from perception.evaluation.comparators import ComparatorConfig
+
+        return ComparatorConfig(
+            which=self.comparators, seeds=self.comparator_seeds, seed=self.seed,
+            progress=self.progress, of2_model=self.of2_model, of2_control=self.of2_control,
+        )  # fmt: skip
 
 
 class EvaluationReport(NamedTuple):
@@ -382,7 +396,7 @@ def _ood(est: ForceEstimator, cfg: EvaluateConfig, roi: bool) -> dict[str, Any]:
 
 def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bool):
     """The study's comparators on the same split (fitted on train/val, scored on `idx`)."""
-    from perception.evaluation.comparators import ComparatorConfig, run_comparators
+    from perception.evaluation.comparators import run_comparators
 
     if cfg.part != "test":
         raise InvalidConfig("split", cfg.part, "test (comparators fit on the training part)")
@@ -392,12 +406,10 @@ def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bo
     def inputs(indices):
         return ((i, im) for i, im in _iter_inputs(est, ds, indices, roi) if im is not None)
 
-    ccfg = ComparatorConfig(
-        which=cfg.comparators, seeds=cfg.comparator_seeds, seed=cfg.seed, progress=cfg.progress
-    )
     return run_comparators(
-        est, ds.records, parts, inputs, dict(zip(idx, p, strict=True)), ccfg, roi
-    )
+        est, ds.records, parts, inputs, dict(zip(idx, p, strict=True)), cfg.comparator_config,
+        roi, ds,
+    )  # fmt: skip
 
 
 def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):

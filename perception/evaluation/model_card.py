@@ -313,6 +313,14 @@ def _comparators_section(m: dict) -> list[str]:
             f"{_f(r['mae_n'])} ({_f(lo)}-{_f(hi)}) | {_f(r['wilcoxon_p'], 4)} | "
             f"{_f(r['effect_r'], 2)} | {r['seeds']} |"
         )
+    vs_control = c.get("of2", {}).get("wilcoxon_vs_control")
+    if vs_control:
+        out += [
+            "",
+            "of2_control is OF-2's control: the same fine-tune from the same weights without the "
+            f"flow channel. OF-2 against it: Wilcoxon p {_f(vs_control['p_value'], 4)}, effect "
+            f"r {_f(vs_control['effect_r'], 2)} ({vs_control['n_sequences']} sequences).",
+        ]
     return out
 
 

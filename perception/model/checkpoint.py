@@ -97,6 +97,7 @@ def save_checkpoint(
             "drop_connect_rate": model.config.drop_connect_rate,
             "head_dropout_p": model.config.head_dropout_p,
             "input_norm": model.config.input_norm,
+            "flow_channel": model.config.flow_channel,
         },
         "weights_dtype": "float16" if fp16 else "float32",
         "state_dict": state,
@@ -163,7 +164,7 @@ def load_checkpoint(
             path,
             "network",
             net,
-            "NetworkConfig fields drop_connect_rate, head_dropout_p, input_norm",
+            "NetworkConfig fields drop_connect_rate, head_dropout_p, input_norm, flow_channel",
         ) from exc
     own = model.state_dict()
     state = payload.get("state_dict", {})

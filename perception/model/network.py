@@ -15,6 +15,11 @@ for the B variants, the model normalises with the ImageNet mean/std inside `embe
 buffers, not parameters, not in the state dict), so a pretrained ImageNet backbone sees what it
 was trained on and callers never normalise (`input_norm="per_crop"` normalises each crop by its
 own statistics instead: INPUT_NORMS). Padding is symmetric (k // 2), not TF "same".
+
+`flow_channel=True` builds the study's OF-2 comparator: a 4th input channel, the optical-flow
+magnitude (perception.data.flow_channel), which the stem reads beside RGB and `embed()` passes
+on unnormalised (it is already ~[0, 1]). `with_flow_channel` widens a 3-channel state dict
+with zero weights for it, so a fine-tune from an RGB checkpoint starts as that checkpoint.
 """
 
 from __future__ import annotations
@@ -42,6 +47,7 @@ __all__ = [
     "StageSpec",
     "count_parameters",
     "load_pretrained_backbone",
+    "with_flow_channel",
 ]
 
 ARCHITECTURE_ID = "efficientnetv2-b0+gap+dense1024+dense1/v1"
@@ -82,11 +88,13 @@ STAGES: tuple[StageSpec, ...] = (
 
 @dataclass(frozen=True)
 class NetworkConfig:
-    """Network hyper-parameters that change behaviour but not the parameter count."""
+    """Network hyper-parameters; all but `flow_channel` (OF-2: +288 stem weights) keep the
+    parameter count."""
 
     drop_connect_rate: float = 0.2
     head_dropout_p: float = 0.2
     input_norm: str = "imagenet"  # INPUT_NORMS
+    flow_channel: bool = False  # OF-2: flow magnitude as a 4th input channel
 
     def __post_init__(self) -> None:
         for name in ("drop_connect_rate", "head_dropout_p"):
@@ -187,9 +195,9 @@ class MBConv(nn.Module):
 class EfficientNetV2B0Backbone(nn.Module):
     """Stem, 21 blocks, head conv -> feature map (N, 1280, H/32, W/32)."""
 
-    def __init__(self, drop_connect_rate: float = 0.2) -> None:
+    def __init__(self, drop_connect_rate: float = 0.2, in_channels: int = 3) -> None:
         super().__init__()
-        self.stem = ConvBnAct(3, 32, 3, 2)
+        self.stem = ConvBnAct(in_channels, 32, 3, 2)
         total = sum(s.layers for s in STAGES)
         blocks: list[nn.Module] = []
         b = 0
@@ -251,7 +259,8 @@ class ForceRegressor(nn.Module):
     def __init__(self, config: NetworkConfig | None = None) -> None:
         super().__init__()
         self.config = config or NetworkConfig()
-        self.backbone = EfficientNetV2B0Backbone(self.config.drop_connect_rate)
+        in_channels = 4 if self.config.flow_channel else 3
+        self.backbone = EfficientNetV2B0Backbone(self.config.drop_connect_rate, in_channels)
         self.head = RegressionHead(self.config.head_dropout_p)
         mean = torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
         std = torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
@@ -259,17 +268,34 @@ class ForceRegressor(nn.Module):
         self.register_buffer("input_std", std, persistent=False)
 
     def embed(self, x: torch.Tensor) -> torch.Tensor:
-        """Image batch (N, 3, H, W) in [0, 1] -> GAP embedding (N, 1280)."""
+        """Image batch (N, 3, H, W) in [0, 1] (N, 4, H, W with the flow channel last)
+        -> GAP embedding (N, 1280)."""
+        flow = x[:, 3:] if self.config.flow_channel else None
+        x = x[:, :3] if self.config.flow_channel else x
         if self.config.input_norm == "per_crop":
             x = x - x.mean((2, 3), keepdim=True)
             x = x / (x.std((1, 2, 3), keepdim=True) + _PER_CROP_EPS)
         else:
             x = (x - self.input_mean) / self.input_std
+        if flow is not None:
+            x = torch.cat([x, flow], 1)
         return self.backbone(x).mean((2, 3))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Image batch (N, 3, H, W) in [0, 1] -> force (N,) [N]."""
         return self.head(self.embed(x))
+
+
+_STEM_WEIGHT = "backbone.stem.0.weight"
+
+
+def with_flow_channel(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A 3-channel ForceRegressor state dict for the flow-channel network: the stem's weights
+    for the 4th channel zero (the output is the RGB network's until training moves them)."""
+    w = state[_STEM_WEIGHT]
+    if w.shape[1] != 3:
+        raise InvalidConfig("state dict", f"stem of {w.shape[1]} input channels", "3 (RGB)")
+    return {**state, _STEM_WEIGHT: torch.cat([w, torch.zeros_like(w[:, :1])], 1)}
 
 
 class ParameterCount(NamedTuple):

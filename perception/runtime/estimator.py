@@ -126,6 +126,12 @@ class ForceEstimator:
 
         if backend not in BACKENDS:
             raise UnknownChoice("backend", backend, BACKENDS)
+        if checkpoint.model.config.flow_channel:
+            raise CheckpointError(
+                checkpoint.path,
+                "an OF-2 (flow-channel) model is a comparator, not a runtime estimator: score it "
+                "with `silsim evaluate --comparators of2 --of2-model CKPT`",
+            )
         self.checkpoint = checkpoint
         self.size_px = checkpoint.input_size_px
         self.mc_samples = checkpoint.mc_samples if mc_samples is None else int(mc_samples)

@@ -122,6 +122,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="normalise the input by the ImageNet mean/std, or each crop by its own "
         f"statistics (invariant to a flat haze; default {d.input_norm})",
     )
+    parser.add_argument(
+        "--flow-channel",
+        action="store_true",
+        help="the OF-2 comparator: optical-flow magnitude from the track's previous frame as a "
+        "4th input channel (from an RGB --init-from its weights start at zero)",
+    )
     parser.add_argument("--fp32", action="store_true", help="store fp32 weights (default fp16)")
     parser.add_argument(
         "--pretrained-backbone",
@@ -208,6 +214,7 @@ def main(args: argparse.Namespace) -> int:
         oversample_factor=args.oversample_factor,
         init_checkpoint=args.init_from,
         input_norm=args.input_norm,
+        flow_channel=args.flow_channel,
     )
     progress = not args.quiet
     if args.optuna_trials:

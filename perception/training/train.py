@@ -35,7 +35,12 @@ from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
 from perception.data.torch_data import FrameTensorDataset, select_estimable
 from perception.errors import InvalidConfig, TrainingDiverged
 from perception.model.checkpoint import save_checkpoint
-from perception.model.network import ForceRegressor, NetworkConfig, load_pretrained_backbone
+from perception.model.network import (
+    ForceRegressor,
+    NetworkConfig,
+    load_pretrained_backbone,
+    with_flow_channel,
+)
 from perception.runtime.roi import RoiConfig
 from perception.runtime.uncertainty import head_weights, mc_head
 from perception.training.resume import load_train_state, save_train_state, state_path
@@ -76,6 +81,7 @@ class TrainConfig:
     augment_preset: str = "paper"  # the augmentation ranges (data.augment.AUGMENT_PRESETS)
     oversample_from_n: float = 0.0  # training frames at or above this force [N] are drawn
     oversample_factor: float = 1.0  # this many times as often as the others (1: plain shuffle)
+    flow_channel: bool = False  # OF-2: flow magnitude as a 4th input channel (a comparator)
 
     def __post_init__(self) -> None:
         ints = {
@@ -117,6 +123,10 @@ class TrainConfig:
             raise InvalidConfig(
                 "init_checkpoint", self.init_checkpoint, "'' when pretrained_backbone is given"
             )
+        if self.flow_channel and self.pretrained_backbone:
+            raise InvalidConfig(
+                "pretrained_backbone", self.pretrained_backbone, "'' with flow_channel (RGB only)"
+            )
         _ = self.network_config  # raises InvalidConfig for a bad rate or input_norm
         if not (self.oversample_factor >= 1 and 0 <= self.oversample_from_n <= FORCE_RANGE_MAX_N):
             raise InvalidConfig(
@@ -140,7 +150,9 @@ class TrainConfig:
     @property
     def network_config(self) -> NetworkConfig:
         """The network this training builds."""
-        return NetworkConfig(self.drop_connect_rate, self.head_dropout_p, self.input_norm)
+        return NetworkConfig(
+            self.drop_connect_rate, self.head_dropout_p, self.input_norm, self.flow_channel
+        )
 
     @property
     def appearance(self) -> AppearanceConfig | None:
@@ -211,6 +223,7 @@ def _precise_bn_set(dataset, train_idx, cfg: TrainConfig) -> FrameTensorDataset 
     return FrameTensorDataset(
         dataset, [train_idx[k] for k in pick], cfg.input_size_px, seed=cfg.seed + 1,
         roi_half_width_m=cfg.roi_half_width_m, appearance_config=cfg.appearance,
+        flow_channel=cfg.flow_channel,
     )  # fmt: skip
 
 
@@ -265,7 +278,14 @@ def _init_from_checkpoint(model: ForceRegressor, cfg: TrainConfig) -> dict:
             cfg.roi_half_width_m,
             f"{ck.roi_half_width_m} (the ROI of {cfg.init_checkpoint})",
         )
-    model.load_state_dict(ck.model.state_dict())
+    if ck.model.config.flow_channel and not cfg.flow_channel:
+        raise InvalidConfig(
+            "flow_channel", False, f"True (--flow-channel): {cfg.init_checkpoint} is an OF-2 model"
+        )
+    state = ck.model.state_dict()
+    if cfg.flow_channel and not ck.model.config.flow_channel:
+        state = with_flow_channel(state)  # OF-2 from an RGB checkpoint: starts as it
+    model.load_state_dict(state)
     tr = ck.training
     return {
         "checkpoint": os.path.basename(cfg.init_checkpoint),
@@ -350,11 +370,11 @@ def _calibrate(model, dataset, train_idx, val_ds, cal_idx, val_emb, cfg: TrainCo
     selection half of val, conformal factor and gate on the calibration half."""
     from perception.evaluation.calibrate import components_sample, fit_calibration
 
-    roi = cfg.roi_half_width_m
+    kw = {"roi_half_width_m": cfg.roi_half_width_m, "flow_channel": cfg.flow_channel}
     tr = FrameTensorDataset(
-        dataset, components_sample(train_idx, cfg.seed), cfg.input_size_px, roi_half_width_m=roi
+        dataset, components_sample(train_idx, cfg.seed), cfg.input_size_px, **kw
     )
-    cal = FrameTensorDataset(dataset, cal_idx, cfg.input_size_px, roi_half_width_m=roi)
+    cal = FrameTensorDataset(dataset, cal_idx, cfg.input_size_px, **kw)
     weights = head_weights(model)
 
     def cues(emb, ds):
@@ -432,15 +452,16 @@ def _train(
         )
     if roi:  # a ROI model is never asked about a hidden tip (the runtime says Unknown)
         parts = [select_estimable(dataset, p) for p in parts]
+    flow = cfg.flow_channel
     train_ds = FrameTensorDataset(
         dataset, parts[0], size, aug, seed=cfg.seed, roi_half_width_m=roi,
-        appearance_config=cfg.appearance,
+        appearance_config=cfg.appearance, flow_channel=flow,
     )  # fmt: skip
     cal_idx: list[int] = []
     if cfg.calibrate:  # the calibration half never takes part in model selection
         parts[1], cal_idx = validation_halves(dataset.records, parts[1], cfg.seed)
-    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_half_width_m=roi)
-    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_half_width_m=roi)
+    val_ds = FrameTensorDataset(dataset, parts[1], size, roi_half_width_m=roi, flow_channel=flow)
+    test_ds = FrameTensorDataset(dataset, parts[2], size, roi_half_width_m=roi, flow_channel=flow)
     if len(train_ds) < 2 or len(val_ds) < 1:
         raise InvalidConfig("dataset", os.fspath(data_root), "large enough for train and val")
 

@@ -12,10 +12,17 @@
 
 `run_comparators` (.run) scores them with the CNN on the held-out sequences: median MAE/RMSE
 across sequences, paired Wilcoxon on per-sequence MAE (CNN vs comparator) with effect size r,
-and 1 s block-bootstrap CIs. OF-2 (flow magnitude as a 4th input channel) needs a second CNN
-trained from scratch and is not run here.
+and 1 s block-bootstrap CIs.
+- `of2`: the CNN with the optical-flow magnitude as a 4th input channel, a second network
+  trained beforehand (`silsim train --flow-channel`), scored from its checkpoint beside an
+  optional control trained alike without the channel (.of2).
 """
 
-from perception.evaluation.comparators.run import COMPARATORS, ComparatorConfig, run_comparators
+from perception.evaluation.comparators.run import (
+    COMPARATORS,
+    TRAINED_HERE,
+    ComparatorConfig,
+    run_comparators,
+)
 
-__all__ = ["COMPARATORS", "ComparatorConfig", "run_comparators"]
+__all__ = ["COMPARATORS", "TRAINED_HERE", "ComparatorConfig", "run_comparators"]

@@ -14,21 +14,16 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from perception.data.flow_channel import farneback_magnitude
 from perception.runtime.preprocess import resize_rgb
 
-__all__ = ["FLOW_FEATURES", "farneback_magnitude", "flow_features"]
+__all__ = ["FLOW_FEATURES", "flow_features"]
 
 FLOW_FEATURES = ("flow_mean_px", "flow_p95_px", "band_0_2hz", "band_2_5hz")
 
 
 def _grey(image: np.ndarray, size_px: int) -> np.ndarray:
     return cv2.cvtColor(resize_rgb(image, size_px), cv2.COLOR_RGB2GRAY)
-
-
-def farneback_magnitude(prev_grey: np.ndarray, grey: np.ndarray) -> np.ndarray:
-    """Per-pixel flow magnitude [px] between two grey uint8 frames (OpenCV Farneback)."""
-    flow = cv2.calcOpticalFlowFarneback(prev_grey, grey, None, 0.5, 3, 9, 3, 5, 1.1, 0)
-    return np.hypot(flow[..., 0], flow[..., 1])
 
 
 def _band_powers(series: np.ndarray, rate_hz: float) -> tuple[float, float]:

@@ -7,6 +7,8 @@ per model: median MAE / RMSE across sequences (the study's headline), overall MA
 block-bootstrap CIs, per-sequence MAE, and the paired Wilcoxon test of per-sequence MAE
 against the CNN. The ridge comparators are deterministic (one fit); TCN-5 runs `seeds` seeds
 (its per-sequence MAE is averaged over them for the test, and each seed's median is listed).
+OF-2 is a trained checkpoint (`of2_model`), scored once, beside its control (`of2_control`)
+when one is given: the Wilcoxon against the control is the flow channel's own effect.
 """
 
 from __future__ import annotations
@@ -19,31 +21,39 @@ from typing import Any
 import numpy as np
 
 from haptics.bands import FORCE_RANGE_MAX_N
+from perception.data.dataset import ForceDataset
 from perception.errors import InvalidConfig, UnknownChoice
 from perception.evaluation import metrics as M
 from perception.evaluation.bootstrap import block_bootstrap_ci
 from perception.evaluation.comparators.contour import contour_features
 from perception.evaluation.comparators.flow import flow_features
+from perception.evaluation.comparators.of2 import predict_checkpoint_n
 from perception.evaluation.comparators.ridge import fit_ridge_on_val
 from perception.evaluation.comparators.tcn import causal_windows, train_tcn5
 from perception.evaluation.compare import paired_wilcoxon
 from perception.runtime.preprocess import preprocess_frame
 
-__all__ = ["COMPARATORS", "ComparatorConfig", "run_comparators"]
+__all__ = ["COMPARATORS", "TRAINED_HERE", "ComparatorConfig", "run_comparators"]
 
-COMPARATORS = ("flow_ridge", "contour_ridge", "tcn5")
+TRAINED_HERE = ("flow_ridge", "contour_ridge", "tcn5")
+"""The comparators fitted in the evaluation itself (what `--comparators all` runs without an
+OF-2 checkpoint)."""
+COMPARATORS = (*TRAINED_HERE, "of2")
 
 
 @dataclass(frozen=True)
 class ComparatorConfig:
-    """Which comparators, TCN-5 seeds, feature size [px], TCN epochs, bootstrap seed."""
+    """Which comparators, TCN-5 seeds, feature size [px], TCN epochs, bootstrap seed, and the
+    OF-2 checkpoint with its control (perception.evaluation.comparators.of2)."""
 
-    which: tuple[str, ...] = COMPARATORS
+    which: tuple[str, ...] = TRAINED_HERE
     seeds: int = 5
     feature_size_px: int = 128
     tcn_epochs: int = 100
     seed: int = 0
     progress: bool = True
+    of2_model: str = ""
+    of2_control: str = ""
 
     def __post_init__(self) -> None:
         bad = [w for w in self.which if w not in COMPARATORS]
@@ -51,6 +61,13 @@ class ComparatorConfig:
             raise UnknownChoice("comparator", bad[0], COMPARATORS)
         if self.seeds < 1 or self.tcn_epochs < 1:
             raise InvalidConfig("seeds/tcn_epochs", (self.seeds, self.tcn_epochs), ">= 1 each")
+        if ("of2" in self.which) != bool(self.of2_model):
+            raise InvalidConfig(
+                "of2_model", self.of2_model, "a `silsim train --flow-channel` checkpoint, given "
+                "with the of2 comparator (--comparators of2 --of2-model CKPT) and only with it",
+            )  # fmt: skip
+        if self.of2_control and not self.of2_model:
+            raise InvalidConfig("of2_control", self.of2_control, "'' without an of2_model")
 
 
 def _time_order(records, indices: Sequence[int]) -> dict[str, list[int]]:
@@ -107,22 +124,30 @@ def run_comparators(
     cnn_pred_n: Mapping[int, float],
     config: ComparatorConfig | None = None,
     roi: bool = False,
+    dataset: ForceDataset | None = None,
 ) -> dict[str, Any]:
     """Fit on parts["train"] (+ "val"), score on parts["test"] beside the CNN's predictions.
 
     `inputs(indices)` yields (index, network input) for estimable frames only; `cnn_pred_n`
-    maps each scored index to the CNN's clipped estimate [N].
+    maps each scored index to the CNN's clipped estimate [N]; `dataset` (the records' own)
+    is read by OF-2, which cuts its crops and flow itself.
     """
     cfg = config or ComparatorConfig()
+    fitted_here = [w for w in cfg.which if w in TRAINED_HERE]
     est_parts = {}
     order_all: dict[str, list[int]] = {}
     for name in ("train", "val", "test"):
+        if name != "test" and not fitted_here:  # OF-2 alone: trained already, nothing to fit
+            est_parts[name] = []
+            continue
         kept = [i for i, _ in inputs(parts[name])] if name != "test" else list(cnn_pred_n)
         est_parts[name] = kept
         for s, v in _time_order(records, kept).items():
             order_all.setdefault(s, []).extend(v)
     order = {s: sorted(v, key=lambda i: records[i].t_s) for s, v in order_all.items()}
-    flow, contour, emb = _features(est, records, order, inputs, cfg, roi)
+    flow, contour, emb = (
+        _features(est, records, order, inputs, cfg, roi) if fitted_here else ({},) * 3
+    )
     test = est_parts["test"]
     y = {i: records[i].force_n for v in order.values() for i in v}
     yt = np.array([y[i] for i in test])
@@ -170,8 +195,22 @@ def run_comparators(
             "seeds": cfg.seeds,
             "ci95_note": "ci95 of seed 0; medians over seeds",
         }
+    rows = list(cfg.which)
+    if "of2" in cfg.which:
+        if dataset is None:
+            raise InvalidConfig("dataset", None, "the ForceDataset of `records` (OF-2 reads it)")
+        arms = {"of2": cfg.of2_model, "of2_control": cfg.of2_control}
+        for name, path in arms.items():
+            if path:
+                p = predict_checkpoint_n(path, dataset, test)
+                out[name] = {**_score(tt, st, yt, p, cfg.seed), "checkpoint": path, "seeds": 1}
+        if cfg.of2_control:
+            rows.append("of2_control")
+            out["of2"]["wilcoxon_vs_control"] = paired_wilcoxon(
+                out["of2_control"]["per_sequence_mae_n"], out["of2"]["per_sequence_mae_n"]
+            )
     cnn_seq = out["cnn"]["per_sequence_mae_n"]
-    for name in cfg.which:
+    for name in rows:
         out[name]["wilcoxon_vs_cnn"] = paired_wilcoxon(cnn_seq, out[name]["per_sequence_mae_n"])
     out["table"] = [
         {
@@ -184,6 +223,6 @@ def run_comparators(
             "effect_r": None if name == "cnn" else out[name]["wilcoxon_vs_cnn"].effect_r,
             "seeds": out[name].get("seeds", 1),
         }
-        for name in ("cnn", *cfg.which)
+        for name in ("cnn", *rows)
     ]
     return out
