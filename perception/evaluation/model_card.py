@@ -318,8 +318,9 @@ def _comparators_section(m: dict) -> list[str]:
         out += [
             "",
             "of2_control is OF-2's control: the same fine-tune from the same weights without the "
-            f"flow channel. OF-2 against it: Wilcoxon p {_f(vs_control['p_value'], 4)}, effect "
-            f"r {_f(vs_control['effect_r'], 2)} ({vs_control['n_sequences']} sequences).",
+            "flow channel. Both are read as trained (fp32 torch, one pass, no mirror), the CNN as "
+            f"shipped. OF-2 against its control: Wilcoxon p {_f(vs_control['p_value'], 4)}, "
+            f"effect r {_f(vs_control['effect_r'], 2)} ({vs_control['n_sequences']} sequences).",
         ]
     return out
 

@@ -136,7 +136,7 @@ def test_of2_is_scored_beside_the_cnn_and_its_control(
     w = c["of2"]["wilcoxon_vs_control"]
     assert w["n_sequences"] == 2 and 0.0 <= w["p_value"] <= 1.0
     card = "\n".join(_comparators_section(m))
-    assert "| of2 |" in card and "| of2_control |" in card and "OF-2 against it" in card
+    assert "| of2 |" in card and "| of2_control |" in card and "OF-2 against its control" in card
 
 
 def test_of2_without_its_checkpoint_is_refused_before_any_work():

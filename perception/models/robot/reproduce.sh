@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the shipped robot-view checkpoint, its evaluation and its model card from a clean
-# checkout (about 8 h on a 2-core CPU: data ~25 + ~30 min, training ~254 + 40 + 33 + 55 min on
-# one thread, calibration ~15 min, evaluation ~45 min). Two data sets: the one the earlier
+# checkout (about 8.5 h on a 2-core CPU: data ~25 + ~30 min, training ~254 + 40 + 33 + 55 min on
+# one thread, the OF-2 comparator and its control ~26 min side by side, calibration ~15 min,
+# evaluation ~45 min). Two data sets: the one the earlier
 # weights were trained on, recorded by the generator before the tissue's fine zone followed
 # the pressing instrument (commit 7562987; its left-instrument sequences pressed near the
 # shell's pinned border, see NOTES.md), and today's. On the first: the base run (three
@@ -52,8 +53,17 @@ silsim quantize --model "$PLAIN" --data "$DATA"
 # read with the left-right mirror, refitted on it; the calibration above stays for the live loop
 "${CAL[@]}" --model "$PLAIN" --out "$CKPT" --test-time-mirror on
 silsim quantize --model "$CKPT" --data "$DATA"  # the int8 backbone the loop runs
+# the OF-2 comparator and its control: the shipped weights fine-tuned 2 more epochs with the
+# same options, with and without the flow channel (side by side, one thread each)
+OF2="$RUN/effnetv2b0_robot_roi64_of2.pt"
+OF2_CONTROL="$RUN/effnetv2b0_robot_roi64_of2_control.pt"
+ARMS=(--data "$DATA" --epochs 2 --lr 1.5e-4 --init-from "$CKPT" --augment-preset rigid
+  --appearance-p 0.5 --appearance-weights 3,1,1,1)
+"${TRAIN[@]}" "${ARMS[@]}" --out "$OF2" --flow-channel &
+"${TRAIN[@]}" "${ARMS[@]}" --out "$OF2_CONTROL"
+wait
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval" --perturb --perturb-frames 600 \
-  --comparators all --ood-data "$OOD" --threads 1 --quiet
+  --comparators all --of2-model "$OF2" --of2-control "$OF2_CONTROL" --ood-data "$OOD" --threads 1 --quiet
 silsim evaluate --data "$DATA" --model "$CKPT" --out "$RUN/eval_unmirrored" --test-time-mirror off \
   --perturb --perturb-frames 600 --no-baselines --ood-data "$OOD" --threads 1 --quiet
 silsim bench perception --model "$CKPT" --sizes 64,128 --frame-px 256 --backends torch,onnx,onnx-int8 \
