@@ -20,23 +20,15 @@ from perception.data.torch_data import FrameTensorDataset
 __all__ = ["predict_checkpoint_n"]
 
 
-def predict_checkpoint_n(
-    path: str, dataset: ForceDataset, indices: Sequence[int], batch: int = 64
-) -> np.ndarray:
+def predict_checkpoint_n(path: str, dataset: ForceDataset, indices: Sequence[int]) -> np.ndarray:
     """Point estimates [N] (clipped to the force range) of checkpoint `path` on `indices`."""
-    import torch
-
     from perception.model.checkpoint import load_checkpoint
+    from perception.training.train import predict_embeddings
 
     ck = load_checkpoint(path)
     crops = FrameTensorDataset(
         dataset, indices, ck.input_size_px, cache=False, roi_half_width_m=ck.roi_half_width_m,
         flow_channel=ck.model.config.flow_channel,
     )  # fmt: skip
-    model = ck.model.float().eval()
-    out = np.empty(len(crops))
-    with torch.no_grad():
-        for a in range(0, len(crops), batch):
-            x = torch.stack([crops[k][0] for k in range(a, min(a + batch, len(crops)))])
-            out[a : a + len(x)] = model(x).double().numpy()
-    return np.clip(out, 0.0, FORCE_RANGE_MAX_N)
+    _, force_n = predict_embeddings(ck.model.float(), crops)  # eval mode, dropout off
+    return np.clip(force_n, 0.0, FORCE_RANGE_MAX_N)
