@@ -90,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_per_round_median": {},
         "cpu_median_ms": {},
         "cpu_ratio": {},
+        "frame_mean_dn": {},
+        "frame_diff_from_endoscope_dn": {},
     }
     for size in sizes:
         renderers = {
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         }
         times: dict[str, list[float]] = {name: [] for name in configs}
         cpu: dict[str, list[float]] = {name: [] for name in configs}
+        last: dict[str, object] = {}
         try:
             for name, r in renderers.items():  # warm up: contexts, textures, lens maps
                 for _ in range(3):
@@ -105,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(args.frames):
                 for name, r in renderers.items():
                     c0, t0 = time.process_time(), time.perf_counter()
-                    r.render(scenes[name][1], "endoscope")
+                    last[name] = r.render(scenes[name][1], "endoscope")
                     times[name].append(time.perf_counter() - t0)
                     cpu[name].append(time.process_time() - c0)
             # Ratios within rounds of _ROUND frames: the machine's load drifts between rounds.
@@ -117,6 +120,16 @@ def main(argv: list[str] | None = None) -> int:
             for r in renderers.values():
                 r.close()
         med = {n: float(np.median(t)) * 1e3 for n, t in times.items()}
+        # what was drawn (the last frame's mean digital number, and its mean absolute
+        # difference from the default look's): the looks differ, the cull does not show
+        out["frame_mean_dn"][str(size)] = {
+            n: round(float(f.image.mean()), 3) for n, f in last.items()
+        }
+        shown = last["endoscope"].image.astype(np.int16)
+        out["frame_diff_from_endoscope_dn"][str(size)] = {
+            n: round(float(np.abs(f.image.astype(np.int16) - shown).mean()), 3)
+            for n, f in last.items()
+        }
         out["median_ms"][str(size)] = {n: round(v, 3) for n, v in med.items()}
         out["p95_ms"][str(size)] = {
             n: round(float(np.percentile(t, 95)) * 1e3, 3) for n, t in times.items()

@@ -91,6 +91,10 @@ def test_bench_sim_cli_json() -> None:
         cost = res["render_ms"][size]
         assert 0 < cost["median"] <= cost["p95"], size
     assert res["model_compile_s"] > 0 and res["frames"] == 30
+    # the robot it timed moved as the mechanism allows: the instrument through its remote
+    # centre and the platform's loops closed (deterministic figures of the same run)
+    assert res["seconds_simulated"] == 0.5 and res["nv"] > 0
+    assert 0 <= res["rcm_error_p99_m"] < 5e-4 and 0 <= res["closure_residual_max_m"] < 1e-4
 
 
 def test_bench_sim_bad_input() -> None:

@@ -51,7 +51,13 @@ def test_render_cost_example() -> None:
     assert out.returncode == 0, out.stderr[-2000:]
     res = json.loads(out.stdout)
     assert set(res["ratio"]["64"]) >= {"reference", "endoscope", "endoscope+optics"}
-    assert res["ratio"]["64"]["reference"] == 1.0
+    assert all(v > 0 for v in res["median_ms"]["64"].values())  # each configuration timed
+    # what it timed is what it names: the reference look and the lens change the picture, the
+    # cull of the geoms the lens cannot see does not, and no frame is blank
+    diff = res["frame_diff_from_endoscope_dn"]["64"]
+    assert diff["reference"] > 5.0 and diff["endoscope+optics"] > 1.0
+    assert diff["endoscope_all_geoms"] == 0.0 and diff["endoscope"] == 0.0
+    assert all(20.0 < m < 235.0 for m in res["frame_mean_dn"]["64"].values())
 
 
 def test_endoscope_view_example_with_optics(tmp_path: Path) -> None:
