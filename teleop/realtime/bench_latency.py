@@ -5,8 +5,8 @@ Runs the real-time mode for `--seconds` of wall time on the repeatable press_cyc
 (median, p95, p99), the per-stage medians (render, queueing, preprocess, network, mapping)
 and their sum, frames due / captured / dropped, the achieved capture and inference rates, the
 real-time factor and declared dilation, CPU use (process CPU time / wall) and each thread's
-CPU time per simulated second, and the speed index of the machine (measured first, by the
-same probe as the project's speed-index tool). Figures at relative speed 1.0 are scaled by
+CPU time per simulated second, and the speed index of the machine (measured first:
+teleop.realtime.speed_index). Figures at relative speed 1.0 are scaled by
 the speed index: a duration x relative_speed, CPU time per simulated second x
 relative_speed. On a shared machine the figures are pessimistic (`load_average` says how
 busy it was). `--fake` runs the runtime on stand-in stages (its own overhead only).
@@ -49,7 +49,7 @@ def add_common(parser: argparse.ArgumentParser) -> None:
         "--speed-index-steps",
         type=int,
         default=400,
-        help="probe steps of the speed index (0: skip it); default 400 as the shared tool",
+        help="probe steps of the speed index (0: skip it); default 400",
     )
     parser.add_argument("--fake", action="store_true", help="stand-in stages (runtime only)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")

@@ -4,9 +4,9 @@ Machines differ 2-3x in speed, so a wall-clock figure means little without the s
 machine it was taken on. The probe steps a 31 x 31 elastic shell (2 mm cells, 3 mm thick,
 pinned at its edges) pressed by a ramped capsule probe, on one thread: the best of two runs of
 `steps` steps. Reference: 80 steps/s = relative speed 1.0 (the machine the issues'
-targets were set on). This is the same scene and procedure as the project's shared
-`speed-index` tool (its mucosa texture replaced by a builtin checker: rendering plays no
-part), so the two figures agree; `python3 -m teleop.realtime.speed_index` prints one JSON line.
+targets were set on). A textured mucosa would change nothing (rendering plays no part),
+so the shell carries a builtin checker; `python3 -m teleop.realtime.speed_index` prints one
+JSON line.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ oracle estimator (the true force plus seeded noise, one estimate per 10th endosc
 i.e. 6 Hz) feeds the haptic mapping; a tip starting or ending contact with the tissue is an
 event. The right tool presses 9.5 mm deep at t = press_period_s / 2 (into the Red band).
 
-    python -m teleop.view.demo --seconds 10 --out /tmp/run --html /tmp/run/replay.html
+    python -m teleop.view.demo --seconds 10 --out DIR --html DIR/replay.html
 """
 
 from __future__ import annotations
