@@ -23,6 +23,66 @@ def test_sweep_rows_equal_each_cell_alone(tmp_path):
     assert (tmp_path / "summary.json").is_file()
 
 
+class _StandInRay:
+    """Stands in for the `ray` module (not installed by the test extra): the driver's side of
+    the calls `_run_ray` makes, each task run at once in this process."""
+
+    def __init__(self, fail_init: Exception | None = None) -> None:
+        self.fail_init, self.calls = fail_init, []
+
+    def init(self, **kwargs):
+        self.calls.append(("init", kwargs))
+        if self.fail_init is not None:
+            raise self.fail_init
+
+    def remote(self, num_cpus):
+        def wrap(fn):
+            class Task:
+                @staticmethod
+                def remote(cell):
+                    self.calls.append(("task", cell.scenario))
+                    return fn(cell)
+
+            return Task
+
+        self.calls.append(("remote", num_cpus))
+        return wrap
+
+    def get(self, ref):
+        return ref
+
+    def shutdown(self):
+        self.calls.append(("shutdown",))
+
+
+def test_a_ray_sweep_sends_each_cell_once_and_shuts_ray_down(tmp_path, monkeypatch):
+    """The default run's counterpart of the Ray test below: `_run_ray`'s own part (the
+    runtime env, one task per cell on one CPU, rows in cell order, progress, shutdown; a
+    refused connection one line) against a stand-in for `ray`."""
+    import sys
+
+    from teleop.errors import RayUnavailable
+
+    fake = _StandInRay()
+    monkeypatch.setitem(sys.modules, "ray", fake)
+    cells = grid(["indentation", "retraction"], [0], ["none"], ["oracle"], seconds=0.4)
+    seen = []
+    res = run_sweep(cells, ray="auto", out=tmp_path, progress=lambda k, n: seen.append((k, n)))
+    init = fake.calls[0][1]
+    assert init["address"] == "auto" and init["runtime_env"]["env_vars"]["PYTHONPATH"]
+    assert fake.calls[1:] == [("remote", 1), ("task", "indentation"), ("task", "retraction"),
+                              ("shutdown",)]  # fmt: skip
+    assert [r["scenario"] for r in res.rows] == ["indentation", "retraction"]
+    assert seen == [(1, 2), (2, 2)]
+    alone = run_cell(cells[1])
+    same = [k for k in SWEEP_COLUMNS if k not in ("wall_s", "real_time_factor")]
+    assert [res.rows[1][k] for k in same] == [alone[k] for k in same]  # the cell's own row
+    refused = _StandInRay(fail_init=ConnectionError("no head"))
+    monkeypatch.setitem(sys.modules, "ray", refused)
+    with pytest.raises(RayUnavailable, match="cannot connect"):
+        run_sweep(cells, ray="auto")
+
+
 @pytest.mark.slow
 def test_sweep_on_a_local_ray_instance(tmp_path, monkeypatch):
     """A local Ray head (`ray start --head`), the cell sent with --ray auto."""
