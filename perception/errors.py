@@ -31,6 +31,12 @@ InvalidConfig = ConfigError
 """The earlier name of ConfigError (the same class)."""
 
 
+def check_seed(seed: object) -> None:
+    """ConfigError unless `seed` is an int numpy's generators take (in [0, 2**32))."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise ConfigError("seed", seed, "an int in [0, 2**32)")
+
+
 class DatasetNotFound(PerceptionError):
     """The dataset root or its labels.csv does not exist."""
 

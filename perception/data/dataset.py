@@ -226,8 +226,23 @@ def _read_manifest(root: str) -> dict:
     path = os.path.join(root, MANIFEST)
     if not os.path.isfile(path):
         return {"format": FORMAT_ID, "complete_sequences": [], "meta": {}}
-    with open(path) as f:
-        return json.load(f)
+    try:
+        with open(path) as f:
+            manifest = json.load(f)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DatasetWriteError(root, f"{MANIFEST} is not readable JSON ({exc})") from exc
+    if not isinstance(manifest, dict):
+        raise DatasetWriteError(root, f"{MANIFEST} is not a JSON object")
+    return manifest
+
+
+def _holds_rows(labels: str) -> bool:
+    """Whether a labels.csv exists with at least one row below its header."""
+    if not os.path.isfile(labels):
+        return False
+    with open(labels, newline="") as f:
+        rows = csv.reader(f)
+        return next(rows, None) is not None and next(rows, None) is not None
 
 
 def force_folder(force_n: float) -> str:
@@ -247,8 +262,20 @@ class DatasetWriter:
     def __init__(self, root: str | os.PathLike, image_size_px: int | None = None) -> None:
         self.root = os.fspath(root)
         self.image_size_px = image_size_px
-        os.makedirs(self.root, exist_ok=True)
+        try:
+            os.makedirs(self.root, exist_ok=True)
+        except OSError as exc:  # a file there, or a folder that cannot be made
+            raise DatasetWriteError(self.root, f"cannot be a data set folder ({exc})") from exc
         self._labels = os.path.join(self.root, LABELS)
+        has_manifest = os.path.isfile(os.path.join(self.root, MANIFEST))
+        if not has_manifest and _holds_rows(self._labels):
+            # resuming drops every sequence the manifest does not list complete: without one
+            # that would be all of them, so a folder written otherwise is left as it is
+            raise DatasetWriteError(
+                self.root,
+                f"holds {LABELS} rows but no {MANIFEST}: not a data set this writer can "
+                "resume; valid: an empty or new --out, or a folder silsim dataset wrote",
+            )
         self.manifest = _read_manifest(self.root)
         if self.manifest.get("format") != FORMAT_ID:
             raise DatasetWriteError(

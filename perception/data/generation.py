@@ -34,7 +34,7 @@ from tqdm import tqdm
 from haptics.bands import FORCE_RANGE_MAX_N
 from perception.data.dataset import DatasetWriter, load_dataset
 from perception.data.projection import capsule_end_w, tip_pixel
-from perception.errors import DatasetWriteError, UnknownChoice
+from perception.errors import DatasetWriteError, UnknownChoice, check_seed
 
 __all__ = [
     "PROTOCOLS",
@@ -257,6 +257,7 @@ def generate_dataset(
         protocol = Protocol(**{**asdict(protocol), "size_px": size_px})
     if sequences < 1:
         raise DatasetWriteError(os.fspath(out_dir), f"sequences={sequences} must be >= 1")
+    check_seed(seed)
     views = tuple(VIEWS)
     with DatasetWriter(out_dir, image_size_px=protocol.size_px) as writer:
         meta = writer.manifest.get("meta")

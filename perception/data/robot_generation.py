@@ -34,7 +34,7 @@ from perception.data.robot_plan import (
     robot_sequence_plan,
 )
 from perception.data.robot_recorder import RobotFrameRecorder
-from perception.errors import DatasetWriteError, UnknownChoice
+from perception.errors import DatasetWriteError, UnknownChoice, check_seed
 
 __all__ = ["RunSequence", "generate_robot_dataset"]
 
@@ -65,6 +65,7 @@ def generate_robot_dataset(
         protocol = ROBOT_PROTOCOLS[protocol]
     if sequences < 1:
         raise DatasetWriteError(root, f"sequences={sequences} must be >= 1")
+    check_seed(seed)
     every = 1  # every frame the loop renders for its estimator: 6 Hz
     with DatasetWriter(root, image_size_px=protocol.size_px) as writer:
         meta = writer.manifest.get("meta")

@@ -73,6 +73,21 @@ def conformal_quantile(scores: np.ndarray, level: float) -> float:
     return float(s[k - 1]) if 1 <= k <= s.size else math.inf
 
 
+def check_fit_options(
+    level: float, tolerance_n: float, ood_false_alarm: float, cues: Sequence[str]
+) -> None:
+    """InvalidConfig / UnknownChoice for options no fit can use (checked before any work)."""
+    if not 0.5 <= level < 1.0:
+        raise InvalidConfig("level", level, "in [0.5, 1)")
+    if not tolerance_n > 0 or not math.isfinite(tolerance_n):
+        raise InvalidConfig("tolerance_n", tolerance_n, "> 0 [N]")
+    if not 0.0 <= ood_false_alarm < 0.5:
+        raise InvalidConfig("ood_false_alarm", ood_false_alarm, "a share in [0, 0.5)")
+    bad = [c for c in cues if c not in CUES]
+    if bad or not cues:
+        raise UnknownChoice("cue", bad[0] if bad else "", CUES)
+
+
 def fit_calibration(
     train_emb: np.ndarray,
     fit: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
@@ -94,15 +109,7 @@ def fit_calibration(
     (None: all; the clean ones when nuisance copies follow)."""
     from scipy.optimize import nnls
 
-    if not 0.5 <= level < 1.0:
-        raise InvalidConfig("level", level, "in [0.5, 1)")
-    if not tolerance_n > 0:
-        raise InvalidConfig("tolerance_n", tolerance_n, "> 0 [N]")
-    if not 0.0 <= ood_false_alarm < 0.5:
-        raise InvalidConfig("ood_false_alarm", ood_false_alarm, "a share in [0, 0.5)")
-    bad = [c for c in cues if c not in CUES]
-    if bad or not cues:
-        raise UnknownChoice("cue", bad[0] if bad else "", CUES)
+    check_fit_options(level, tolerance_n, ood_false_alarm, cues)
     x = np.asarray(train_emb, np.float64)
     if x.shape[0] > COMPONENT_FRAMES:
         x = x[np.random.default_rng(0).permutation(x.shape[0])[:COMPONENT_FRAMES]]
@@ -489,12 +496,23 @@ def _main(argv: Sequence[str] | None) -> int:
     parser.add_argument(
         "--compare",
         action="store_true",
-        help="measure every method (held-out, stress, --ood-data) instead of writing --out",
+        help="measure every method (held-out, stress, --ood-data) and write that report (JSON) "
+        "to --out instead of a checkpoint",
     )
     parser.add_argument("--ood-data", default="")
     parser.add_argument("--perturb-frames", type=int, default=300)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    if args.threads < 0:
+        raise InvalidConfig("--threads", args.threads, "an integer >= 0 (0: every core)")
+    if args.perturb_frames < 1:
+        raise InvalidConfig("--perturb-frames", args.perturb_frames, "an integer >= 1")
+    cues = tuple(c for c in args.cues.split(",") if c)
+    check_fit_options(args.level, args.tolerance, args.ood_false_alarm, cues)
+    if not args.compare:
+        from perception.model.checkpoint import check_checkpoint_path
+
+        check_checkpoint_path(args.out)
     if args.compare:
         from perception.evaluation.evaluate import to_jsonable
 
@@ -512,7 +530,7 @@ def _main(argv: Sequence[str] | None) -> int:
         args.out,
         args.level,
         args.tolerance,
-        tuple(c for c in args.cues.split(",") if c),
+        cues,
         threads=args.threads,
         progress=not args.json,
         ood_false_alarm=args.ood_false_alarm,

@@ -33,7 +33,7 @@ from haptics.bands import FORCE_RANGE_MAX_N, GREEN_MAX_N, RED_MIN_N
 from perception.data.dataset import ForceDataset, load_dataset
 from perception.data.perturb import PERTURBATIONS, perturb
 from perception.data.splits import make_split
-from perception.errors import InvalidConfig, SplitError
+from perception.errors import InvalidConfig, SplitError, check_seed
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.evaluation.bootstrap import block_bootstrap_ci
@@ -90,6 +90,9 @@ class EvaluateConfig:
                 (self.batch_size, self.perturb_max_frames),
                 ">= 1 / >= 0",
             )
+        if self.threads < 0:
+            raise InvalidConfig("threads", self.threads, "an integer >= 0 (0: every core)")
+        check_seed(self.seed)
         if self.comparators:
             _ = self.comparator_config  # raises for an unknown name or a missing OF-2 model
 
@@ -277,7 +280,10 @@ def evaluate(
     est = ForceEstimator(
         ck, cfg.backend, seed=cfg.seed, threads=cfg.threads, test_time_mirror=cfg.test_time_mirror
     )
-    os.makedirs(out_dir, exist_ok=True)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+    except OSError as exc:  # a file there, or a folder that cannot be made
+        raise InvalidConfig("--out", out_dir, f"a folder that can be made ({exc})") from exc
     roi = ck.roi_half_width_m > 0
     idx, images, unknown = _inputs(est, ds, idx, roi, cfg.progress)
     if not idx:

@@ -20,7 +20,7 @@ from typing import Any
 
 import torch
 
-from perception.errors import CheckpointError, CheckpointMismatch, PerceptionError
+from perception.errors import CheckpointError, CheckpointMismatch, InvalidConfig, PerceptionError
 from perception.model.network import (
     ARCHITECTURE_ID,
     IMAGENET_MEAN,
@@ -29,7 +29,13 @@ from perception.model.network import (
     NetworkConfig,
 )
 
-__all__ = ["CHECKPOINT_FORMAT", "Checkpoint", "load_checkpoint", "save_checkpoint"]
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "Checkpoint",
+    "check_checkpoint_path",
+    "load_checkpoint",
+    "save_checkpoint",
+]
 
 CHECKPOINT_FORMAT = "silsim-force-checkpoint/1"
 NORMALISATION = {
@@ -114,6 +120,23 @@ def save_checkpoint(
     tmp = path + ".tmp"
     torch.save(payload, tmp)
     os.replace(tmp, path)
+
+
+def check_checkpoint_path(path: str | os.PathLike) -> None:
+    """InvalidConfig, before any work, when a checkpoint (and the files written beside it)
+    could not be written at `path`: a folder there, or a folder that cannot hold a file."""
+    import tempfile
+
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise InvalidConfig("--out", path, "a checkpoint file path (e.g. model.pt), not a folder")
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        os.makedirs(folder, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise InvalidConfig("--out", path, f"a path in a writable folder ({exc})") from exc
 
 
 def _plain(obj: dict[str, Any]) -> dict[str, Any]:

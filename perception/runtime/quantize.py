@@ -23,7 +23,7 @@ import tempfile
 
 import numpy as np
 
-from perception.errors import CheckpointError, InvalidConfig
+from perception.errors import CheckpointError, InvalidConfig, check_seed
 
 __all__ = [
     "CHECKPOINT_SHA256_KEY",
@@ -91,6 +91,7 @@ def quantize_backbone(
 
     if crops < 1:
         raise InvalidConfig("crops", crops, "an integer >= 1")
+    check_seed(seed)
     ck = load_checkpoint(checkpoint_path)
     x = _calibration_crops(ck, data_root, crops, seed)
 

@@ -33,8 +33,8 @@ from perception.data.augment import AUGMENT_PRESETS
 from perception.data.dataset import load_dataset
 from perception.data.splits import SPLIT_KINDS, make_split, validation_halves
 from perception.data.torch_data import FrameTensorDataset, select_estimable
-from perception.errors import InvalidConfig, TrainingDiverged
-from perception.model.checkpoint import save_checkpoint
+from perception.errors import InvalidConfig, TrainingDiverged, check_seed
+from perception.model.checkpoint import check_checkpoint_path, save_checkpoint
 from perception.model.network import (
     ForceRegressor,
     NetworkConfig,
@@ -111,6 +111,9 @@ class TrainConfig:
                 (self.threads, self.max_train_s, self.precise_bn_batches),
                 ">= 0",
             )
+        if not math.isfinite(self.max_train_s):  # NaN passed the >= 0 check and never stopped
+            raise InvalidConfig("max_train_s", self.max_train_s, "a finite number of seconds")
+        check_seed(self.seed)
         if self.roi_half_width_m:
             RoiConfig(self.roi_half_width_m)
         if self.augment_preset not in AUGMENT_PRESETS:
@@ -439,6 +442,7 @@ def _train(
 ) -> TrainResult:
     from perception.evaluation.plots import plot_training_curve
 
+    check_checkpoint_path(out_path)
     dataset = load_dataset(data_root)
     split = make_split(dataset.records, cfg.split, cfg.seed)
     aug = AUGMENT_PRESETS[cfg.augment_preset] if cfg.augment else None
