@@ -8,6 +8,12 @@ from collections.abc import Sequence
 class HapticsError(Exception):
     """Root of every error the haptics package raises for bad input or device misuse."""
 
+    def __reduce__(self):
+        # rebuilt as it is, not by calling __init__ with the message: a process pool's worker
+        # (silsim sweep) pickles its error back to the parent, and the subclasses' __init__
+        # take the offending data, not the message
+        return (type(self).__new__, (type(self),), {**self.__dict__, "args": self.args})
+
 
 class ConfigError(HapticsError):
     """A configuration field holds an invalid value: `field`, `value`, and `valid` (the valid

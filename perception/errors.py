@@ -8,6 +8,12 @@ from collections.abc import Sequence
 class PerceptionError(Exception):
     """Root of every error the perception package raises for bad input, data or checkpoints."""
 
+    def __reduce__(self):
+        # rebuilt as it is, not by calling __init__ with the message: a process pool's worker
+        # (silsim sweep) pickles its error back to the parent, and the subclasses' __init__
+        # take the offending data, not the message
+        return (type(self).__new__, (type(self),), {**self.__dict__, "args": self.args})
+
 
 def _first(items: Sequence[object], n: int = 6) -> str:
     shown = ", ".join(repr(i) for i in list(items)[:n])

@@ -14,6 +14,12 @@ from collections.abc import Iterable
 class RobotError(Exception):
     """Root of every error the robot package raises for bad input or an impossible request."""
 
+    def __reduce__(self):
+        # rebuilt as it is, not by calling __init__ with the message: a process pool's worker
+        # (silsim sweep) pickles its error back to the parent, and the subclasses' __init__
+        # take the offending data, not the message
+        return (type(self).__new__, (type(self),), {**self.__dict__, "args": self.args})
+
 
 class ConfigError(RobotError):
     """A configuration field, option or argument holds an invalid value: `field`, `value`, and

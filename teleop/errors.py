@@ -25,6 +25,12 @@ __all__ = [
 class TeleopError(Exception):
     """Root of every error the teleop package raises for bad input."""
 
+    def __reduce__(self):
+        # rebuilt as it is, not by calling __init__ with the message: a process pool's worker
+        # (silsim sweep) pickles its error back to the parent, and the subclasses' __init__
+        # take the offending data, not the message
+        return (type(self).__new__, (type(self),), {**self.__dict__, "args": self.args})
+
 
 def _choices(valid: Sequence[str]) -> str:
     return ", ".join(str(v) for v in valid)

@@ -76,8 +76,10 @@ def grid(
     for s in seeds:
         if not 0 <= s < 2**32:
             raise ConfigError("seed", s, "an int in [0, 2**32)")
-    if not (scenarios and seeds and trainees and estimators):
-        raise ConfigError("grid", "empty", "at least one value on every axis")
+    axes = {"--scenarios": scenarios, "--seeds": seeds, "--trainees": trainees}
+    for axis, values in {**axes, "--estimators": estimators}.items():
+        if not values:  # e.g. --seeds 5-2, or --scenarios ""
+            raise ConfigError(axis, "", "at least one value (every axis of the grid needs one)")
     check_model(model)
     return [
         SweepCell(sc, int(seed), tr, est, seconds, model)

@@ -111,3 +111,50 @@ def test_sweep_on_a_local_ray_instance(tmp_path, monkeypatch):
     for k in SWEEP_COLUMNS:
         if k not in ("wall_s", "real_time_factor"):
             assert res.rows[0][k] == alone[k], k
+
+
+def test_a_cell_s_user_error_crosses_back_from_a_worker_process(tmp_path, capsys):
+    """A process pool pickles a worker's error back to the parent; the errors' __init__ take
+    the offending data, so unpickling by the message broke the pool (a traceback)."""
+    from pathlib import Path
+
+    from teleop.cli import main as silsim
+
+    toml = (Path(__file__).parents[2] / "teleop" / "scenarios" / "traction.toml").read_text()
+    bad = tmp_path / "unreachable.toml"
+    bad.write_text(toml.replace("tip_right_m = [0.003, -0.003, -0.119]",
+                                "tip_right_m = [0.5, 0.5, -0.9]"))  # fmt: skip
+    out = str(tmp_path / "sw")
+    argv = ["sweep", "--scenarios", f"indentation,{bad}", "--seeds", "0", "--estimators",
+            "oracle", "--seconds", "0.4", "--workers", "2", "--out", out]  # fmt: skip
+    assert silsim(argv) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.count("\n") == 1 and "joint" in err, err
+
+
+def test_every_package_s_errors_survive_pickling():
+    import pickle
+
+    from haptics.errors import ConfigError as HapticsConfigError
+    from perception.errors import CheckpointMismatch
+    from robot.errors import JointLimitExceeded
+    from teleop.errors import OutputNotWritable
+
+    for e in (
+        JointLimitExceeded("wrist_right", 5.7, -1.0, 1.0),
+        CheckpointMismatch("m.pt", "format", "x", "y"),
+        HapticsConfigError("gain", -1, ">= 0"),
+        OutputNotWritable("/x", "a file is there"),
+    ):
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and str(back) == str(e) and vars(back) == vars(e)
+
+
+def test_an_empty_axis_of_the_grid_is_named():
+    from teleop.errors import ConfigError
+
+    for axis, kwargs in (("--seeds", {"seeds": []}), ("--scenarios", {"scenarios": []})):
+        args = {"scenarios": ["traction"], "seeds": [0], "trainees": ["none"],
+                "estimators": ["oracle"], **kwargs}  # fmt: skip
+        with pytest.raises(ConfigError, match=axis):
+            grid(**args)
