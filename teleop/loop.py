@@ -29,6 +29,13 @@ import numpy as np
 
 from haptics import HapticMapper, VirtualOmega7, load_preset
 from haptics.command import HapticCommand
+from robot.errors import (
+    ConvergenceFailure,
+    JointLimitExceeded,
+    ShaftCollision,
+    SingularConfiguration,
+    TargetOutOfWorkspace,
+)
 from robot.geometry import SIDES, SITE_CENTRE_W_M
 from robot.kinematics.model import load_model
 from robot.kinematics.rcm_ik import RcmIkSolver
@@ -49,6 +56,15 @@ from teleop.tick import InstrumentTick, TickObserver, TickState
 from teleop.trace import TRACE_COLUMNS, EstimateRecord, TraceRow
 
 __all__ = ["Cue", "LockstepLoop", "LoopResult", "StageTimes"]
+
+UNREACHABLE = (
+    JointLimitExceeded,
+    TargetOutOfWorkspace,
+    SingularConfiguration,
+    ConvergenceFailure,
+    ShaftCollision,
+)
+"""What solving a start pose raises when the robot cannot take it."""
 
 MasterFactory = Callable[[Scenario, int], list[Master]]
 
@@ -150,7 +166,14 @@ class LockstepLoop:
             home=HomePose(st.tip_left_m, st.tip_right_m, st.view_dir, st.camera_depth_m),
             tissue_centre_w_m=(*st.tissue_centre_xy_m, SITE_CENTRE_W_M[2]),
         )
-        self.sim = Simulation(SimConfig(scene=scene_cfg, render_size_px=lp.render_size_px))
+        try:
+            self.sim = Simulation(SimConfig(scene=scene_cfg, render_size_px=lp.render_size_px))
+        except UNREACHABLE as exc:  # the start pose is solved as the scene is built
+            raise ConfigError(
+                f"scenario {scenario.name!r} [start]",
+                {"tip_left_m": st.tip_left_m, "tip_right_m": st.tip_right_m},
+                f"tips the robot reaches from its home pose ({exc})",
+            ) from exc
         self.steps_per_tick = round(self.dt_ctrl_s / self.sim.dt_s)
         self.robot = load_model()
         self.ik = RcmIkSolver(self.robot)

@@ -52,6 +52,22 @@ def check_model(model: str | os.PathLike | None) -> None:
         raise CheckpointNotFound(str(model))
 
 
+def check_run_options(
+    estimator: str, seed: int, seconds: float | None, model: str | os.PathLike | None
+) -> None:
+    """The run's options, checked before any folder is made or model loaded: the estimator
+    (ESTIMATORS), the seed (an int in [0, 2**32)), the length (0, 3600] s, the checkpoint."""
+    if estimator not in ESTIMATORS:
+        from teleop.errors import UnknownChoice
+
+        raise UnknownChoice("estimator", estimator, ESTIMATORS)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+        raise ConfigError("seed", seed, "an int in [0, 2**32)")
+    if seconds is not None and not (math.isfinite(seconds) and 0 < seconds <= 3600):
+        raise ConfigError("seconds", seconds, "in (0, 3600] s")
+    check_model(model)
+
+
 def run_scenario(
     scenario: Scenario | str,
     *,
@@ -73,15 +89,7 @@ def run_scenario(
     `viz`: show it live in meshcat (served on 127.0.0.1, teleop.view.LiveView); `html`: write
     the replay page there and replay.npz into `out` (or beside the page) (teleop.view)."""
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    if estimator not in ESTIMATORS:
-        from teleop.errors import UnknownChoice
-
-        raise UnknownChoice("estimator", estimator, ESTIMATORS)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
-        raise ConfigError("seed", seed, "an int in [0, 2**32)")
-    if seconds is not None and not (math.isfinite(seconds) and 0 < seconds <= 3600):
-        raise ConfigError("seconds", seconds, "in (0, 3600] s")
-    check_model(model)
+    check_run_options(estimator, seed, seconds, model)
     if html is not None:
         from teleop.view.page import check_html_path
 

@@ -4,7 +4,9 @@
 then runs each scenario (teleop.run with the trainee's hands; `slack_s` of extra time so a
 cautious trainee can finish), scores it (teleop.session.scoring) and writes into --out: one
 folder per scenario (the run's trace.csv, estimates.csv, PNGs, summary.json), scores.png,
-report.html (one page, images inlined: opens without a server) and report.json last.
+report.html (one page, images inlined: opens without a server) and report.json last. A
+session into a folder that holds an earlier session's report removes that report before its
+first run, so a session that fails part way never leaves a report of other runs beside its own.
 """
 
 from __future__ import annotations
@@ -13,14 +15,18 @@ import os
 from collections.abc import Sequence
 from typing import NamedTuple
 
+from teleop.errors import ConfigError
 from teleop.outputs import OutputDir
-from teleop.run import check_model, clean_json, run_scenario
+from teleop.run import check_run_options, clean_json, run_scenario
 from teleop.scenarios.scenario import Scenario, load_scenario
 from teleop.session.profiles import TraineeHand, load_profile, trainee_masters
 from teleop.session.report import write_report
 from teleop.session.scoring import SCORE_FORMULA, ScenarioScore, score_run
 
-__all__ = ["SessionReport", "run_session"]
+__all__ = ["REPORT_FILES", "SessionReport", "run_session"]
+
+REPORT_FILES = ("report.json", "report.html", "scores.png")
+"""The session's own files beside its run folders (written last, after every run)."""
 
 
 class SessionReport(NamedTuple):
@@ -64,8 +70,14 @@ def run_session(
     """Play and score each scenario (see the module docstring)."""
     profile = load_profile(trainee)
     loaded = [s if isinstance(s, Scenario) else load_scenario(s) for s in scenarios]
-    check_model(model)
+    names = [sc.name for sc in loaded]
+    if len(set(names)) != len(names):  # each run's folder is named by its scenario
+        raise ConfigError("scenarios", names, "scenarios of distinct names")
+    check_run_options(estimator, seed, seconds, model)
     od = OutputDir(out).prepare() if out is not None else None
+    if od is not None:  # a report is of the runs beside it: an earlier one goes before any run
+        for name in REPORT_FILES:
+            (od.path / name).unlink(missing_ok=True)
     scores, summaries = [], []
     for sc in loaded:
         hands: list[TraineeHand] = []

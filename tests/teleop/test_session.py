@@ -39,3 +39,37 @@ def test_careless_scores_worse_on_every_scenario():
     }
     for name in names:
         assert scores["careless"][name] < scores["careful"][name], (name, scores)
+
+
+def test_two_scenarios_of_one_name_are_refused_before_any_run(tmp_path):
+    """Each run's folder is named by its scenario: the second would overwrite the first."""
+    from teleop.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="distinct names"):
+        run_session(["traction", "traction"], "careful", estimator="oracle", out=tmp_path / "s")
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_failed_session_leaves_no_report_of_other_runs(tmp_path):
+    """A session into an earlier session's folder that fails part way (an unreachable start)
+    leaves no report that describes runs it overwrote; bad options fail before any folder."""
+    from pathlib import Path
+
+    from teleop.errors import ConfigError
+
+    out = tmp_path / "s"
+    run_session(["indentation"], "careful", estimator="oracle", seconds=0.4, out=out)
+    assert json.loads((out / "report.json").read_text())["seed"] == 0
+    toml = (Path(__file__).parents[2] / "teleop" / "scenarios" / "traction.toml").read_text()
+    bad = tmp_path / "unreachable.toml"
+    bad.write_text(toml.replace("tip_right_m = [0.003, -0.003, -0.119]",
+                                "tip_right_m = [0.5, 0.5, -0.9]"))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"scenario 'traction' \[start\].*joint"):
+        run_session(["indentation", str(bad)], "careless", estimator="oracle", seed=7,
+                    seconds=0.4, out=out)  # fmt: skip
+    assert not any((out / n).exists() for n in ("report.json", "report.html", "scores.png"))
+    for bad_option in ({"seed": -1}, {"seconds": 0.0}):
+        with pytest.raises(ConfigError):
+            run_session(["indentation"], "careful", estimator="oracle", out=tmp_path / "n",
+                        **{"seconds": 0.4, **bad_option})  # fmt: skip
+    assert not (tmp_path / "n").exists()
