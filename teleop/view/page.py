@@ -157,10 +157,16 @@ def build_page(data: ReplayData, config: ViewConfig | None = None, title: str = 
 
 
 def check_html_path(path: Path | str) -> Path:
-    """The page's path, which must end in .html (or .htm); raises InvalidViewOption."""
+    """The page's path, which must end in .html (or .htm) in a folder that exists or can be
+    made (checked before a run, so a run is not lost to its page); raises InvalidViewOption."""
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
         raise InvalidViewOption("html path", str(path), "a file name ending in .html")
+    if path.is_dir():
+        raise InvalidViewOption("html path", str(path), "a file name ending in .html, not a folder")
+    folder = next((p for p in path.absolute().parents if p.exists()), None)
+    if folder is not None and not folder.is_dir():  # under a file: no folder can be made
+        raise InvalidViewOption("html path", str(path), f"a path whose {folder} is a folder")
     return path
 
 

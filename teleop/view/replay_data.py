@@ -16,6 +16,7 @@ A plain npz of numeric and unicode arrays (no pickles), written atomically.
 from __future__ import annotations
 
 import os
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -150,7 +151,7 @@ def load_replay(path: Path | str) -> ReplayData:
     try:
         with np.load(path, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:  # truncated: BadZipFile
         raise ReplayFormatError(str(path), f"not a readable npz ({exc})") from exc
     missing = [k for k in _ARRAYS if k not in arrays]
     if missing:

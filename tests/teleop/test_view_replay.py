@@ -98,11 +98,22 @@ def test_replay_errors(tmp_path):
     (tmp_path / "x.npz").write_text("not a zip")
     with pytest.raises(ReplayFormatError, match="readable"):
         load_replay(tmp_path / "x.npz")
+    whole = (tmp_path / REPLAY_NAME).read_bytes()
+    (tmp_path / "cut.npz").write_bytes(whole[: len(whole) // 2])  # a copy cut short
+    with pytest.raises(ReplayFormatError, match="readable"):
+        load_replay(tmp_path / "cut.npz")
 
 
 def test_page_path_must_be_html(recorded, tmp_path):
     with pytest.raises(InvalidViewOption, match="html"):
         write_page(load_replay(recorded[0]), tmp_path / "page.txt")
+    (tmp_path / "a_file").write_text("kept")
+    with pytest.raises(InvalidViewOption, match="is a folder"):  # a folder under a file
+        write_page(load_replay(recorded[0]), tmp_path / "a_file" / "deeper" / "page.html")
+    (tmp_path / "page.html").mkdir()
+    with pytest.raises(InvalidViewOption, match="not a folder"):
+        write_page(load_replay(recorded[0]), tmp_path / "page.html")
+    assert (tmp_path / "a_file").read_text() == "kept"
 
 
 def run_cli(*args):

@@ -45,6 +45,11 @@ def test_run_with_a_bad_html_name_fails_before_running(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and ".html" in r.stderr
     assert not (tmp_path / "o" / "summary.json").exists()
+    (tmp_path / "a_file").write_text("kept")  # a page under a file: refused before the run too
+    r = run_cli("run", "--estimator", "oracle", "--seconds", "0.5", "--out", str(tmp_path / "o"),
+                "--html", str(tmp_path / "a_file" / "page.html"))  # fmt: skip
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "o" / "summary.json").exists()
 
 
 def test_session_report_links_each_runs_replay(tmp_path):
