@@ -32,6 +32,10 @@ def test_dataset_refuses_a_negative_seed_and_an_out_that_is_a_file(tmp_path, a_f
     assert silsim([*argv, "--out", str(a_file)]) == 2
     assert "cannot be a data set folder" in _one_line_error(capsys)
     assert a_file.read_text() == "not a folder"
+    for scene, size, valid in (("bench", "7", "[16, 1024]"), ("robot", "32", "[64, 1024]")):
+        assert silsim([*argv, "--out", str(out), "--scene", scene, "--size", size]) == 2
+        err = _one_line_error(capsys)  # the option and its range, not a protocol field
+        assert "--size" in err and valid in err and not out.exists()
 
 
 def test_dataset_leaves_a_folder_it_cannot_resume_as_it_is(tiny_dataset, tmp_path, capsys):
