@@ -276,6 +276,12 @@ def evaluate(
     cfg = config or EvaluateConfig()
     ck = load_checkpoint(checkpoint_path)
     ds = load_dataset(data_root)
+    # read at the end (after the perturbations: most of the run), so checked first
+    if cfg.ood_data:
+        load_dataset(cfg.ood_data)
+    for other in (cfg.of2_model, cfg.of2_control):
+        if other:
+            load_checkpoint(other)
     idx, train_idx, split_info = _part_indices(ds, ck, cfg.part)
     est = ForceEstimator(
         ck, cfg.backend, seed=cfg.seed, threads=cfg.threads, test_time_mirror=cfg.test_time_mirror

@@ -89,6 +89,11 @@ def test_quantize_and_evaluate_refuse_bad_seeds_threads_and_outs(
         assert says in _one_line_error(capsys) and not (tmp_path / "ev").exists()
     assert silsim([*argv, "--out", str(a_file)]) == 2
     assert "--out" in _one_line_error(capsys) and a_file.read_text() == "not a folder"
+    # what the evaluation reads last (after the perturbations) is checked before any work
+    missing = str(tmp_path / "missing")
+    for extra in (["--ood-data", missing], ["--comparators", "of2", "--of2-model", missing]):
+        assert silsim([*argv, "--out", str(tmp_path / "ev"), *extra]) == 2
+        assert "missing" in _one_line_error(capsys) and not (tmp_path / "ev").exists()
 
 
 @pytest.mark.parametrize(
