@@ -407,6 +407,7 @@ def compare_methods(
     from perception.runtime.preprocess import preprocess_frame
     from perception.runtime.uncertainty import mc_head
 
+    other = load_dataset(ood_data) if ood_data else None  # read last: checked before the fit
     ck, ds, split, est, roi, train_emb, sel, held = _fit_parts(
         model_path, data_root, seed, threads, progress
     )
@@ -436,8 +437,7 @@ def compare_methods(
     for kind, emb, y in stressed:
         res = mc_head(emb, est.head, est.mc_samples, est.rng, est.head_engine)
         sets[f"stress_{kind}"] = (emb, res.sigma_n, np.clip(res.force_n, 0, 5), y)
-    if ood_data:
-        other = load_dataset(ood_data)
+    if other is not None:
         sets["ood"] = _embed_part(est, other, list(range(len(other))), roi, progress, "ood")[:4]
     z90 = NormalDist().inv_cdf(0.5 + level / 2.0)
     out: dict[str, Any] = {"level": level, "tolerance_n": tolerance_n, "methods": {}}

@@ -390,3 +390,24 @@ def test_evaluate_reads_a_mirrored_checkpoint_either_way(tiny_dataset, tmp_path,
     assert silsim([*argv, "--no-baselines", "--test-time-mirror", "on"]) == 2
     err = capsys.readouterr().err
     assert "not calibrated with the test-time mirror" in err and "Traceback" not in err
+
+
+def test_compare_measures_every_method_on_every_set(tiny_dataset, trained, tmp_path):
+    """`calibrate --compare`: each method's coverage, withheld share and catch on the held-out
+    frames, each middle-level stress and another data set's frames; a missing other data set
+    is refused before the fit."""
+    from perception.errors import DatasetNotFound
+    from perception.evaluation.calibrate import METHODS, compare_methods
+
+    model, data = trained.checkpoint_path, str(tiny_dataset)
+    with pytest.raises(DatasetNotFound):
+        compare_methods(model, data, 0.8, perturb_frames=4, ood_data=str(tmp_path / "x"),
+                        progress=False)  # fmt: skip
+    res = compare_methods(model, data, 0.8, perturb_frames=4, ood_data=data, progress=False)
+    assert set(res["methods"]) == {"mc_p95", *METHODS}
+    for name, sets in res["methods"].items():
+        assert {"held_out", "ood"} <= set(sets) and any(k.startswith("stress_") for k in sets)
+        assert name == "mc_p95" or sets.pop("params")["q"] > 0  # each fit's own factor
+        for report in sets.values():
+            assert 0.0 <= report.coverage <= 1.0 and 0.0 <= report.withheld_share <= 1.0, name
+            assert report.n > 0 and report.caught.k <= report.n_error_above_tolerance
