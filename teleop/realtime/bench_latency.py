@@ -22,7 +22,7 @@ import sys
 from typing import Any
 
 from teleop.realtime.errors import InvalidRealtimeOption
-from teleop.realtime.result import clean
+from teleop.realtime.result import clean, exit_status
 
 __all__ = ["add_arguments", "figures", "main"]
 
@@ -226,4 +226,4 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps(f))
     else:
         print_figures(f)
-    return 0
+    return exit_status(result, "silsim bench latency")

@@ -18,7 +18,7 @@ from typing import Any
 
 from teleop.realtime.bench_latency import add_common, figures, run_live, speed_index
 from teleop.realtime.errors import InvalidRealtimeOption
-from teleop.realtime.result import WindowStats, clean
+from teleop.realtime.result import WindowStats, clean, exit_status
 
 __all__ = ["add_arguments", "main", "soak_figures"]
 
@@ -66,8 +66,9 @@ def _echo(w: WindowStats) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    if not (math.isfinite(args.minutes) and 0.05 <= args.minutes <= 600.0):
-        raise InvalidRealtimeOption("--minutes", args.minutes, "in [0.05, 600] min")
+    # the live session simulates at most 3600 s: a longer soak would end there as "completed"
+    if not (math.isfinite(args.minutes) and 0.05 <= args.minutes <= 60.0):
+        raise InvalidRealtimeOption("--minutes", args.minutes, "in [0.05, 60] min")
     seconds = args.minutes * 60.0
     if not (math.isfinite(args.window_s) and 1.0 <= args.window_s <= seconds):
         raise InvalidRealtimeOption("--window-s", args.window_s, f"in [1, {seconds:g}] s")
@@ -81,7 +82,7 @@ def main(args: argparse.Namespace) -> int:
     out = clean(out)
     if args.json:
         print(json.dumps(out))
-        return 0
+        return exit_status(result, "silsim bench soak")
     s = out["soak"]
     print(
         f"bench soak: {result.wall_s / 60:.1f} min, {s['windows']} windows of {args.window_s:g} s "
@@ -99,4 +100,4 @@ def main(args: argparse.Namespace) -> int:
     from teleop.realtime.bench_latency import print_figures
 
     print_figures(out)
-    return 0
+    return exit_status(result, "silsim bench soak")

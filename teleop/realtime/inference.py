@@ -26,7 +26,7 @@ import numpy as np
 from haptics.bands import Band, Gate
 from haptics.command import HapticCommand, Mode
 from haptics.mapper import HapticMapper
-from perception.errors import PerceptionError
+from perception.errors import ImageFormatError, NonFiniteFrame
 from teleop.realtime.errors import InvalidRealtimeOption
 from teleop.realtime.frame import CapturedFrame, CommandSet
 from teleop.realtime.mailbox import Mailbox
@@ -37,6 +37,10 @@ from teleop.realtime.timebase import now_s
 from teleop.realtime.worker import Worker, WorkerFault
 
 __all__ = ["InferenceWorker", "frame_fault", "warning_set"]
+
+FRAME_ERRORS = (ImageFormatError, NonFiniteFrame)
+"""What preprocessing raises for a bad frame (warned, the run goes on); any other error,
+a checkpoint's say, counts towards max_consecutive_errors like an inference error."""
 
 
 def frame_fault(image: object, black_level: int = 8) -> str:
@@ -157,7 +161,7 @@ class InferenceWorker(Worker):
             return
         try:
             prepared = self.estimator.preprocess(frame)
-        except PerceptionError:  # the preprocessing rejected the frame itself
+        except FRAME_ERRORS:  # the preprocessing rejected the frame itself
             self._warn(frame, "bad_frame")
             return
         except Exception as exc:

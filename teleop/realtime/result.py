@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -12,7 +13,7 @@ from teleop.realtime.dilation import DilationChange
 from teleop.realtime.events import Event
 from teleop.realtime.records import STAGES, Percentiles
 
-__all__ = ["FrameCounts", "RealtimeResult", "WindowStats", "clean"]
+__all__ = ["CLEAN_ENDS", "FrameCounts", "RealtimeResult", "WindowStats", "clean", "exit_status"]
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,10 @@ class WindowStats:
     dilation: float
 
 
+CLEAN_ENDS = ("completed", "interrupted")
+"""Causes of a run that ended as asked (the others are faults)."""
+
+
 @dataclass(frozen=True)
 class RealtimeResult:
     cause: str  # completed | interrupted | inference_failed | device_lost | physics_failed | ...
@@ -82,6 +87,21 @@ class RealtimeResult:
     abandoned: list[str]  # threads still running after stop_timeout_s (none expected)
     windows: list[WindowStats] = field(default_factory=list)
     failures: list[dict[str, str]] = field(default_factory=list)
+
+    @property
+    def failure(self) -> str:
+        """One line saying why the run failed ('' for a clean end: completed or interrupted
+        with every thread stopped); a thread that never stopped is a stalled thread, a failure
+        whatever the cause says."""
+        stalled = (
+            f"stalled thread(s) {', '.join(self.abandoned)}: still running "
+            f"{self.stop_s:.1f} s after the stop (the run's figures stop where it stalled)"
+            if self.abandoned
+            else ""
+        )
+        if self.cause not in CLEAN_ENDS:
+            return f"{self.cause}: {self.detail}" + (f"; {stalled}" if stalled else "")
+        return stalled
 
     @property
     def held_real_time(self) -> bool:
@@ -118,3 +138,12 @@ def clean(x: Any) -> Any:
     if isinstance(x, list | tuple):
         return [clean(v) for v in x]
     return x
+
+
+def exit_status(result: RealtimeResult, command: str) -> int:
+    """A live command's exit status: 0 for a clean end, else 1 with the failure on stderr (a
+    fault or a stalled thread must not read as a benchmark that finished)."""
+    if not result.failure:
+        return 0
+    print(f"{command}: {result.failure}", file=sys.stderr)
+    return 1

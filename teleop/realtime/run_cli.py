@@ -3,7 +3,8 @@
 Prints the lockstep run's short summary plus the live figures (or one JSON object with
 --json); events (dilation declared, watchdog, device lost/back, the end) go to stderr as
 they happen. Exit 0 when the run completed or was interrupted with Ctrl-C (its summary is
-complete either way), 1 when a fault ended it (the cause is in summary.json).
+complete either way), 1 when a fault ended it or a thread stalled (one line on stderr; the
+cause is in summary.json).
 """
 
 from __future__ import annotations
@@ -13,8 +14,6 @@ import json
 import sys
 
 __all__ = ["add_realtime_arguments", "main"]
-
-CLEAN_ENDS = ("completed", "interrupted")
 
 
 def add_realtime_arguments(parser: argparse.ArgumentParser) -> None:
@@ -68,4 +67,6 @@ def main(args: argparse.Namespace) -> int:
         print_realtime(s)
         if args.out:
             print(f"  wrote {args.out}/trace.csv, summary.json and plots")
-    return 0 if report.result.cause in CLEAN_ENDS else 1
+    from teleop.realtime.result import exit_status
+
+    return exit_status(report.result, "silsim run --realtime")

@@ -207,8 +207,7 @@ class RealtimeRunner:
                 connected.append(device)
             if not self.stop_event.is_set():
                 self.capture.start()
-                if not self.capture.opened.wait(cfg.startup_timeout_s):
-                    self.request_stop("capture_failed", "the renderer did not open in time")
+                self._await_capture(cfg.startup_timeout_s)
             t0 = now_s()
             self.timebase.declare(1.0, 0.0, t0)
             self.t_start_s = self.events.t0_s = t0
@@ -278,6 +277,17 @@ class RealtimeRunner:
             self.timebase.dilation,
         )
         return stats, (n, due, dropped)
+
+    def _await_capture(self, timeout_s: float) -> None:
+        """Wait for the renderer to open, in short waits: a stop (Ctrl-C) while it opens ends
+        the wait at once, not after the startup timeout."""
+        deadline = now_s() + timeout_s
+        while not self.capture.opened.wait(0.05):
+            if self.stop_event.is_set():
+                return
+            if now_s() >= deadline:
+                self.request_stop("capture_failed", "the renderer did not open in time")
+                return
 
     def _join(self, deadline: float) -> list[str]:
         self.ring.wake()

@@ -8,6 +8,7 @@ ended. The fakes take microseconds, so the machine's speed only changes how long
 import math
 import sys
 import threading
+import time
 
 import pytest
 
@@ -123,6 +124,7 @@ def test_inference_that_keeps_raising_ends_the_run_cleanly_with_the_cause():
     assert all(c.mode is Mode.WARNING and c.amplitude == 0.0 for c in last.commands.values())
     assert result.to_json()["failures"][0]["cause"] == "inference_failed"
     assert_all_stopped(runner, result)
+    assert result.failure.startswith("inference_failed: 3 inference errors in a row")
 
 
 def test_one_inference_error_is_counted_and_the_run_goes_on():
@@ -130,6 +132,27 @@ def test_one_inference_error_is_counted_and_the_run_goes_on():
     result = runner.run(sim_s=1.5, wall_s=WALL_CAP_S)
     assert result.cause == "completed"
     assert result.faults == {"inference_error": 1}
+    assert result.failure == ""  # a clean end
+
+
+class _CheckpointGone(FakeEstimator):
+    """Preprocessing that fails for a reason that is not the frame's (a checkpoint error)."""
+
+    def preprocess(self, frame):
+        from perception.errors import CheckpointError
+
+        raise CheckpointError("model.pt", "file does not exist")
+
+
+def test_a_preprocessing_error_that_is_not_the_frame_s_ends_the_run():
+    """Only a bad frame (its format, NaN) is warned and passed over; a checkpoint error in
+    preprocessing is an inference error, and repeated ends the run (it read as 'completed'
+    with every frame a bad frame)."""
+    runner = make(estimator=_CheckpointGone(), max_consecutive_errors=3)
+    result = runner.run(sim_s=60.0, wall_s=WALL_CAP_S)
+    assert result.cause == "inference_failed" and "file does not exist" in result.detail
+    assert "bad_frame" not in result.faults
+    assert_all_stopped(runner, result)
 
 
 def test_nan_and_black_frames_and_nan_estimates_give_warnings_not_numbers():
@@ -331,6 +354,11 @@ def test_a_stalled_thread_cannot_hang_the_stop():
     assert result.abandoned == ["inference"]
     assert result.stop_s < 0.3 + 0.5
     estimator.release.set()
+    # a stalled thread is a failure whatever the cause says: a live command exits 1 with it
+    from teleop.realtime.result import exit_status
+
+    assert "stalled thread(s) inference" in result.failure
+    assert exit_status(result, "silsim bench latency") == 1
 
 
 def test_a_runner_runs_once_and_checks_its_durations():
@@ -367,3 +395,33 @@ def test_the_run_shortens_the_gil_switch_interval_and_restores_it():
 def test_runner_rejects_devices_without_a_mapper():
     with pytest.raises(InvalidRealtimeOption, match="devices"):
         make(devices={"right": VirtualOmega7()})
+
+
+class _SlowToOpen(FakeRenderer):
+    """A renderer whose open() takes `open_s` (a hung EGL context, say)."""
+
+    def __init__(self, open_s: float) -> None:
+        super().__init__()
+        self.open_s = open_s
+
+    def open(self) -> None:
+        time.sleep(self.open_s)
+        super().open()
+
+
+def test_a_stop_while_the_renderer_opens_ends_the_wait_at_once():
+    """Ctrl-C (a stop request) while the renderer opens: the run ends then, not when the
+    renderer has opened or the startup timeout (60 s) has passed."""
+    renderer = _SlowToOpen(10.0)
+    runner = make(renderer=renderer)
+    threading.Timer(0.3, lambda: runner.request_stop("interrupted", "Ctrl-C")).start()
+    result = runner.run(sim_s=60.0, wall_s=WALL_CAP_S)
+    assert result.cause == "interrupted"
+    assert renderer.opened_on is None  # it returned while the renderer was still opening
+
+
+def test_a_renderer_that_never_opens_in_time_ends_the_run_as_capture_failed():
+    runner = make(renderer=_SlowToOpen(1.5), startup_timeout_s=0.2)
+    result = runner.run(sim_s=60.0, wall_s=WALL_CAP_S)
+    assert result.cause == "capture_failed" and "did not open in time" in result.detail
+    assert result.failure.startswith("capture_failed")

@@ -119,6 +119,7 @@ def test_bench_soak_fake_reports_windows(capsys):
         (("latency", "--seconds", "0"), "--seconds=0.0 is invalid"),
         (("latency", "--speed-index-steps", "3"), "--speed-index-steps=3 is invalid"),
         (("soak", "--minutes", "-1"), "--minutes=-1.0 is invalid"),
+        (("soak", "--minutes", "61"), "--minutes=61.0 is invalid"),  # the session's 3600 s
         (("soak", "--minutes", "1", "--window-s", "100"), "--window-s=100.0 is invalid"),
     ],
 )
