@@ -26,7 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--size",
         type=int,
         default=None,
-        help="image size [px] (default: the protocol's, 128 for paper)",
+        help="image size [px] (default: the protocol's: 128 for the bench's paper, 256 for "
+        "the robot's)",
     )
     parser.add_argument(
         "--protocol",
@@ -106,7 +107,8 @@ def main(args: argparse.Namespace, run_sequence=None) -> int:
         print(json.dumps(figures))
     else:
         print(
-            f"{result.frames} frames in {result.sequences} sequences at {result.root} "
+            f"{result.frames} labelled rows (one per instrument and frame) in "
+            f"{result.sequences} sequences at {result.root} "
             f"({result.sequences_generated} generated now, {figures['wall_s']} s)"
         )
     return 0
