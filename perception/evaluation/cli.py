@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 __all__ = ["add_arguments", "main"]
 
@@ -100,6 +101,13 @@ def main(args: argparse.Namespace) -> int:
         test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
     )
     rep = evaluate(args.data, args.model, args.out, cfg)
+    scene = rep.metrics["scene"]
+    if None not in scene.values() and scene["data"] != scene["trained_on"]:
+        print(
+            f"silsim evaluate: note: the model was trained on the {scene['trained_on']} scene "
+            f"and these frames are the {scene['data']} scene's: out of its distribution",
+            file=sys.stderr,
+        )
     summary = {
         "metrics": rep.metrics_path,
         "plots": rep.plots,

@@ -309,6 +309,10 @@ def evaluate(
         "false_red": cnn["bands"].false_red.rate,
         "median_seq_mae_n": cnn["median_across_sequences"]["mae_n"],
         "regime": regime,
+        "scene": {
+            "data": ds.manifest.get("meta", {}).get("scene"),
+            "trained_on": ck.training.get("dataset_meta", {}).get("scene"),
+        },
         "ci95": block_bootstrap_ci(t, seq, y, p, seed=cfg.seed),
         "checkpoint": os.path.abspath(checkpoint_path),
         "dataset": os.path.abspath(data_root),

@@ -142,3 +142,31 @@ def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_pa
     assert m["regime"] == "cross-specimen"
     assert 0.05 < m["oracle_floor_mae_n"] == m["oracle_floor"]["mae_n"]
     assert m["oracle_floor"]["n_frames"] == m["n_frames"] == 16
+
+
+def test_evaluate_notes_frames_of_another_scene_than_the_model_s(
+    tiny_dataset, trained, tmp_path, capsys
+):
+    """A robot-view model read on bench frames (or the reverse) is out of its distribution:
+    the figures stand, and a note on stderr says why they are what they are."""
+    import json
+    import shutil
+
+    import torch
+
+    data = tmp_path / "bench"
+    shutil.copytree(tiny_dataset, data)
+    manifest = json.loads((data / "manifest.json").read_text())
+    manifest["meta"]["scene"] = "bench"
+    (data / "manifest.json").write_text(json.dumps(manifest))
+    payload = torch.load(trained.checkpoint_path, map_location="cpu", weights_only=True)
+    argv = ["evaluate", "--data", str(data), "--quiet", "--no-baselines", "--threads", "1"]
+    for scene, noted in (("bench", False), ("robot", True)):
+        payload["training"]["dataset_meta"] = {"scene": scene}
+        model = tmp_path / f"{scene}.pt"
+        torch.save(payload, model)
+        assert silsim([*argv, "--model", str(model), "--out", str(tmp_path / scene)]) == 0
+        err = capsys.readouterr().err
+        assert ("trained on the robot scene" in err) is noted, err
+        got = json.loads((tmp_path / scene / "metrics.json").read_text())["scene"]
+        assert got == {"data": "bench", "trained_on": scene}
