@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from haptics.errors import InvalidForce
+
 if TYPE_CHECKING:  # haptics.config reads the edges below: no import at run time
     from haptics.config import HapticConfig
 
@@ -47,6 +49,7 @@ __all__ = [
     "Band",
     "Gate",
     "Gating",
+    "as_float",
     "band_indices",
     "band_of",
     "classify",
@@ -71,8 +74,12 @@ class Band(Enum):
 
 
 def band_of(force_n: float) -> Band:
-    """Band of a force [N]: Green < 3.0 <= Yellow < 4.5 <= Red; UNKNOWN when NaN/inf."""
-    f = float(force_n)
+    """Band of a force [N]: Green < 3.0 <= Yellow < 4.5 <= Red; UNKNOWN when NaN/inf;
+    InvalidForce for what is not a number."""
+    try:
+        f = float(force_n)
+    except (TypeError, ValueError) as exc:
+        raise InvalidForce(force_n, "not a number") from exc
     if not math.isfinite(f):
         return Band.UNKNOWN
     if f < GREEN_MAX_N:
@@ -82,13 +89,15 @@ def band_of(force_n: float) -> Band:
 
 def band_indices(force_n: object) -> np.ndarray:
     """Band index of each force [N] (0 Green, 1 Yellow, 2 Red, as BAND_NAMES), same edges as
-    band_of. A NaN/inf force has no numeric band: ValueError naming how many there are."""
-    f = np.asarray(force_n, np.float64)
+    band_of. A NaN/inf force has no numeric band: InvalidForce (a ValueError) naming how many
+    there are."""
+    try:
+        f = np.asarray(force_n, np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidForce(force_n, "not an array of numbers") from exc
     bad = ~np.isfinite(f)
     if bad.any():
-        raise ValueError(
-            f"{int(bad.sum())} force(s) are NaN/inf: no band (valid: finite forces [N])"
-        )
+        raise InvalidForce(f"{int(bad.sum())} value(s)", "NaN/inf: no band")
     edges = np.array([GREEN_MAX_N, RED_MIN_N])
     return np.searchsorted(edges, f, side="right").astype(np.int64)
 
@@ -108,9 +117,19 @@ class Gating(NamedTuple):
     gate: Gate
 
 
+def as_float(value: object) -> float:
+    """value as a float; NaN for what is not a number (NaN is never shown, always warned)."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        return math.nan
+
+
 def classify(force_n: float, sigma_n: float, config: HapticConfig, t_s: float = 0.0) -> Gating:
     """Band and gate of an estimate force_n [N] with uncertainty sigma_n [N] at time t_s [s],
-    with the config's band edges (GREEN_MAX_N / RED_MIN_N unless the config moves them)."""
+    with the config's band edges (GREEN_MAX_N / RED_MIN_N unless the config moves them);
+    what is not a number is INVALID, as NaN."""
+    force_n, sigma_n, t_s = (as_float(v) for v in (force_n, sigma_n, t_s))
     if not math.isfinite(force_n) or force_n < config.force_min_valid_n:
         return Gating(Band.UNKNOWN, Gate.INVALID)
     if force_n >= config.red_min_n:

@@ -138,11 +138,15 @@ class HapticDevice(ABC):
         """Render a HapticCommand: amplitude * force_max_n along the unit `direction` and
         amplitude * gripper_force_max_n on the gripper (the paper maps both the same way),
         and its vibration (the warning pattern, or none)."""
+        if not isinstance(command, HapticCommand):
+            raise DeviceCommandError("command", command, "a HapticCommand")
+        a = as_scalar("amplitude", command.amplitude, "-")
+        if not abs(a) <= 1.0:  # a command is unitless: beyond 1 it would exceed the device
+            raise DeviceCommandError("amplitude", a, "a finite number in [-1, 1]")
         d = as_vector("direction", direction, 3, "-")
         norm = float(np.linalg.norm(d))
         if not (math.isfinite(norm) and norm > 0.0):
             raise DeviceCommandError("direction", direction, "3 finite numbers, not all zero")
-        a = float(command.amplitude)
         self.send_force(a * self.force_max_n * d / norm, a * self.gripper_force_max_n)
         self.vibrate(command.vibration)
 

@@ -27,6 +27,14 @@ class ConfigError(HapticsError):
         super().__init__(f"{field}={value!r} is invalid; valid: {shown}")
 
 
+class InvalidForce(HapticsError, ValueError):
+    """A force that has no band: NaN/inf, or not a number (a ValueError too, as before)."""
+
+    def __init__(self, value: object, what: str) -> None:
+        self.value = value
+        super().__init__(f"force_n={value!r}: {what} (valid: finite forces [N])")
+
+
 class PresetNotFound(HapticsError):
     """A preset name that is neither a shipped preset nor an existing TOML file."""
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
-from haptics.bands import Gate, classify
+from haptics.bands import Gate, as_float, classify
 from haptics.command import ForceEstimateLike, HapticCommand
 from haptics.config import HapticConfig
 from haptics.laws import steps_to_90_percent
-from haptics.mapping import FilterState, _as_float, map_force
+from haptics.mapping import FilterState, check_estimate, map_force
 from haptics.smoothers import Smoother, make_smoother
 
 __all__ = ["HapticMapper", "step_lag_bound_s"]
@@ -38,12 +38,13 @@ class HapticMapper:
 
     def update(self, estimate: ForceEstimateLike, t_issued_s: float | None = None) -> HapticCommand:
         """The command for one estimate (force_n [N], sigma_n [N], t_exposure_s [s])."""
+        check_estimate(estimate)
         cfg = self.config
-        t_s = _as_float(estimate.t_exposure_s)
+        t_s = as_float(estimate.t_exposure_s)
         fresh = math.isfinite(t_s) and (self.state is None or t_s > self.state.t_s)
         if fresh:
-            force_n = _as_float(estimate.force_n)
-            sigma_n = _as_float(estimate.sigma_n)
+            force_n = as_float(estimate.force_n)
+            sigma_n = as_float(estimate.sigma_n)
             if classify(force_n, sigma_n, cfg, t_s).gate is Gate.INVALID:
                 # out of range or no valid sigma: a missing sample, not a number to average
                 force_n = math.nan

@@ -17,9 +17,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from haptics.bands import Gate, classify
+from haptics.bands import Gate, as_float, classify
 from haptics.command import ForceEstimateLike, HapticCommand, Mode
 from haptics.config import HapticConfig
+from haptics.errors import ConfigError
 from haptics.laws import dead_band, effective_gain, first_order, saturate, scale_to_unit
 
 __all__ = ["FilterState", "MappingStep", "map_force"]
@@ -37,11 +38,11 @@ class MappingStep(NamedTuple):
     state: FilterState | None
 
 
-def _as_float(value: object) -> float:
-    try:
-        return float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError, OverflowError):
-        return math.nan
+def check_estimate(estimate: object) -> None:
+    """ConfigError unless `estimate` has the fields of an estimate (its values may be NaN:
+    they are warned, never shown)."""
+    if not all(hasattr(estimate, a) for a in ("force_n", "sigma_n", "t_exposure_s")):
+        raise ConfigError("estimate", estimate, "an estimate with force_n, sigma_n, t_exposure_s")
 
 
 def map_force(
@@ -61,18 +62,20 @@ def map_force(
     smoothed_force_n: the smoother's output [N] to use for the magnitude (default: the raw
         force). t_issued_s: issue time [s] (default: the exposure time, or the last one).
     """
-    force_n = _as_float(estimate.force_n)
-    sigma_n = _as_float(estimate.sigma_n)
-    t_s = _as_float(estimate.t_exposure_s)
+    check_estimate(estimate)
+    force_n = as_float(estimate.force_n)
+    sigma_n = as_float(estimate.sigma_n)
+    t_s = as_float(estimate.t_exposure_s)
     magnitude_n = force_n
-    if smoothed_force_n is not None and math.isfinite(_as_float(smoothed_force_n)):
-        magnitude_n = _as_float(smoothed_force_n)
+    if smoothed_force_n is not None and math.isfinite(as_float(smoothed_force_n)):
+        magnitude_n = as_float(smoothed_force_n)
     gating = classify(force_n, sigma_n, config, t_s)
     if gating.gate is not Gate.INVALID and magnitude_n > force_n:
         # judge the larger of raw and smoothed: the warning starts with the raw estimate and
         # lasts while the smoothed value (the number that would be shown) is still in Red
         gating = classify(magnitude_n, sigma_n, config, t_s)
-    if gating.gate is Gate.NONE and getattr(estimate, "withheld", False) is True:
+    # any true value withholds (numpy's bool too: `is True` let a withheld number through)
+    if gating.gate is Gate.NONE and bool(getattr(estimate, "withheld", False)):
         gating = gating._replace(gate=Gate.UPSTREAM)
     target = math.nan
     if math.isfinite(magnitude_n) and math.isfinite(sigma_n) and sigma_n >= 0.0:
@@ -100,7 +103,7 @@ def map_force(
         new_state = FilterState(y, t_s)
     amplitude = saturate(y, config.u_max)
 
-    if t_issued_s is None or not math.isfinite(_as_float(t_issued_s)):
+    if t_issued_s is None or not math.isfinite(as_float(t_issued_s)):
         t_issued_s = (
             t_s
             if math.isfinite(t_s)

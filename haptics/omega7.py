@@ -28,6 +28,9 @@ from haptics.warning import PulseTrain
 
 __all__ = ["RenderLog", "VirtualOmega7"]
 
+MAX_ADVANCE_S = 60.0
+"""The longest jump of `advance_to` [s]: the loop advances the device by one haptic period."""
+
 ACTIVE_TRANSLATIONS = 3
 PASSIVE_ROTATIONS = 3
 ACTIVE_GRIPPER = 1
@@ -130,6 +133,10 @@ class VirtualOmega7(HapticDevice):
             t_s = math.nan
         if not math.isfinite(t_s) or t_s < self._t_s:
             raise SimTimeError(t_s, self._t_s)
+        if t_s - self._t_s > MAX_ADVANCE_S:  # each servo tick is run: a jump of days never ends
+            raise DeviceCommandError(
+                "t_s", t_s, f"at most {MAX_ADVANCE_S:g} s past the device clock ({self._t_s:g} s)"
+            )
         period_s = 1.0 / self.config.servo_rate_hz
         # ticks whose time is within 1e-9 s of t_s count as due (float round-off)
         last = math.floor(t_s * self.config.servo_rate_hz + 1e-9)

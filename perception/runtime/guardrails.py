@@ -90,6 +90,6 @@ def apply_guardrails(
             config.max_force_n, math.inf, t_exposure_s, Band.HIGH_UNKNOWN, True, raw
         )
     force = min(max(raw, config.min_force_n), config.max_force_n)
-    withheld = force >= config.high_force_n or sigma > config.sigma_gate_n
+    withheld = bool(force >= config.high_force_n or sigma > config.sigma_gate_n)
     band = Band.HIGH_UNKNOWN if withheld else band_of(force)
     return ForceEstimate(force, sigma, float(t_exposure_s), band, withheld, raw)

@@ -10,6 +10,7 @@ from haptics import (
     DeviceCommandError,
     DeviceNotConnected,
     ForceSample,
+    HapticCommand,
     HapticDevice,
     HapticMapper,
     Mode,
@@ -92,6 +93,14 @@ def test_bad_commands_raise():
             dev.set_handle([0, 0, 0], rotation=np.diag([1.0, 1.0, -1.0]))
         with pytest.raises(DeviceCommandError):
             dev.set_handle([0, 0, 0], buttons=(True, False))
+        # a command is unitless in [-1, 1]: 50 would ask 50 x the device (it was clipped)
+        for amplitude in (50.0, -50.0, math.nan, "abc"):
+            with pytest.raises(DeviceCommandError, match="amplitude"):
+                dev.render(HapticCommand(amplitude, Mode.NUMERIC, None, 0.0))
+        for not_a_command in (None, 0.5):
+            with pytest.raises(DeviceCommandError, match="command"):
+                dev.render(not_a_command)
+        dev.render(HapticCommand(-1.0, Mode.NUMERIC, None, 0.0))  # the range's edge is valid
 
 
 def test_sim_time_cannot_go_back():
@@ -104,6 +113,9 @@ def test_sim_time_cannot_go_back():
             dev.step(math.nan)
         with pytest.raises(SimTimeError):
             dev.step(10**400)
+        with pytest.raises(DeviceCommandError, match="at most 60 s"):  # every tick would run
+            dev.advance_to(1e7)
+        assert dev.t_s == 1.0
 
 
 def test_force_saturates_to_the_envelope_keeping_direction():

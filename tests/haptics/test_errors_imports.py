@@ -12,6 +12,7 @@ from haptics.errors import (
     DeviceCommandError,
     DeviceNotConnected,
     HapticsError,
+    InvalidForce,
     PresetFormatError,
     PresetNotFound,
     SimTimeError,
@@ -25,6 +26,7 @@ CASES = [
     (DeviceAlreadyConnected("VirtualOmega7"), {"device": "VirtualOmega7"}),
     (DeviceCommandError("force_n", [1], "3 finite numbers [N]"), {"name": "force_n"}),
     (SimTimeError(0.5, 1.0), {"t_s": 0.5, "now_s": 1.0}),
+    (InvalidForce("abc", "not a number"), {"value": "abc"}),
 ]
 
 

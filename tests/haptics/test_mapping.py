@@ -329,3 +329,37 @@ def test_invalid_estimate_is_a_missing_sample_for_the_smoother(kind, force_n, si
     assert bad.mode is Mode.WARNING and bad.gate is Gate.INVALID
     after = m.update(ForceSample(2.0, 0.1, 7 / 6))
     assert after.mode is Mode.NUMERIC and after.force_display_n == pytest.approx(2.0, abs=1e-9)
+
+
+def test_a_withheld_flag_of_any_true_kind_withholds_the_number():
+    """numpy's bool (what `sigma > gate` gives when the gate is a numpy float) withholds too:
+    `is True` let a withheld number through as a numeric cue."""
+    cfg = load_preset("paper")
+
+    class Withheld(NamedTuple):
+        force_n: float
+        sigma_n: float
+        t_exposure_s: float
+        withheld: object
+
+    for flag in (True, np.True_, 1):
+        cmd, _ = map_force(Withheld(1.0, 0.05, 1.0, flag), cfg)
+        assert cmd.mode is Mode.WARNING and cmd.amplitude == 0.0, flag
+    cmd, _ = map_force(Withheld(1.0, 0.05, 1.0, np.False_), cfg)
+    assert cmd.mode is Mode.NUMERIC
+
+
+def test_what_is_not_an_estimate_or_a_number_is_refused_or_warned():
+    from haptics import ConfigError, HapticMapper, InvalidForce, band_indices, band_of
+    from haptics.bands import Gate, classify
+
+    cfg = load_preset("paper")
+    for call in (lambda: map_force(None, cfg), lambda: HapticMapper().update(None)):
+        with pytest.raises(ConfigError, match="estimate"):
+            call()
+    for bad in ("abc", None):
+        with pytest.raises(InvalidForce, match="not a number"):
+            band_of(bad)
+    with pytest.raises(InvalidForce):  # a ValueError too, as before
+        band_indices(["x"])
+    assert classify("abc", 0.1, cfg).gate is Gate.INVALID  # warned, never shown
