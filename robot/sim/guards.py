@@ -59,7 +59,7 @@ def check_step(data: mujoco.MjData, time_s: float) -> None:
 
 def check_finite(data: mujoco.MjData) -> None:
     """Raise SimulationDiverged if the state holds NaN or inf."""
-    for name in ("qpos", "qvel", "qacc"):
+    for name in ("qpos", "qvel", "qacc", "actuator_force"):  # NaN forces hold a robot still
         arr = getattr(data, name)
         if not np.isfinite(arr.sum()):  # one reduction; NaN/inf anywhere poisons the sum
             if not np.all(np.isfinite(arr)):

@@ -152,6 +152,10 @@ class SceneConfig:
                 raise InvalidSimOption(name, str(path), "an existing file")
         if not 0.001 <= self.tip_radius_m <= 0.004:
             raise InvalidSimOption("tip_radius_m", self.tip_radius_m, "in [1, 4] mm")
+        if not all(math.isfinite(float(c)) for c in self.tissue_centre_w_m):
+            raise InvalidSimOption(
+                "tissue_centre_w_m", self.tissue_centre_w_m, "3 finite numbers [m]"
+            )
         if not -0.2 <= self.tissue_centre_w_m[2] <= -0.05:
             raise InvalidSimOption(
                 "tissue_centre_w_m",
@@ -166,8 +170,8 @@ class SceneConfig:
             "kp_jaw_nm_per_rad",
             "port_radius_m",
         ):
-            if not getattr(self, name) > 0:
-                raise InvalidSimOption(name, getattr(self, name), "> 0")
+            if not 0 < getattr(self, name) < math.inf:
+                raise InvalidSimOption(name, getattr(self, name), "> 0, finite")
         if self.msaa_samples not in (0, 2, 4, 8):
             raise InvalidSimOption("msaa_samples", self.msaa_samples, [0, 2, 4, 8])
         if not self.tissue.half_width_m < self.wall_half_width_m <= 0.5:
@@ -182,9 +186,11 @@ class SceneConfig:
                 self.tissue.texture_half_width_m,
                 f"0 or wall_half_width_m={self.wall_half_width_m} (seamless)",
             )
-        if not self.equality_solref[0] > 0:
+        timeconst, dampratio = self.equality_solref
+        # MuJoCo replaces a mixed or non-finite pair with its default, with a warning only
+        if not (0 < timeconst < math.inf and 0 < dampratio < math.inf):
             raise InvalidSimOption(
-                "equality_solref", self.equality_solref, "(timeconst > 0 [s], dampratio)"
+                "equality_solref", self.equality_solref, "(timeconst > 0 [s], dampratio > 0)"
             )
 
 

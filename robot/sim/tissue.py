@@ -23,6 +23,7 @@ are rescaled in place (`TissueHandle.set_stiffness`). Documented range: `YOUNG_R
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, fields, replace
 from functools import cache
@@ -140,15 +141,21 @@ class TissueConfig:
         need(lo <= self.young_pa <= hi, "young_pa", f"in [{lo:.3g}, {hi:.3g}] Pa")
         need(0.0 <= self.poisson < 0.5, "poisson", "in [0, 0.5)")
         need(0.0005 <= self.thickness_m <= 0.01, "thickness_m", "in [0.0005, 0.01] m")
-        need(self.elastic_damping_s >= 0, "elastic_damping_s", ">= 0")
-        need(self.foundation_n_per_m3 > 0, "foundation_n_per_m3", "> 0")
-        need(self.areal_density_kg_per_m2 > 0, "areal_density_kg_per_m2", "> 0")
+        need(0 <= self.elastic_damping_s < math.inf, "elastic_damping_s", ">= 0, finite")
+        need(0 < self.foundation_n_per_m3 < math.inf, "foundation_n_per_m3", "> 0, finite")
+        need(0 < self.areal_density_kg_per_m2 < math.inf, "areal_density_kg_per_m2", "> 0, finite")
         need(0 < self.radius_m <= 0.005, "radius_m", "in (0, 0.005] m")
-        need(self.friction >= 0, "friction", ">= 0")
+        need(0 <= self.friction < math.inf, "friction", ">= 0, finite")
         need(
-            self.solref[0] < 0 and self.solref[1] < 0,
+            -math.inf < self.solref[0] < 0 and -math.inf < self.solref[1] < 0,
             "solref",
             "direct (negative) stiffness and damping, e.g. (-1e6, -1e3)",
+        )
+        dmin, dmax, width = self.solimp
+        need(
+            0 < dmin <= dmax < 1 and 0 < width < math.inf,
+            "solimp",
+            "(dmin, dmax, width): 0 < dmin <= dmax < 1, width > 0 [m]",
         )
         # dt = 10 ms was measured to tunnel or jump to 11 N; < 50 iterations loses contact.
         need(0 < self.timestep_s <= 0.005, "timestep_s", "in (0, 0.005] s")

@@ -74,6 +74,10 @@ def test_non_finite_state_is_caught() -> None:
     scene.data.qacc[3] = np.inf
     with pytest.raises(SimulationDiverged, match="non-finite qacc"):
         check_finite(scene.data)
+    scene = BenchScene()
+    scene.data.actuator_force[0] = np.nan  # NaN forces hold the robot still: a press read 0 N
+    with pytest.raises(SimulationDiverged, match="non-finite actuator_force"):
+        check_finite(scene.data)
 
 
 def test_exploding_contact_force() -> None:

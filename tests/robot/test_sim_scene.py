@@ -84,6 +84,10 @@ def test_shafts_touch_each_other_and_the_tissue_the_rest_only_the_tissue(scene) 
         ("urdf_path", "nope.urdf"),
         ("msaa_samples", 3),
         ("tissue_centre_w_m", (0.0, 0.0, 0.05)),
+        ("tissue_centre_w_m", (float("nan"), 0.0, -0.1)),  # ran on with NaN tissue
+        ("kp_linear_n_per_m", float("inf")),  # NaN actuator forces: a press read 0 N
+        ("equality_solref", (0.005, float("nan"))),  # MuJoCo swapped in its default
+        ("equality_solref", (0.005, 0.0)),
     ],
 )
 def test_invalid_scene_option(field: str, value: object) -> None:

@@ -159,6 +159,10 @@ def test_stiffness_out_of_range(young: float, scale: float) -> None:
         ("mesh", "hex"),
         ("coarse_cells", 0),  # the rings need at least the border ring
         ("fine_half_width_m", 0.030),  # all fine needs coarse_cells 0 (a grid)
+        ("foundation_n_per_m3", float("inf")),  # a press read 0 N
+        ("elastic_damping_s", float("inf")),
+        ("solimp", (0.5, 0.99, float("nan"))),
+        ("solimp", (0.99, 0.5, 0.0005)),  # dmin above dmax
     ],
 )
 def test_invalid_tissue_config(field: str, value: object) -> None:
