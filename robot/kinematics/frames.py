@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from robot.errors import InvalidArgument
-from robot.kinematics.model import RobotModel, check_configuration
+from robot.kinematics.model import RobotModel, check_array, check_configuration
 
 __all__ = [
     "KEY_FRAMES",
@@ -109,7 +109,9 @@ def shaft_lines(
     rcm = {
         "left": poses["rcm_left"][:3, 3],
         "right": poses["rcm_right"][:3, 3],
-        "camera": np.zeros(3) if incision_w is None else np.asarray(incision_w, dtype=float),
+        "camera": np.zeros(3)
+        if incision_w is None
+        else check_array(incision_w, "incision_w", (3,)),
     }
     tip = {
         "left": poses["tip_left"][:3, 3],

@@ -41,6 +41,7 @@ class ProjectionResult(NamedTuple):
 
 def closure_residual(robot: RobotModel, q: np.ndarray) -> ClosureResidual:
     """Closure errors at q, read from the Pinocchio constraint data (`cm.calc`, then `oMc`)."""
+    q = check_configuration(robot, q)  # a NaN q gave a NaN residual, a short one pin's error
     pin.forwardKinematics(robot.model, robot.data, q)
     rows = np.empty((len(robot.constraints), 3))
     for k, (cm, cd) in enumerate(zip(robot.constraints, robot.constraint_datas, strict=True)):

@@ -22,7 +22,7 @@ from robot.errors import (
 )
 from robot.geometry import LEG_COUNT
 from robot.kinematics.loop_closure import project_to_constraints
-from robot.kinematics.model import RobotModel, check_array
+from robot.kinematics.model import RobotModel, check_array, check_configuration
 
 __all__ = [
     "PlatformFkResult",
@@ -308,7 +308,7 @@ def platform_fk(
         T0[2, 3] = 0.2
         q_guess = robot.neutral()
         legs.write_q(q_guess, T0, legs.ik(T0, check=False))
-    q = np.array(q_guess, dtype=float)
+    q = check_configuration(robot, q_guess).copy()
     q[legs.q_idx_rail] = rails
     fixed = tuple(f"rail_{n}" for n in range(1, LEG_COUNT + 1))
     res = project_to_constraints(

@@ -30,6 +30,7 @@ import numpy as np
 
 from robot.errors import (
     InvalidGeometry,
+    InvalidShape,
     JointLimitExceeded,
     MalformedUrdf,
     NonFiniteInput,
@@ -128,6 +129,15 @@ def _scalar(value: float, name: str) -> float:
     if not math.isfinite(v):
         raise NonFiniteInput(name, value)
     return v
+
+
+def _pair(value: object, name: str) -> tuple[float, float]:
+    """(left, right) finite floats; InvalidShape for one number or another length."""
+    try:
+        left, right = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise InvalidShape(name, np.shape(value), (2,)) from None
+    return _scalar(left, f"{name}[0]"), _scalar(right, f"{name}[1]")
 
 
 def _axis(robot: RobotModel, jid: int) -> np.ndarray:
@@ -357,7 +367,8 @@ class RcmIkSolver:
         k = 1.0 / (1.0 + zz)
         x0 = (1.0 - k * zx * zx, -k * zx * zy, -zx)
         y0 = (-k * zx * zy, 1.0 - k * zy * zy, -zy)
-        c, s = math.cos(view_roll_rad), math.sin(view_roll_rad)
+        roll = _scalar(view_roll_rad, "view_roll_rad")  # NaN gave a NaN pose
+        c, s = math.cos(roll), math.sin(roll)
         h = self.standoff_m
         return np.array(
             [
@@ -419,8 +430,8 @@ class RcmIkSolver:
             self.config.camera_depth_default_m if camera_depth_m is None else camera_depth_m,
             "camera_depth_m",
         )
-        roll = (_scalar(roll_rad[0], "roll_rad[0]"), _scalar(roll_rad[1], "roll_rad[1]"))
-        jaw = (_scalar(jaw_rad[0], "jaw_rad[0]"), _scalar(jaw_rad[1], "jaw_rad[1]"))
+        roll = _pair(roll_rad, "roll_rad")
+        jaw = _pair(jaw_rad, "jaw_rad")
         T = self.platform_pose(view_dir_w, _scalar(view_roll_rad, "view_roll_rad"))
         R, p = T[:3, :3], T[:3, 3]
         q_cam = depth + self.camera_q_at_zero_depth_m

@@ -139,6 +139,32 @@ def test_nan_and_shape_input(robot, solver):
         project_to_constraints(robot, q)
 
 
+def test_nan_and_shape_input_of_the_other_public_functions(robot, solver):
+    """Each returned NaN or raised a dependency's error (pinocchio, TypeError, IndexError)."""
+    from robot.kinematics.frames import shaft_lines
+    from robot.kinematics.loop_closure import closure_residual
+
+    good = solver.solve(LEFT, RIGHT, [0, 0, -1]).q
+    q = good.copy()
+    q[5] = math.nan
+    with pytest.raises(NonFiniteInput):
+        closure_residual(robot, q)
+    with pytest.raises(InvalidShape):
+        closure_residual(robot, good[:3])
+    with pytest.raises(NonFiniteInput, match="view_roll_rad"):
+        solver.platform_pose([0, 0, -1], math.nan)
+    with pytest.raises(NonFiniteInput, match="incision_w"):
+        shaft_lines(robot, good, [math.nan, 0, 0])
+    with pytest.raises(InvalidShape, match="incision_w"):
+        shaft_lines(robot, good, [0, 0])
+    for name in ("roll_rad", "jaw_rad"):
+        with pytest.raises(InvalidShape, match=name):
+            solver.solve(LEFT, RIGHT, [0, 0, -1], **{name: 0.3})
+    with pytest.raises(InvalidShape):
+        platform_fk(solver.legs, good[solver.legs.q_idx_rail], q_guess=good[:10])
+    assert closure_residual(robot, good).max_m < 1e-9  # the valid call unchanged
+
+
 def test_target_outside_the_workspace(solver):
     ws = Workspace()
     with pytest.raises(TargetOutOfWorkspace) as info:
