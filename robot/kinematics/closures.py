@@ -36,9 +36,20 @@ def read_loop_closures(path: Path) -> list[LoopClosure]:
         raise MalformedUrdf(str(path), "needs one or more [[closure]] tables")
     out = []
     for k, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise MalformedUrdf(str(path), f"closure {k} is {entry!r}, not a [[closure]] table")
         missing = [key for key in ("name", "type", "frame_a", "frame_b") if key not in entry]
         if missing:
             raise MalformedUrdf(str(path), f"closure {k} lacks {missing}")
+        odd = [
+            key for key in ("name", "type", "frame_a", "frame_b") if not isinstance(entry[key], str)
+        ]
+        if odd:
+            raise MalformedUrdf(str(path), f"closure {k}: {odd} must be strings (frame names)")
+        if entry["frame_a"] == entry["frame_b"]:
+            raise MalformedUrdf(
+                str(path), f"closure {entry['name']!r} joins {entry['frame_a']!r} to itself"
+            )
         if entry["type"] not in CLOSURE_TYPES:
             raise MalformedUrdf(
                 str(path),
@@ -46,6 +57,10 @@ def read_loop_closures(path: Path) -> list[LoopClosure]:
                 f"{entry['type']!r}; valid types: {list(CLOSURE_TYPES)}",
             )
         out.append(LoopClosure(entry["name"], entry["type"], entry["frame_a"], entry["frame_b"]))
+    names = [c.name for c in out]
+    pairs = [frozenset((c.frame_a, c.frame_b)) for c in out]
+    if len(set(names)) != len(names) or len(set(pairs)) != len(pairs):
+        raise MalformedUrdf(str(path), "a closure is listed twice (by name or by its two frames)")
     return out
 
 

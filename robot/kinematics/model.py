@@ -11,6 +11,7 @@ import pinocchio as pin
 from robot.errors import FrameNotFound, InvalidShape, MalformedUrdf, NonFiniteInput
 from robot.geometry import SIDES
 from robot.kinematics.closures import LoopClosure, constraint_model, read_loop_closures
+from robot.kinematics.urdf_check import check_urdf
 from robot.urdf_build import CLOSURES_NAME, URDF_DIR, URDF_NAME
 
 __all__ = [
@@ -102,12 +103,13 @@ def load_model(
 ) -> RobotModel:
     """Load the URDF into Pinocchio and the loop closures as `pin.RigidConstraintModel`s.
 
-    Raises MalformedUrdf if the URDF cannot be parsed, FrameNotFound if a closure names a frame
-    the URDF lacks.
+    Raises MalformedUrdf if the URDF cannot be parsed or holds values that make no sense
+    (robot.kinematics.urdf_check), FrameNotFound if a closure names a frame the URDF lacks.
     """
     urdf_path = Path(urdf_path)
     if not urdf_path.is_file():
         raise MalformedUrdf(str(urdf_path), "no such file")
+    check_urdf(urdf_path)  # what urdfdom would report on stderr only, or load silently
     try:
         model = pin.buildModelFromUrdf(str(urdf_path))
     except (RuntimeError, ValueError) as exc:

@@ -62,6 +62,39 @@ def test_malformed_urdf(tmp_path):
     assert info.value.path == str(bad)
     with pytest.raises(MalformedUrdf, match="no such file"):
         load_model(tmp_path / "missing.urdf")
+    with pytest.raises(MalformedUrdf, match="not well-formed XML"):  # the reason, not only
+        load_model(bad)  # "does not contain a valid URDF model" (urdfdom's is on stderr)
+
+
+@pytest.mark.parametrize(
+    ("edit", "says"),
+    [
+        (('lower="0.45" upper="0.85"', 'lower="0.85" upper="0.45"'), "lower <= upper"),
+        (('lower="0.45" upper="0.85"', 'lower="nan" upper="0.85"'), "lower <= upper"),
+        (('<axis xyz="1 0 0"/>', '<axis xyz="0 0 0"/>'), "not all 0"),
+        (('<mass value="5"/>', '<mass value="-5"/>'), "mass"),
+        (('<mass value="5"/>', '<mass value="nan"/>'), "mass"),  # urdfdom dropped it to 0
+        (("<robot ", "<robt "), "not well-formed"),
+        (
+            (
+                '<mass value="5"/>',
+                '<mass value="5"/></inertial><visual><geometry>'
+                '<mesh filename="missing.stl"/></geometry></visual><inertial>',
+            ),
+            "missing.stl",
+        ),
+    ],
+)
+def test_a_urdf_with_values_that_make_no_sense_is_refused(tmp_path, edit, says):
+    """Each loaded silently before (or failed with urdfdom's one sentence)."""
+    old, new = edit
+    text = DEFAULT_URDF.read_text()
+    assert old in text
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(text.replace(old, new, 1))
+    with pytest.raises(MalformedUrdf, match=says) as info:
+        load_model(bad)
+    assert info.value.path == str(bad)
 
 
 def test_malformed_loop_closure_file(tmp_path):
@@ -69,6 +102,16 @@ def test_malformed_loop_closure_file(tmp_path):
     bad.write_text('[[closure]]\nname = "s1"\ntype = "hinge"\nframe_a = "a"\nframe_b = "b"\n')
     with pytest.raises(MalformedUrdf, match="valid types"):
         load_model(DEFAULT_URDF, bad)
+    one = 'name = "s1"\ntype = "point"\nframe_a = "a"\nframe_b = "b"\n'
+    for text, says in (
+        ("closure = [1, 2]\n", "not a \\[\\[closure\\]\\] table"),
+        ('[[closure]]\nname = "s1"\ntype = "point"\nframe_a = 7\nframe_b = "b"\n', "strings"),
+        ('[[closure]]\nname = "s1"\ntype = "point"\nframe_a = "a"\nframe_b = "a"\n', "itself"),
+        (f"[[closure]]\n{one}[[closure]]\n{one}", "twice"),
+    ):
+        bad.write_text(text)
+        with pytest.raises(MalformedUrdf, match=says):
+            load_model(DEFAULT_URDF, bad)
 
 
 def test_missing_loop_closure_frame_lists_the_frames(tmp_path):
