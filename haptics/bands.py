@@ -97,7 +97,8 @@ def band_indices(force_n: object) -> np.ndarray:
         raise InvalidForce(force_n, "not an array of numbers") from exc
     bad = ~np.isfinite(f)
     if bad.any():
-        raise InvalidForce(f"{int(bad.sum())} value(s)", "NaN/inf: no band")
+        n = int(bad.sum())
+        raise InvalidForce(float(f[bad].flat[0]), f"{n} of {f.size} forces are NaN/inf: no band")
     edges = np.array([GREEN_MAX_N, RED_MIN_N])
     return np.searchsorted(edges, f, side="right").astype(np.int64)
 

@@ -169,10 +169,11 @@ class LockstepLoop:
         try:
             self.sim = Simulation(SimConfig(scene=scene_cfg, render_size_px=lp.render_size_px))
         except UNREACHABLE as exc:  # the start pose is solved as the scene is built
+            start = {k: getattr(st, k) for k in ("tip_left_m", "tip_right_m", "view_dir")}
             raise ConfigError(
                 f"scenario {scenario.name!r} [start]",
-                {"tip_left_m": st.tip_left_m, "tip_right_m": st.tip_right_m},
-                f"tips the robot reaches from its home pose ({exc})",
+                {**start, "camera_depth_m": st.camera_depth_m},
+                f"a start the robot reaches: tips, view and camera depth ({exc})",
             ) from exc
         self.steps_per_tick = round(self.dt_ctrl_s / self.sim.dt_s)
         self.robot = load_model()

@@ -11,8 +11,8 @@ import argparse
 import json
 import time
 
-from perception.data.generation import PROTOCOLS, REGIMES, generate_dataset
-from perception.data.robot_plan import ROBOT_PROTOCOLS, TOOL_CHOICES
+from perception.data.generation import PROTOCOLS, REGIMES, SIZE_RANGE_PX, generate_dataset
+from perception.data.robot_plan import ROBOT_PROTOCOLS, ROBOT_SIZE_RANGE_PX, TOOL_CHOICES
 from perception.errors import DatasetWriteError, InvalidConfig
 
 __all__ = ["add_arguments", "main"]
@@ -60,13 +60,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-SIZE_RANGE_PX = {"bench": (16, 1024), "robot": (64, 1024)}
-"""--size each scene's protocol takes [px] (the robot's ROI crops need a frame of >= 64 px)."""
+SCENE_SIZE_RANGE_PX = {"bench": SIZE_RANGE_PX, "robot": ROBOT_SIZE_RANGE_PX}
+"""--size each scene's protocol takes [px]."""
 
 
 def main(args: argparse.Namespace, run_sequence=None) -> int:
     t0 = time.perf_counter()
-    lo, hi = SIZE_RANGE_PX[args.scene]
+    lo, hi = SCENE_SIZE_RANGE_PX[args.scene]
     if args.size is not None and not lo <= args.size <= hi:
         raise InvalidConfig("--size", args.size, f"in [{lo}, {hi}] px for --scene {args.scene}")
     if args.scene == "robot":

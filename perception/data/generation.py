@@ -39,11 +39,15 @@ from perception.errors import DatasetWriteError, UnknownChoice, check_seed
 __all__ = [
     "PROTOCOLS",
     "REGIMES",
+    "SIZE_RANGE_PX",
     "GenerationResult",
     "Protocol",
     "generate_dataset",
     "sequence_plan",
 ]
+
+SIZE_RANGE_PX = (16, 1024)
+"""Image sizes [px] a bench protocol takes."""
 
 REGIMES = ("specimen", "cross-specimen")
 """Tissue regimes: one preparation (nominal stiffness) or stiffness drawn per sequence."""
@@ -81,7 +85,7 @@ class Protocol:
             "force_max_n": 0 < self.force_max_n <= FORCE_RANGE_MAX_N,
             "levels": 1 <= self.levels <= 10,
             "record_rate_hz": 0 < self.record_rate_hz <= 60.0,
-            "size_px": 16 <= self.size_px <= 1024,
+            "size_px": SIZE_RANGE_PX[0] <= self.size_px <= SIZE_RANGE_PX[1],
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:

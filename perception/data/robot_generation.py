@@ -107,6 +107,6 @@ def generate_robot_dataset(
             info[plan.sequence_id] = {**plan._asdict(), **(extra or {})}
             writer.set_meta(sequence_info=info)
             writer.mark_complete(plan.sequence_id)
-            bar.set_postfix(images=frames)  # labels.csv has a row per instrument of each
+            bar.set_postfix(images=frames)  # labels.csv: a row per instrument and image
     total = len(load_dataset(root, check_files=False))  # rows: one per instrument and frame
     return GenerationResult(root, sequences, len(todo), total)

@@ -28,12 +28,16 @@ from robot.geometry import CAMERA_DEPTH_RANGE_M
 
 __all__ = [
     "ROBOT_PROTOCOLS",
+    "ROBOT_SIZE_RANGE_PX",
     "TOOL_CHOICES",
     "ProtocolController",
     "RobotProtocol",
     "RobotSequencePlan",
     "robot_sequence_plan",
 ]
+
+ROBOT_SIZE_RANGE_PX = (64, 1024)
+"""Frame sizes [px] a robot protocol takes (the ROI crops need >= 64 px)."""
 
 TOOL_CHOICES = ("left", "right", "both", "either")
 """Which instrument presses: one, both at once, or either (drawn per sequence)."""
@@ -77,7 +81,7 @@ class RobotProtocol:
             "view_tilt_max_rad": 0 <= self.view_tilt_max_rad <= math.radians(15.0),
             "camera_depth_range_m": CAMERA_DEPTH_RANGE_M[0] <= lo <= hi <= CAMERA_DEPTH_RANGE_M[1],
             "tip_jitter_m": 0 <= self.tip_jitter_m <= 0.01,
-            "size_px": 64 <= self.size_px <= 1024,
+            "size_px": ROBOT_SIZE_RANGE_PX[0] <= self.size_px <= ROBOT_SIZE_RANGE_PX[1],
         }
         bad = [k for k, ok in checks.items() if not ok]
         if bad:

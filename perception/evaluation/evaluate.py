@@ -190,6 +190,19 @@ def dataset_regime(ds: ForceDataset) -> str:
     return "unknown"
 
 
+SCENE_OF_GENERATOR = {"dataset_gen": "bench", "generation": "bench", "robot_generation": "robot"}
+"""The scene of a data set whose manifest predates its `scene` field, by the last part of its
+generator's module name (`dataset_gen`: the bench generator's earlier name)."""
+
+
+def recorded_scene(meta: dict) -> str | None:
+    """The scene a data set (or a model's training set) was recorded in: its manifest's
+    `scene`, else its generator's; None when neither says."""
+    if "scene" in meta:
+        return str(meta["scene"])
+    return SCENE_OF_GENERATOR.get(str(meta.get("generator", "")).rsplit(".", 1)[-1])
+
+
 def _tip_view(r) -> TipView:
     return TipView(r.tip_u_px, r.tip_v_px, r.tip_visible, r.tip_px_per_m)
 
@@ -310,8 +323,8 @@ def evaluate(
         "median_seq_mae_n": cnn["median_across_sequences"]["mae_n"],
         "regime": regime,
         "scene": {
-            "data": ds.manifest.get("meta", {}).get("scene"),
-            "trained_on": ck.training.get("dataset_meta", {}).get("scene"),
+            "data": recorded_scene(ds.manifest.get("meta", {})),
+            "trained_on": recorded_scene(ck.training.get("dataset_meta", {})),
         },
         "ci95": block_bootstrap_ci(t, seq, y, p, seed=cfg.seed),
         "checkpoint": os.path.abspath(checkpoint_path),

@@ -308,7 +308,7 @@ def platform_fk(
         T0[2, 3] = 0.2
         q_guess = robot.neutral()
         legs.write_q(q_guess, T0, legs.ik(T0, check=False))
-    q = check_configuration(robot, q_guess).copy()
+    q = check_configuration(robot, q_guess, "q_guess").copy()
     q[legs.q_idx_rail] = rails
     fixed = tuple(f"rail_{n}" for n in range(1, LEG_COUNT + 1))
     res = project_to_constraints(

@@ -432,7 +432,7 @@ class RcmIkSolver:
         )
         roll = _pair(roll_rad, "roll_rad")
         jaw = _pair(jaw_rad, "jaw_rad")
-        T = self.platform_pose(view_dir_w, _scalar(view_roll_rad, "view_roll_rad"))
+        T = self.platform_pose(view_dir_w, view_roll_rad)  # which checks the roll
         R, p = T[:3, :3], T[:3, 3]
         q_cam = depth + self.camera_q_at_zero_depth_m
         lo, hi = self.camera_limits

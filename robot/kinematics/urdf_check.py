@@ -41,9 +41,12 @@ def check_urdf(path: Path) -> None:
         name = joint.get("name", "?")
         limit = joint.find("limit")
         if limit is not None and joint.get("type") in ("revolute", "prismatic"):
-            lo, hi = (_numbers(limit.get(k)) for k in ("lower", "upper"))
+            # lower and upper are optional (the URDF spec's default: 0)
+            lo, hi = (_numbers(limit.get(k, "0")) for k in ("lower", "upper"))
             if not (lo and hi and len(lo) == len(hi) == 1):
-                raise MalformedUrdf(str(path), f"joint {name!r}: limit needs lower and upper")
+                raise MalformedUrdf(
+                    str(path), f"joint {name!r}: limit {limit.attrib} (valid: numbers)"
+                )
             if not (math.isfinite(lo[0]) and math.isfinite(hi[0]) and lo[0] <= hi[0]):
                 raise MalformedUrdf(
                     str(path),

@@ -170,3 +170,16 @@ def test_evaluate_notes_frames_of_another_scene_than_the_model_s(
         assert ("trained on the robot scene" in err) is noted, err
         got = json.loads((tmp_path / scene / "metrics.json").read_text())["scene"]
         assert got == {"data": "bench", "trained_on": scene}
+
+
+def test_the_scene_of_a_set_made_before_the_scene_field_comes_from_its_generator():
+    """The shipped bench model's training set names no scene: its generator does, so the
+    robot-frames note fires for it too."""
+    from perception.evaluation.evaluate import recorded_scene
+    from perception.model.checkpoint import load_checkpoint
+    from perception.runtime.shipped import BENCH_CHECKPOINT, SHIPPED_CHECKPOINT
+
+    bench = load_checkpoint(BENCH_CHECKPOINT).training["dataset_meta"]
+    assert "scene" not in bench and recorded_scene(bench) == "bench"
+    assert recorded_scene(load_checkpoint(SHIPPED_CHECKPOINT).training["dataset_meta"]) == "robot"
+    assert recorded_scene({"generator": "elsewhere"}) is None

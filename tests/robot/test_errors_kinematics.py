@@ -87,6 +87,18 @@ def test_malformed_urdf(tmp_path):
 )
 def test_a_urdf_with_values_that_make_no_sense_is_refused(tmp_path, edit, says):
     """Each loaded silently before (or failed with urdfdom's one sentence)."""
+    _refused(tmp_path, edit, says)
+
+
+def test_a_limit_without_lower_is_the_spec_s_default_not_an_error(tmp_path):
+    """lower and upper are optional in a URDF limit (0 by default): still loaded."""
+    text = DEFAULT_URDF.read_text().replace('lower="-1.0471975512" ', "", 1)
+    ok = tmp_path / "ok.urdf"
+    ok.write_text(text)
+    assert load_model(ok).model.njoints > 2
+
+
+def _refused(tmp_path, edit, says):
     old, new = edit
     text = DEFAULT_URDF.read_text()
     assert old in text

@@ -64,7 +64,7 @@ def test_a_failed_session_leaves_no_report_of_other_runs(tmp_path):
     bad = tmp_path / "unreachable.toml"
     bad.write_text(toml.replace("tip_right_m = [0.003, -0.003, -0.119]",
                                 "tip_right_m = [0.5, 0.5, -0.9]"))  # fmt: skip
-    with pytest.raises(ConfigError, match=r"scenario 'traction' \[start\].*joint"):
+    with pytest.raises(ConfigError, match=r"scenario 'traction' \[start\].*view_dir.*joint"):
         run_session(["indentation", str(bad)], "careless", estimator="oracle", seed=7,
                     seconds=0.4, out=out)  # fmt: skip
     assert not any((out / n).exists() for n in ("report.json", "report.html", "scores.png"))
