@@ -335,6 +335,9 @@ def calibrate_checkpoint(
     `test_time_mirror`, None: the input checkpoint's); return the figures."""
     import torch
 
+    from perception.model.checkpoint import check_checkpoint_path
+
+    check_checkpoint_path(out_path)  # before any embedding
     ck, *_, train_emb, sel, held = _fit_parts(
         model_path, data_root, seed, threads, progress, test_time_mirror, nuisance_copies
     )
@@ -407,7 +410,7 @@ def compare_methods(
     from perception.runtime.preprocess import preprocess_frame
     from perception.runtime.uncertainty import mc_head
 
-    other = load_dataset(ood_data) if ood_data else None  # read last: checked before the fit
+    other = load_dataset(ood_data) if ood_data else None  # used last: read before the fit
     ck, ds, split, est, roi, train_emb, sel, held = _fit_parts(
         model_path, data_root, seed, threads, progress
     )
@@ -508,11 +511,7 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.perturb_frames < 1:
         raise InvalidConfig("--perturb-frames", args.perturb_frames, "an integer >= 1")
     cues = tuple(c for c in args.cues.split(",") if c)
-    check_fit_options(args.level, args.tolerance, args.ood_false_alarm, cues)
-    if not args.compare:
-        from perception.model.checkpoint import check_checkpoint_path
-
-        check_checkpoint_path(args.out)
+    check_fit_options(args.level, args.tolerance, args.ood_false_alarm, cues)  # before any work
     if args.compare:
         from perception.evaluation.evaluate import to_jsonable
 

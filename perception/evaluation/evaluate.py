@@ -289,9 +289,8 @@ def evaluate(
     cfg = config or EvaluateConfig()
     ck = load_checkpoint(checkpoint_path)
     ds = load_dataset(data_root)
-    # read at the end (after the perturbations: most of the run), so checked first
-    if cfg.ood_data:
-        load_dataset(cfg.ood_data)
+    # used at the end (after the perturbations: most of the run), so read first
+    ood = load_dataset(cfg.ood_data) if cfg.ood_data else None
     for other in (cfg.of2_model, cfg.of2_control):
         if other:
             load_checkpoint(other)
@@ -373,8 +372,8 @@ def evaluate(
         else "mc-dropout-p95",
         "held_out": _gate(est, p, sigma, y, cfg),
     }
-    if cfg.ood_data:
-        out["uncertainty"]["ood"] = _ood(est, cfg, roi)
+    if ood is not None:
+        out["uncertainty"]["ood"] = _ood(est, ood, cfg, roi)
     if cfg.comparators:
         out["comparators"] = _comparators(est, ds, ck, cfg, idx, p, roi)
     figs = [
@@ -409,9 +408,10 @@ def _gate(est: ForceEstimator, p, sigma, y, cfg: EvaluateConfig):
     )
 
 
-def _ood(est: ForceEstimator, cfg: EvaluateConfig, roi: bool) -> dict[str, Any]:
+def _ood(
+    est: ForceEstimator, other: ForceDataset, cfg: EvaluateConfig, roi: bool
+) -> dict[str, Any]:
     """The gate on every frame of another data set (out of distribution for this model)."""
-    other = load_dataset(cfg.ood_data)
     idx, images, unknown = _inputs(est, other, list(range(len(other))), roi, cfg.progress)
     p, sigma, _ = _predict(est, images, cfg.batch_size, "ood", cfg.progress)
     y = np.array([other.records[i].force_n for i in idx])

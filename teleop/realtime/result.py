@@ -143,7 +143,8 @@ def clean(x: Any) -> Any:
 def exit_status(result: RealtimeResult, command: str) -> int:
     """A live command's exit status: 0 for a clean end, else 1 with the failure on stderr (a
     fault or a stalled thread must not read as a benchmark that finished)."""
-    if not result.failure:
+    failure = result.failure
+    if not failure:
         return 0
-    print(f"{command}: {result.failure}", file=sys.stderr)
+    print(f"{command}: {failure}", file=sys.stderr)
     return 1
