@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from robot.errors import (
+    InvalidArgument,
     JointLimitExceeded,
     MalformedUrdf,
     SingularConfiguration,
@@ -56,9 +57,35 @@ class PlatformFkResult(NamedTuple):
     iterations: int
 
 
+RIGID_TOLERANCE = 1e-6
+"""How far R^T R may stray from the identity, and the last row from (0, 0, 0, 1)."""
+
+
 def check_pose(T: np.ndarray, argument: str = "T_world_platform") -> np.ndarray:
-    """A finite 4x4 homogeneous transform; raises InvalidShape / NonFiniteInput."""
-    return check_array(T, argument, (4, 4))
+    """A finite, rigid 4x4 homogeneous transform (orthonormal rotation, det +1, last row
+    0 0 0 1); raises InvalidShape / NonFiniteInput / InvalidArgument. A scaled or sheared
+    pose would give leg lengths for no pose the platform can take."""
+    T = check_array(T, argument, (4, 4))
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), last = T.tolist()
+    # columns' dot products, in plain floats (the IK's hot path)
+    gram = (
+        a * a + d * d + g * g - 1.0,
+        b * b + e * e + h * h - 1.0,
+        c * c + f * f + i * i - 1.0,
+        a * b + d * e + g * h,
+        a * c + d * f + g * i,
+        b * c + e * f + h * i,
+    )
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    off = max(map(abs, gram))
+    if not (off <= RIGID_TOLERANCE and det > 0.0 and last == [0.0, 0.0, 0.0, 1.0]):
+        raise InvalidArgument(
+            argument,
+            T.round(6).tolist(),
+            f"a rigid transform: R^T R = I within {RIGID_TOLERANCE:g} (off by {off:.3g}), "
+            f"det R = +1 (got {det:.3g}), last row 0 0 0 1 (got {last})",
+        )
+    return T
 
 
 def _require(cond: bool, robot: RobotModel, reason: str) -> None:
@@ -68,7 +95,7 @@ def _require(cond: bool, robot: RobotModel, reason: str) -> None:
 
 @dataclass(frozen=True, eq=False)
 class PlatformLegs:
-    """Leg geometry extracted once from the model; `ik` is vectorised over the six legs."""
+    """Leg geometry extracted once from the model; `ik` works leg by leg in plain floats."""
 
     robot: RobotModel
     rail_origin_w: np.ndarray  # (6, 3) rail joint origin [m]
@@ -174,6 +201,30 @@ class PlatformLegs:
         object.__setattr__(self, "_leg_base_w", self.rail_origin_w + self.ucentre_offset_w)
         object.__setattr__(self, "_leg_length_sq", self.leg_length_m**2)
         object.__setattr__(self, "_inv_leg_length", 1.0 / self.leg_length_m)
+        # One flat tuple of Python floats per leg for `ik`: numpy's per-call overhead on
+        # (6, 3) arrays was half the IK's time. Anchor, leg base, rail axis, length^2,
+        # 1/length; R_world_ua row by row; the rail, U a and U b limits (lower, upper).
+        legs = np.column_stack(
+            (
+                self.anchor_p,
+                self._leg_base_w,
+                self.rail_axis_w,
+                self._leg_length_sq,
+                self._inv_leg_length,
+            )
+        ).tolist()
+        ua_frames = self.R_world_ua.reshape(LEG_COUNT, 9).tolist()
+        per_leg_limits = np.column_stack(
+            (self.rail_limits_m, self.ua_limits_rad, self.ub_limits_rad)
+        ).tolist()
+        object.__setattr__(
+            self,
+            "_per_leg",
+            tuple(
+                (tuple(a), tuple(b), tuple(c))
+                for a, b, c in zip(legs, ua_frames, per_leg_limits, strict=True)
+            ),
+        )
         limits = np.stack((self.rail_limits_m, self.ua_limits_rad, self.ub_limits_rad))
         object.__setattr__(self, "_lower", limits[:, :, 0].copy())
         object.__setattr__(self, "_upper", limits[:, :, 1].copy())
@@ -203,47 +254,80 @@ class PlatformLegs:
         U joints: the largest excess) or SingularConfiguration (condition number above
         `condition_limit`); always raises TargetOutOfWorkspace if a leg cannot reach."""
         T = check_pose(T_world_platform)
-        R, p = T[:3, :3], T[:3, 3]
-        r = self.anchor_p @ R.T  # anchors relative to the platform origin, world
-        d = r + (p - self._leg_base_w)
-        w = self.rail_axis_w
-        dw = (d * w).sum(axis=1)
-        disc = dw * dw - (d * d).sum(axis=1) + self._leg_length_sq
-        if (disc < 0.0).any():
-            i = int(np.argmin(disc))
-            horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
-            raise TargetOutOfWorkspace(
-                "T_world_platform",
-                p.round(6).tolist(),
-                f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
-                f"{horiz:.6g} m from its rail > leg length)",
-                horiz - float(self.leg_length_m[i]),
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = T[:3].tolist()
+        rails, ua, ub, legs, jac_rows = [], [], [], [], []
+        inside = True  # every joint within its limits (False for NaN)
+        for leg, ua_frame, limits in self._per_leg:
+            ax, ay, az, bx, by, bz, wx, wy, wz, length_sq, inv_length = leg
+            rx = r00 * ax + r01 * ay + r02 * az  # anchor relative to the platform origin
+            ry = r10 * ax + r11 * ay + r12 * az
+            rz = r20 * ax + r21 * ay + r22 * az
+            dx, dy, dz = rx + px - bx, ry + py - by, rz + pz - bz
+            dw = dx * wx + dy * wy + dz * wz
+            disc = dw * dw - (dx * dx + dy * dy + dz * dz) + length_sq
+            if disc < 0.0:
+                self._raise_unreachable(T)
+            rail = dw + math.sqrt(disc)
+            lx = (dx - rail * wx) * inv_length  # unit leg, U centre -> anchor
+            ly = (dy - rail * wy) * inv_length
+            lz = (dz - rail * wz) * inv_length
+            a00, a01, a02, a10, a11, a12, a20, a21, a22 = ua_frame
+            l0 = a00 * lx + a10 * ly + a20 * lz  # R_world_ua^T leg
+            l1 = a01 * lx + a11 * ly + a21 * lz
+            l2 = a02 * lx + a12 * ly + a22 * lz
+            # No clip: |l| = 1, and a NaN (U axis along the leg) fails the limit check below.
+            b = math.asin(-l0) if -1.0 <= l0 <= 1.0 else math.nan
+            a = math.atan2(l1, -l2)
+            rail_lo, rail_hi, a_lo, a_hi, b_lo, b_hi = limits
+            inside = (
+                inside and rail_lo <= rail <= rail_hi and a_lo <= a <= a_hi and b_lo <= b <= b_hi
             )
-        rails = dw + np.sqrt(disc)
-        leg = (d - rails[:, None] * w) * self._inv_leg_length[:, None]
-        local = np.einsum("ikj,ik->ij", self.R_world_ua, leg)  # R^T leg, per leg
-        # No clip: |local| = 1, and a NaN (U axis along the leg) fails the limit check below.
-        ub = np.arcsin(-local[:, 0])
-        ua = np.arctan2(local[:, 1], -local[:, 2])
-        # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating |a - u| = L).
-        jac = np.empty((LEG_COUNT, 6))
-        inv = 1.0 / (leg * w).sum(axis=1)
-        jac[:, :3] = leg * inv[:, None]
-        jac[:, 3] = (r[:, 1] * leg[:, 2] - r[:, 2] * leg[:, 1]) * inv
-        jac[:, 4] = (r[:, 2] * leg[:, 0] - r[:, 0] * leg[:, 2]) * inv
-        jac[:, 5] = (r[:, 0] * leg[:, 1] - r[:, 1] * leg[:, 0]) * inv
+            rails.append(rail)
+            ua.append(a)
+            ub.append(b)
+            legs.append((lx, ly, lz))
+            # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating
+            # |a - u| = L).
+            inv = 1.0 / (lx * wx + ly * wy + lz * wz)
+            jac_rows.append(
+                (
+                    lx * inv,
+                    ly * inv,
+                    lz * inv,
+                    (ry * lz - rz * ly) * inv,
+                    (rz * lx - rx * lz) * inv,
+                    (rx * ly - ry * lx) * inv,
+                )
+            )
+        jac = np.array(jac_rows)
         # Angular columns x 1/anchor radius: a unit-free condition number.
         scaled = jac * self._column_scale
         ev = np.linalg.eigvalsh(scaled.T @ scaled)
         cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float("inf")
+        rails, ua, ub = np.array(rails), np.array(ua), np.array(ub)
         if check:
-            values = np.stack((rails, ua, ub))
-            inside = (values >= self._lower) & (values <= self._upper)  # False for NaN
-            if not inside.all():
-                self._raise_limit(values, inside)
+            if not inside:
+                values = np.stack((rails, ua, ub))
+                self._raise_limit(values, (values >= self._lower) & (values <= self._upper))
             if not cond <= condition_limit:
                 raise SingularConfiguration("platform Jacobian", cond, condition_limit)
-        return PlatformIkResult(rails, ua, ub, leg, jac, cond)
+        return PlatformIkResult(rails, ua, ub, np.array(legs), jac, cond)
+
+    def _raise_unreachable(self, T: np.ndarray) -> None:
+        """TargetOutOfWorkspace naming the leg farthest out of reach at pose T."""
+        R, p = T[:3, :3], T[:3, 3]
+        d = self.anchor_p @ R.T + (p - self._leg_base_w)
+        dw = (d * self.rail_axis_w).sum(axis=1)
+        disc = dw * dw - (d * d).sum(axis=1) + self._leg_length_sq
+        i = int(np.argmin(disc))
+        horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
+        raise TargetOutOfWorkspace(
+            "T_world_platform",
+            p.round(6).tolist(),
+            f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
+            f"{horiz:.6g} m from its rail > leg length)",
+            horiz - float(self.leg_length_m[i]),
+        )
 
     def _raise_limit(self, values: np.ndarray, inside: np.ndarray) -> None:
         """JointLimitExceeded for the first kind (rails, then U a, U b) out of its limits,

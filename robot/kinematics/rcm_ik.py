@@ -1,7 +1,8 @@
 """RCM-constrained IK: tool-tip targets + camera view direction -> every joint of the robot.
 
-Closed form throughout, vectorised numpy, no Pinocchio objects per call (one FK pass for the
-shaft-clearance check):
+Closed form throughout, in plain floats (numpy's per-call overhead on 3-vectors was most of
+a solve's time), no Pinocchio objects per call (the shaft-clearance check too, unless a
+capsule sits off its link's axis: then one FK pass):
 - the platform pivots about the incision (software RCM): its -z axis, the endoscope shaft, is
   the view direction and passes through the incision; the platform origin sits `standoff_m`
   (the RCM depth below the platform, read from the model) above the incision along it. The
@@ -23,7 +24,9 @@ ShaftCollision naming the pair and the gap.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import NamedTuple
 
 import numpy as np
@@ -40,6 +43,7 @@ from robot.geometry import CAMERA_DEPTH_NOMINAL_M, GEOMETRY, SIDES
 from robot.kinematics.clearance import (
     PAIRS,
     ClearanceReport,
+    _pair_table,
     _segment_distance,
     require_clearance,
     shaft_capsules,
@@ -50,7 +54,7 @@ from robot.kinematics.platform import CONDITION_LIMIT, PlatformLegs
 
 __all__ = ["RcmDiagnostics", "RcmIkConfig", "RcmIkSolver", "RcmSolution", "port_margin_m"]
 
-_SIGN = np.array([-1.0, 1.0])  # left = platform -x, right = +x (wrist > 0 bends outwards)
+_SIGN = (-1.0, 1.0)  # left = platform -x, right = +x (wrist > 0 bends outwards)
 
 
 @dataclass(frozen=True)
@@ -213,6 +217,7 @@ class RcmIkSolver:
             roll_offset.append(M_roll.translation.copy())
         self.rcm_p = np.array(rcm_p)  # (2, 3) RCMs in the platform frame
         self.wrist_to_tip_m = np.array(reach)  # (2,) wrist axis -> tip [m]
+        self._wrist_to_tip_rows = tuple(reach)
         self._roll_offset = np.array(roll_offset)  # (2, 3) roll joint from the wrist [m]
         need(
             np.allclose(self.rcm_p[:, 1], 0.0)
@@ -220,6 +225,7 @@ class RcmIkSolver:
             and self.rcm_p[0, 0] < 0 < self.rcm_p[1, 0],
             "the RCMs must lie in one plane across the camera axis, left at -x, right at +x",
         )
+        self._rcm_rows = tuple(tuple(row) for row in self.rcm_p.tolist())
         self.standoff_m = float(-self.rcm_p[0, 2])
         jc = robot.joint_id("camera_insertion")
         Mc = m.jointPlacements[jc]
@@ -240,6 +246,7 @@ class RcmIkSolver:
         caps = shaft_capsules(robot)
         self.shaft_radius_m = {c.shaft: c.radius_m for c in caps}
         self._capsules = self._capsule_table(robot, caps, Mc.translation)
+        self._capsule_pairs = _pair_table(caps)  # (pair index, capsule, capsule)
         if not np.allclose(self._roll_offset[:, :2], 0.0):
             self._capsules = None
         self.q_idx = {name: robot.q_index(name) for name in ACTIVE_JOINTS}
@@ -250,6 +257,9 @@ class RcmIkSolver:
         iq = self.q_idx_module
         self.module_lower = m.lowerPositionLimit[iq]
         self.module_upper = m.upperPositionLimit[iq]
+        self._module_limits = tuple(
+            zip(self.module_lower.ravel().tolist(), self.module_upper.ravel().tolist(), strict=True)
+        )
         self.module_names = [[f"{j}_{s}" for j in MODULE_JOINTS] for s in SIDES]
         ic = self.q_idx["camera_insertion"]
         self.camera_limits = (float(m.lowerPositionLimit[ic]), float(m.upperPositionLimit[ic]))
@@ -318,43 +328,40 @@ class RcmIkSolver:
                 r20 * rx + r21 * ry + r22 * rz + pz - ins * zz[2],
             )
             axes[("proximal", k)] = (o, zz)
-            t = -float(_SIGN[k]) * wrist  # the wrist turns about (0, -sign, 0): R_y(t)
+            t = -_SIGN[k] * wrist  # the wrist turns about (0, -sign, 0): R_y(t)
             st, ct = math.sin(t), math.cos(t)
             zd = (st * xx[0] + ct * zz[0], st * xx[1] + ct * zz[1], st * xx[2] + ct * zz[2])
             ld = float(self._roll_offset[k, 2])  # roll joint on the distal axis (z <= 0)
             axes[("distal", k)] = ((o[0] + ld * zd[0], o[1] + ld * zd[1], o[2] + ld * zd[2]), zd)
         segs = []
-        for shaft, kind, k, z0, z1, radius in self._capsules:
+        for _, kind, k, z0, z1, radius in self._capsules:
             (ox, oy, oz), (ax, ay, az) = axes[(kind, k)]
             segs.append(
                 (
-                    shaft,
-                    [ox + z0 * ax, oy + z0 * ay, oz + z0 * az],
-                    [ox + z1 * ax, oy + z1 * ay, oz + z1 * az],
+                    (ox + z0 * ax, oy + z0 * ay, oz + z0 * az),
+                    (ox + z1 * ax, oy + z1 * ay, oz + z1 * az),
                     radius,
                 )
             )
-        out = dict.fromkeys(PAIRS, math.inf)
-        for i, (sa, a0, a1, ra) in enumerate(segs):
-            for sb, b0, b1, rb in segs[i + 1 :]:
-                if sa == sb:
-                    continue
-                pair = f"{sa}_{sb}" if f"{sa}_{sb}" in out else f"{sb}_{sa}"
-                gap = _segment_distance(a0, a1, b0, b1) - ra - rb
-                if gap < out[pair]:
-                    out[pair] = gap
-        return ClearanceReport(*(out[k] for k in PAIRS))
+        gaps = [math.inf] * len(PAIRS)
+        for pair, i, j in self._capsule_pairs:
+            (a0, a1, ra), (b0, b1, rb) = segs[i], segs[j]
+            gap = _segment_distance(a0, a1, b0, b1) - ra - rb
+            if gap < gaps[pair]:
+                gaps[pair] = gap
+        return ClearanceReport(*gaps)
 
     def platform_pose(self, view_dir_w: np.ndarray, view_roll_rad: float = 0.0) -> np.ndarray:
         """T_world_platform whose -z axis is the unit view direction and whose camera axis
         passes through the incision (world origin); roll about the view axis [rad]."""
         d = _vec3(view_dir_w, "view_dir_w")
-        norm = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        dx, dy, dz = d.tolist()
+        norm = math.sqrt(dx * dx + dy * dy + dz * dz)
         if norm < 1e-9:
             raise TargetOutOfWorkspace(
                 "view_dir_w", d.tolist(), "must be a non-zero vector", 1e-9 - norm, unit="(norm)"
             )
-        zx, zy, zz = (-d / norm).tolist()
+        zx, zy, zz = -dx / norm, -dy / norm, -dz / norm
         if zz <= 1e-6:  # camera would look up, out of the patient
             raise TargetOutOfWorkspace(
                 "view_dir_w",
@@ -379,27 +386,27 @@ class RcmIkSolver:
             ]
         )
 
-    def module_angles(self, v_p: np.ndarray, roll: tuple[float, float]) -> np.ndarray:
-        """(2, 5) yaw, pitch, insertion, wrist, roll per side for tips at v_p (2, 3), given in
+    def module_angles(
+        self, v_p: np.ndarray | Sequence[tuple[float, float, float]], roll: tuple[float, float]
+    ) -> np.ndarray:
+        """(2, 5) yaw, pitch, insertion, wrist, roll per side for tips at v_p (2 rows of 3), in
         the platform frame relative to each RCM [m, rad]. Yaw stays 0 (see the module doc);
         a wrist bend beyond +-90 deg (out of reach) comes back as |value| > pi/2."""
-        out = np.empty((2, 5))
-        for k in range(2):
-            vx, vy, vz = float(v_p[k, 0]), float(v_p[k, 1]), float(v_p[k, 2])
-            length = float(self.wrist_to_tip_m[k])
-            sin_b = float(_SIGN[k]) * vx / length
+        rows = []
+        for (vx, vy, vz), length, sign, roll_k in zip(
+            v_p, self._wrist_to_tip_rows, _SIGN, roll, strict=True
+        ):
+            sin_b = sign * vx / length
             if abs(sin_b) <= 1.0:
                 wrist = math.asin(sin_b)
                 cos_b = math.cos(wrist)
             else:  # out of reach: report a bend past 90 deg, the joint limit check names it
                 wrist = math.copysign(math.pi / 2 + abs(sin_b) - 1.0, sin_b)
                 cos_b = 0.0
-            out[k, 0] = 0.0
-            out[k, 1] = math.atan2(vy, -vz)
-            out[k, 2] = math.hypot(vy, vz) - length * cos_b
-            out[k, 3] = wrist
-            out[k, 4] = roll[k]
-        return out
+            rows.append(
+                (0.0, math.atan2(vy, -vz), math.hypot(vy, vz) - length * cos_b, wrist, roll_k)
+            )
+        return np.array(rows)
 
     def solve(
         self,
@@ -423,9 +430,10 @@ class RcmIkSolver:
         if tips is None or tips.shape != (2, 3):
             _vec3(tip_left_w, "tip_left_w")
             _vec3(tip_right_w, "tip_right_w")
-        if not np.isfinite(tips).all():
-            name = "tip_left_w" if not np.isfinite(tips[0]).all() else "tip_right_w"
-            raise NonFiniteInput(name, tips.tolist())
+        tip_rows = tips.tolist()  # plain floats from here: numpy's overhead on 3-vectors
+        for name, row in zip(("tip_left_w", "tip_right_w"), tip_rows, strict=True):
+            if not all(map(math.isfinite, row)):
+                raise NonFiniteInput(name, tip_rows)
         depth = _scalar(
             self.config.camera_depth_default_m if camera_depth_m is None else camera_depth_m,
             "camera_depth_m",
@@ -434,15 +442,29 @@ class RcmIkSolver:
         jaw = _pair(jaw_rad, "jaw_rad")
         T = self.platform_pose(view_dir_w, view_roll_rad)  # which checks the roll
         R, p = T[:3, :3], T[:3, 3]
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = T[:3].tolist()
         q_cam = depth + self.camera_q_at_zero_depth_m
         lo, hi = self.camera_limits
         if not lo <= q_cam <= hi:
             raise JointLimitExceeded("camera_insertion", q_cam, lo, hi)
         # Instruments, both at once: tip in the platform frame relative to the RCM.
-        v = (tips - p) @ R - self.rcm_p
+        v = []
+        for (tx, ty, tz), (cx, cy, cz) in zip(tip_rows, self._rcm_rows, strict=True):
+            dx, dy, dz = tx - px, ty - py, tz - pz  # R^T (tip - p) - rcm
+            v.append(
+                (
+                    r00 * dx + r10 * dy + r20 * dz - cx,
+                    r01 * dx + r11 * dy + r21 * dz - cy,
+                    r02 * dx + r12 * dy + r22 * dz - cz,
+                )
+            )
         angles = self.module_angles(v, roll)
-        inside = (angles >= self.module_lower) & (angles <= self.module_upper)  # False for NaN
-        if not inside.all():
+        angle_rows = angles.tolist()
+        if not all(  # False for NaN
+            lo <= a <= hi
+            for a, (lo, hi) in zip(chain(*angle_rows), self._module_limits, strict=True)
+        ):
+            inside = (angles >= self.module_lower) & (angles <= self.module_upper)
             excess = np.where(
                 inside, -np.inf, np.maximum(self.module_lower - angles, angles - self.module_upper)
             )
@@ -471,20 +493,24 @@ class RcmIkSolver:
                 clearance = self._clearance(R, p, angles, q_cam)
             require_clearance(clearance, self.config.min_shaft_clearance_m)
         targets = dict(zip(ACTIVE_JOINTS, q[self.q_idx_active].tolist(), strict=True))
-        rcm_w = self.rcm_p @ R.T + p
-        dist = np.sqrt((v * v).sum(axis=1))
         # Port margin where each proximal shaft (yaw = 0: direction R_x(pitch) (0, 0, -1) in
         # the platform frame) crosses the incision plane; the camera axis passes the incision.
         r_ins, r_cam = self.shaft_radius_m["left"], self.shaft_radius_m["camera"]
-        margin = self.config.port_radius_m - r_cam / abs(float(R[2, 2]))
-        for k in range(2):
-            sp, cp = math.sin(angles[k, 1]), math.cos(angles[k, 1])
-            u = R[:, 1] * sp - R[:, 2] * cp
-            lam = -float(rcm_w[k, 2]) / float(u[2])
-            x, y = float(rcm_w[k, 0] + lam * u[0]), float(rcm_w[k, 1] + lam * u[1])
-            reach = math.hypot(x, y) + r_ins / abs(float(u[2]))
-            margin = min(margin, self.config.port_radius_m - reach)
+        port = self.config.port_radius_m
+        margin = port - r_cam / abs(r22)
+        rcm_w = []
+        for (cx, cy, cz), (_, pitch, *_) in zip(self._rcm_rows, angle_rows, strict=True):
+            wx = r00 * cx + r01 * cy + r02 * cz + px
+            wy = r10 * cx + r11 * cy + r12 * cz + py
+            wz = r20 * cx + r21 * cy + r22 * cz + pz
+            rcm_w.append((wx, wy, wz))
+            sp, cp = math.sin(pitch), math.cos(pitch)
+            ux, uy, uz = r01 * sp - r02 * cp, r11 * sp - r12 * cp, r21 * sp - r22 * cp
+            lam = -wz / uz
+            reach = math.hypot(wx + lam * ux, wy + lam * uy) + r_ins / abs(uz)
+            margin = min(margin, port - reach)
+        dist = np.array([math.sqrt(a * a + b * b + c * c) for a, b, c in v])
         diag = RcmDiagnostics(
-            legs.condition_number, margin, -T[:3, 2].copy(), dist, rcm_w, clearance
+            legs.condition_number, margin, -T[:3, 2], dist, np.array(rcm_w), clearance
         )
         return RcmSolution(q, targets, T, diag)

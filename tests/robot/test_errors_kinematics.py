@@ -264,6 +264,26 @@ def test_instrument_joint_limits_name_the_joint_and_the_excess(solver, tip, join
     assert err.excess > 0 and err.excess == pytest.approx(abs(err.value - err.limit))
 
 
+@pytest.mark.parametrize(
+    "R",
+    [
+        np.diag([1.001, 1.0, 1.0]),  # scaled
+        np.diag([1.0, 1.0, -1.0]),  # mirrored: orthonormal, det -1
+        np.eye(3) + np.eye(3, k=1) * 0.01,  # sheared
+    ],
+)
+def test_platform_pose_that_is_not_rigid_is_refused(solver, R):
+    T = np.eye(4)
+    T[:3, :3], T[2, 3] = R, 0.25
+    with pytest.raises(InvalidArgument, match="rigid") as info:
+        solver.legs.ik(T)
+    assert info.value.argument == "T_world_platform"
+    T = np.eye(4)
+    T[3, 0], T[2, 3] = 0.5, 0.25  # not homogeneous
+    with pytest.raises(InvalidArgument, match="last row"):
+        solver.legs.ik(T)
+
+
 def test_camera_and_platform_limits(solver):
     with pytest.raises(JointLimitExceeded) as info:
         solver.solve(LEFT, RIGHT, [0, 0, -1], camera_depth_m=0.2)
