@@ -61,12 +61,14 @@ class MalformedUrdf(RobotError):
 
 
 class FrameNotFound(RobotError):
-    """A frame name is not in the model."""
+    """A frame name is not in the model; `where` names what asked for it (a file, a closure)
+    when that is not the caller."""
 
-    def __init__(self, name: str, available: Iterable[str]) -> None:
-        self.name, self.available = name, sorted(available)
+    def __init__(self, name: str, available: Iterable[str], where: str = "") -> None:
+        self.name, self.available, self.where = name, sorted(available), where
         shown = ", ".join(self.available[:40]) + (" ..." if len(self.available) > 40 else "")
-        super().__init__(f"frame {name!r} not found; available: {shown}")
+        prefix = f"{where}: " if where else ""
+        super().__init__(f"{prefix}frame {name!r} not found; available: {shown}")
 
 
 class NonFiniteInput(RobotError):

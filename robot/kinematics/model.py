@@ -122,7 +122,9 @@ def load_model(
     for c in closures:
         for frame in (c.frame_a, c.frame_b):
             if not model.existFrame(frame, pin.FrameType.BODY):
-                raise FrameNotFound(frame, available=names)
+                raise FrameNotFound(
+                    frame, available=names, where=f"{closures_path}: closure {c.name!r}"
+                )
         fa, fb = (
             model.getFrameId(c.frame_a, pin.FrameType.BODY),
             model.getFrameId(c.frame_b, pin.FrameType.BODY),

@@ -133,6 +133,7 @@ def test_missing_loop_closure_frame_lists_the_frames(tmp_path):
     with pytest.raises(FrameNotFound) as info:
         load_model(DEFAULT_URDF, path)
     assert info.value.name == "anchor_33"
+    assert str(path) in str(info.value) and "closure" in str(info.value)  # which file asks
     assert "anchor_3" in info.value.available and "tip_left" in info.value.available
 
 
