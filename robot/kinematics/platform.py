@@ -57,8 +57,9 @@ class PlatformFkResult(NamedTuple):
     iterations: int
 
 
-RIGID_TOLERANCE = 1e-6
-"""How far R^T R may stray from the identity, and the last row from (0, 0, 0, 1)."""
+RIGID_TOLERANCE = 1e-5
+"""How far R^T R may stray from the identity, and the last row from (0, 0, 0, 1): a pose
+rounded to 6 decimals passes; an error of 1e-5 moves a leg end by ~1 um."""
 
 
 def check_pose(T: np.ndarray, argument: str = "T_world_platform") -> np.ndarray:
@@ -78,7 +79,8 @@ def check_pose(T: np.ndarray, argument: str = "T_world_platform") -> np.ndarray:
     )
     det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
     off = max(map(abs, gram))
-    if not (off <= RIGID_TOLERANCE and det > 0.0 and last == [0.0, 0.0, 0.0, 1.0]):
+    row = max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0))
+    if not (off <= RIGID_TOLERANCE and det > 0.0 and row <= RIGID_TOLERANCE):
         raise InvalidArgument(
             argument,
             T.round(6).tolist(),
@@ -252,21 +254,31 @@ class PlatformLegs:
     ) -> PlatformIkResult:
         """Closed-form IK [m, rad]. With `check`, raises JointLimitExceeded (rails first, then
         U joints: the largest excess) or SingularConfiguration (condition number above
-        `condition_limit`); always raises TargetOutOfWorkspace if a leg cannot reach."""
+        `condition_limit`; a leg square to its rail reads inf, its Jacobian row inf); always
+        raises TargetOutOfWorkspace if a leg cannot reach, naming the leg farthest out."""
         T = check_pose(T_world_platform)
         (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = T[:3].tolist()
-        rails, ua, ub, legs, jac_rows = [], [], [], [], []
-        inside = True  # every joint within its limits (False for NaN)
-        for leg, ua_frame, limits in self._per_leg:
-            ax, ay, az, bx, by, bz, wx, wy, wz, length_sq, inv_length = leg
-            rx = r00 * ax + r01 * ay + r02 * az  # anchor relative to the platform origin
+        reach = []  # per leg: anchor from the platform origin, from the leg base, disc
+        for (ax, ay, az, bx, by, bz, wx, wy, wz, length_sq, _), _, _ in self._per_leg:
+            rx = r00 * ax + r01 * ay + r02 * az
             ry = r10 * ax + r11 * ay + r12 * az
             rz = r20 * ax + r21 * ay + r22 * az
             dx, dy, dz = rx + px - bx, ry + py - by, rz + pz - bz
             dw = dx * wx + dy * wy + dz * wz
-            disc = dw * dw - (dx * dx + dy * dy + dz * dz) + length_sq
-            if disc < 0.0:
-                self._raise_unreachable(T)
+            reach.append(
+                (rx, ry, rz, dx, dy, dz, dw, dw * dw - (dx * dx + dy * dy + dz * dz) + length_sq)
+            )
+        discs = [r[-1] for r in reach]
+        if min(discs) < 0.0:  # the leg farthest out of reach, from these very numbers
+            worst = discs.index(min(discs))
+            self._raise_unreachable(worst, discs[worst], T)
+        rails, ua, ub, legs, jac_rows = [], [], [], [], []
+        inside = True  # every joint within its limits (False for NaN)
+        singular = False  # a leg square to its rail: no finite rail rate moves the platform
+        for (leg, ua_frame, limits), (rx, ry, rz, dx, dy, dz, dw, disc) in zip(
+            self._per_leg, reach, strict=True
+        ):
+            _, _, _, _, _, _, wx, wy, wz, _, inv_length = leg
             rail = dw + math.sqrt(disc)
             lx = (dx - rail * wx) * inv_length  # unit leg, U centre -> anchor
             ly = (dy - rail * wy) * inv_length
@@ -288,7 +300,12 @@ class PlatformLegs:
             legs.append((lx, ly, lz))
             # Platform Jacobian: rail rate = l.(v + w x r) / (l.axis) (differentiating
             # |a - u| = L).
-            inv = 1.0 / (lx * wx + ly * wy + lz * wz)
+            along = lx * wx + ly * wy + lz * wz
+            if along == 0.0:
+                singular = True
+                jac_rows.append((math.inf,) * 6)
+                continue
+            inv = 1.0 / along
             jac_rows.append(
                 (
                     lx * inv,
@@ -301,9 +318,11 @@ class PlatformLegs:
             )
         jac = np.array(jac_rows)
         # Angular columns x 1/anchor radius: a unit-free condition number.
-        scaled = jac * self._column_scale
-        ev = np.linalg.eigvalsh(scaled.T @ scaled)
-        cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else float("inf")
+        cond = math.inf
+        if not singular:
+            scaled = jac * self._column_scale
+            ev = np.linalg.eigvalsh(scaled.T @ scaled)
+            cond = float(np.sqrt(ev[-1] / ev[0])) if ev[0] > 0.0 else math.inf
         rails, ua, ub = np.array(rails), np.array(ua), np.array(ub)
         if check:
             if not inside:
@@ -313,20 +332,16 @@ class PlatformLegs:
                 raise SingularConfiguration("platform Jacobian", cond, condition_limit)
         return PlatformIkResult(rails, ua, ub, np.array(legs), jac, cond)
 
-    def _raise_unreachable(self, T: np.ndarray) -> None:
-        """TargetOutOfWorkspace naming the leg farthest out of reach at pose T."""
-        R, p = T[:3, :3], T[:3, 3]
-        d = self.anchor_p @ R.T + (p - self._leg_base_w)
-        dw = (d * self.rail_axis_w).sum(axis=1)
-        disc = dw * dw - (d * d).sum(axis=1) + self._leg_length_sq
-        i = int(np.argmin(disc))
-        horiz = float(np.sqrt(self._leg_length_sq[i] - disc[i]))  # from the rail line
+    def _raise_unreachable(self, leg: int, disc: float, T: np.ndarray) -> None:
+        """TargetOutOfWorkspace for leg index `leg`, out of reach by its discriminant `disc`
+        (< 0) at pose T."""
+        horiz = math.sqrt(float(self._leg_length_sq[leg]) - disc)  # from the rail line
         raise TargetOutOfWorkspace(
             "T_world_platform",
-            p.round(6).tolist(),
-            f"leg {i + 1} cannot reach anchor_{i + 1} (distance "
+            T[:3, 3].round(6).tolist(),
+            f"leg {leg + 1} cannot reach anchor_{leg + 1} (distance "
             f"{horiz:.6g} m from its rail > leg length)",
-            horiz - float(self.leg_length_m[i]),
+            horiz - float(self.leg_length_m[leg]),
         )
 
     def _raise_limit(self, values: np.ndarray, inside: np.ndarray) -> None:

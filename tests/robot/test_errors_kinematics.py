@@ -285,6 +285,23 @@ def test_platform_pose_that_is_not_rigid_is_refused(solver, R):
         solver.legs.ik(T)
 
 
+@pytest.mark.parametrize("s", [0.3614123902892886, 0.3614123902892885, 0.36141239028928857])
+def test_a_pose_at_the_edge_of_a_legs_reach_is_an_error_of_the_ik(solver, s):
+    """Poses a rounding error apart at the edge of leg 5's reach (its leg square to its rail):
+    each is refused as out of reach or out of the rail's limits, never a ZeroDivisionError or
+    numpy's LinAlgError (the eigenvalues of an infinite Jacobian, before)."""
+    u = np.array([0.3, 0.7, 0.0]) / np.linalg.norm([0.3, 0.7, 0.0])
+    T = np.eye(4)
+    T[:3, 3] = np.array([0.0, 0.0, 0.2]) + s * u
+    with pytest.raises((TargetOutOfWorkspace, JointLimitExceeded)):
+        solver.legs.ik(T)
+    try:
+        sol = solver.legs.ik(T, check=False)
+    except TargetOutOfWorkspace:
+        return
+    assert sol.condition_number >= 1.0  # inf when the leg is square to its rail
+
+
 def test_camera_and_platform_limits(solver):
     with pytest.raises(JointLimitExceeded) as info:
         solver.solve(LEFT, RIGHT, [0, 0, -1], camera_depth_m=0.2)
