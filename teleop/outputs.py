@@ -21,17 +21,41 @@ __all__ = ["OutputDir"]
 
 
 class OutputDir:
-    """A folder the run writes into (created if missing)."""
+    """A folder the run writes into (created if missing, when the files are ready)."""
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
         self._partials: list[Path] = []
 
+    def check(self) -> OutputDir:
+        """Raise OutputNotWritable now if the folder could not be made or written, without
+        making it: a run checks before its work and `prepare`s when it writes, so a refused or
+        failed run leaves no empty folder behind."""
+        p = self.path
+        try:
+            if p.exists():
+                if not p.is_dir():
+                    raise OutputNotWritable(str(p), "exists and is not a folder")
+                if not os.access(p, os.W_OK):
+                    raise OutputNotWritable(str(p), "is not writable")
+                return self
+            base = p
+            while not base.exists():
+                if base.is_symlink():  # mkdir would fail on it, after the run
+                    raise OutputNotWritable(str(p), f"cannot be created ({base} is a broken link)")
+                base = base.parent
+        except OSError as exc:  # a name too long, a link loop
+            raise OutputNotWritable(str(p), f"cannot be used ({exc.strerror})") from None
+        if not base.is_dir():
+            raise OutputNotWritable(str(p), f"cannot be created ({base} is not a folder)")
+        if not os.access(base, os.W_OK | os.X_OK):
+            raise OutputNotWritable(str(p), f"cannot be created ({base} is not writable)")
+        return self
+
     def prepare(self) -> OutputDir:
         """Create the folder (and parents); raise OutputNotWritable if it cannot hold files."""
         p = self.path
-        if p.exists() and not p.is_dir():
-            raise OutputNotWritable(str(p), "exists and is not a folder")
+        self.check()
         try:
             p.mkdir(parents=True, exist_ok=True)
         except OSError as exc:

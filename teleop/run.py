@@ -94,7 +94,7 @@ def run_scenario(
         from teleop.view.page import check_html_path
 
         check_html_path(html)
-    od = OutputDir(out).prepare() if out is not None else None
+    od = OutputDir(out).check() if out is not None else None  # made when written
     est = make_estimator(estimator, seed=seed, checkpoint=model, oracle=sc.oracle)
     observers = []
     recorder = None
@@ -159,6 +159,7 @@ def run_scenario(
     summary = clean_json(summary)
     if od is not None:
         try:
+            od.prepare()
             od.write_csv("trace.csv", TRACE_COLUMNS, res.rows)
             od.write_csv("estimates.csv", ESTIMATE_COLUMNS, res.estimates)
             from teleop.plots import write_plots

@@ -167,7 +167,7 @@ def run_sweep(
     progress: Callable[[int, int], None] | None = None,
 ) -> SweepResult:
     """Run every cell (local pool, or Ray), merge the rows, aggregate, write the outputs."""
-    od = OutputDir(out).prepare() if out is not None else None
+    od = OutputDir(out).check() if out is not None else None  # made when written
     if ray is not None:
         rows = _run_ray(cells, ray, progress)
     else:
@@ -192,6 +192,7 @@ def run_sweep(
     summary = aggregate(rows)
     if od is not None:
         try:
+            od.prepare()
             od.write_csv("sweep.csv", SWEEP_COLUMNS, ([r[k] for k in SWEEP_COLUMNS] for r in rows))
             od.write_json("summary.json", summary)
         except BaseException:

@@ -47,7 +47,7 @@ def run_realtime(
         from teleop.errors import CheckpointNotFound
 
         raise CheckpointNotFound(str(model))
-    od = OutputDir(out).prepare() if out is not None else None
+    od = OutputDir(out).check() if out is not None else None  # made when written
     events = events or EventLog.to_stderr(prefix="silsim run --realtime")
     with RealtimeSession(
         scenario,
@@ -99,6 +99,7 @@ def run_realtime(
     )
     if od is not None:
         try:
+            od.prepare()
             od.write_csv("trace.csv", TRACE_COLUMNS, rows)
             od.write_csv("estimates.csv", ESTIMATE_COLUMNS, estimates)
             if rows:

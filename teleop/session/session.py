@@ -74,9 +74,9 @@ def run_session(
     if len(set(names)) != len(names):  # each run's folder is named by its scenario
         raise ConfigError("scenarios", names, "scenarios of distinct names")
     check_run_options(estimator, seed, seconds, model)
-    od = OutputDir(out).prepare() if out is not None else None
-    if od is not None:  # a report is of the runs beside it: an earlier one goes before any run
-        for name in REPORT_FILES:
+    od = OutputDir(out).check() if out is not None else None  # made when written
+    if od is not None and od.path.is_dir():  # a report is of the runs beside it: an
+        for name in REPORT_FILES:  # earlier one goes before any run
             (od.path / name).unlink(missing_ok=True)
     scores, summaries = [], []
     for sc in loaded:
@@ -112,6 +112,7 @@ def run_session(
     report = SessionReport(profile.name, estimator, seed, scores, summaries)
     if od is not None:
         try:
+            od.prepare()
             write_report(od, report)
             od.write_json("report.json", report.to_json())
         except BaseException:

@@ -4,6 +4,7 @@ kind of bad input exits 2 with one line naming the valid choices, nothing half-w
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -55,7 +56,24 @@ def test_bad_input_exits_2_with_one_line(capsys, tmp_path, args, needle):
     assert code == 2, err
     assert needle in err and err.count("\n") == 1 and "Traceback" not in err
     assert out == ""
-    assert not out_dir.exists() or not any(out_dir.iterdir())  # nothing half-written
+    assert not out_dir.exists()  # no folder made for a run that never ran
+
+
+def test_a_run_refused_after_its_checks_leaves_no_folder(capsys, tmp_path):
+    """An unreachable start is found only when the loop is built, after --out was checked:
+    the folder is made when the files are written, so none is left behind."""
+    toml = (Path(__file__).parents[2] / "teleop" / "scenarios" / "traction.toml").read_text()
+    bad = tmp_path / "unreachable.toml"
+    bad.write_text(toml.replace("tip_right_m = [0.003, -0.003, -0.119]",
+                                "tip_right_m = [0.5, 0.5, -0.9]"))  # fmt: skip
+    out_dir = tmp_path / "new" / "out"
+    code, _, err = silsim(capsys, "run", str(bad), "--estimator", "oracle", "--out", str(out_dir))
+    assert code == 2 and "[start]" in err and "Traceback" not in err
+    assert not (tmp_path / "new").exists()
+    code, _, err = silsim(capsys, "run", "traction", "--estimator", "oracle", "--seconds", "0.2",
+                          "--out", str(tmp_path / "made" / "out"))  # fmt: skip
+    assert code == 0  # a folder that can be made is made, parents too, when written
+    assert (tmp_path / "made" / "out" / "summary.json").is_file()
 
 
 def test_out_that_is_a_file_is_refused(capsys, tmp_path):
@@ -63,6 +81,9 @@ def test_out_that_is_a_file_is_refused(capsys, tmp_path):
     f.write_text("x")
     code, _, err = silsim(capsys, "run", "traction", "--estimator", "oracle", "--out", str(f))
     assert code == 2 and "not a folder" in err
+    code, _, err = silsim(capsys, "run", "traction", "--estimator", "oracle", "--out",
+                          str(f / "sub"))  # fmt: skip
+    assert code == 2 and "cannot be created" in err and "not a folder" in err
 
 
 def test_run_help_and_no_traceback_from_a_subprocess(tmp_path):
