@@ -203,8 +203,8 @@ class PlatformLegs:
         object.__setattr__(self, "_leg_base_w", self.rail_origin_w + self.ucentre_offset_w)
         object.__setattr__(self, "_leg_length_sq", self.leg_length_m**2)
         object.__setattr__(self, "_inv_leg_length", 1.0 / self.leg_length_m)
-        # One flat tuple of Python floats per leg for `ik`: numpy's per-call overhead on
-        # (6, 3) arrays was half the IK's time. Anchor, leg base, rail axis, length^2,
+        # Per leg, three tuples of Python floats for `ik` (numpy's per-call overhead on
+        # (6, 3) arrays was half the IK's time): anchor, leg base, rail axis, length^2,
         # 1/length; R_world_ua row by row; the rail, U a and U b limits (lower, upper).
         legs = np.column_stack(
             (
@@ -258,7 +258,8 @@ class PlatformLegs:
         raises TargetOutOfWorkspace if a leg cannot reach, naming the leg farthest out."""
         T = check_pose(T_world_platform)
         (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = T[:3].tolist()
-        reach = []  # per leg: anchor from the platform origin, from the leg base, disc
+        reach = []  # per leg: the anchor from the platform origin (r) and from the leg base
+        # (d), d.w and the discriminant of |d - s w| = L (< 0: no rail position s reaches)
         for (ax, ay, az, bx, by, bz, wx, wy, wz, length_sq, _), _, _ in self._per_leg:
             rx = r00 * ax + r01 * ay + r02 * az
             ry = r10 * ax + r11 * ay + r12 * az
