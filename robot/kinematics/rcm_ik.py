@@ -216,8 +216,7 @@ class RcmIkSolver:
             reach.append(float(-M_roll.translation[2] - tip.placement.translation[2]))
             roll_offset.append(M_roll.translation.copy())
         self.rcm_p = np.array(rcm_p)  # (2, 3) RCMs in the platform frame
-        self.wrist_to_tip_m = np.array(reach)  # (2,) wrist axis -> tip [m]
-        self._wrist_to_tip_rows = tuple(reach)
+        self.wrist_to_tip_m = tuple(reach)  # (left, right) wrist axis -> tip [m]
         self._roll_offset = np.array(roll_offset)  # (2, 3) roll joint from the wrist [m]
         need(
             np.allclose(self.rcm_p[:, 1], 0.0)
@@ -301,17 +300,18 @@ class RcmIkSolver:
         return out
 
     def _clearance(
-        self, R: np.ndarray, p: np.ndarray, angles: np.ndarray, q_cam: float
+        self, pose_rows: list[list[float]], angle_rows: list[list[float]], q_cam: float
     ) -> ClearanceReport:
         """The shaft gaps of a solution in closed form, in plain floats (the same capsules
-        and distances as `shaft_clearance`, without a Pinocchio FK pass)."""
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-        px, py, pz = p.tolist()
+        and distances as `shaft_clearance`, without a Pinocchio FK pass). pose_rows: the top
+        three rows of T_world_platform; angle_rows: `module_angles`' rows, as lists."""
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = pose_rows
         axes = {
             ("camera", 0): ((px - q_cam * r02, py - q_cam * r12, pz - q_cam * r22), (r02, r12, r22))
         }
-        for k in range(2):
-            yaw, pitch, ins, wrist, _ = angles[k].tolist()
+        for k, ((yaw, pitch, ins, wrist, _), (rx, ry, rz)) in enumerate(
+            zip(angle_rows, self._rcm_rows, strict=True)
+        ):
             cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
             # insert_link axes in the world: x = R (cy, 0, -sy), z = R (sy cp, -sp, cy cp)
             xx = (r00 * cy - r02 * sy, r10 * cy - r12 * sy, r20 * cy - r22 * sy)
@@ -321,7 +321,6 @@ class RcmIkSolver:
                 r10 * a + r11 * b + r12 * c,
                 r20 * a + r21 * b + r22 * c,
             )
-            rx, ry, rz = self.rcm_p[k].tolist()
             o = (
                 r00 * rx + r01 * ry + r02 * rz + px - ins * zz[0],
                 r10 * rx + r11 * ry + r12 * rz + py - ins * zz[1],
@@ -394,7 +393,7 @@ class RcmIkSolver:
         a wrist bend beyond +-90 deg (out of reach) comes back as |value| > pi/2."""
         rows = []
         for (vx, vy, vz), length, sign, roll_k in zip(
-            v_p, self._wrist_to_tip_rows, _SIGN, roll, strict=True
+            v_p, self.wrist_to_tip_m, _SIGN, roll, strict=True
         ):
             sin_b = sign * vx / length
             if abs(sin_b) <= 1.0:
@@ -441,8 +440,8 @@ class RcmIkSolver:
         roll = _pair(roll_rad, "roll_rad")
         jaw = _pair(jaw_rad, "jaw_rad")
         T = self.platform_pose(view_dir_w, view_roll_rad)  # which checks the roll
-        R, p = T[:3, :3], T[:3, 3]
-        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = T[:3].tolist()
+        pose_rows = T[:3].tolist()
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = pose_rows
         q_cam = depth + self.camera_q_at_zero_depth_m
         lo, hi = self.camera_limits
         if not lo <= q_cam <= hi:
@@ -490,7 +489,7 @@ class RcmIkSolver:
             if self._capsules is None:
                 clearance = shaft_clearance(self.robot, q)
             else:
-                clearance = self._clearance(R, p, angles, q_cam)
+                clearance = self._clearance(pose_rows, angle_rows, q_cam)
             require_clearance(clearance, self.config.min_shaft_clearance_m)
         targets = dict(zip(ACTIVE_JOINTS, q[self.q_idx_active].tolist(), strict=True))
         # Port margin where each proximal shaft (yaw = 0: direction R_x(pitch) (0, 0, -1) in
