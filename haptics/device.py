@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from haptics.bands import as_float
 from haptics.command import HapticCommand
 from haptics.errors import DeviceAlreadyConnected, DeviceCommandError, DeviceNotConnected
 from haptics.warning import PulseTrain
@@ -36,10 +37,7 @@ def as_vector(name: str, value: object, n: int, unit: str) -> NDArray[np.float64
 
 def as_scalar(name: str, value: object, unit: str) -> float:
     """value as a finite float, else DeviceCommandError."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError, OverflowError):
-        v = math.nan
+    v = as_float(value)
     if not math.isfinite(v):
         raise DeviceCommandError(name, value, f"a finite number [{unit}]")
     return v

@@ -21,6 +21,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from haptics.bands import as_float
 from haptics.config import Omega7Config
 from haptics.device import DeviceState, HapticDevice, as_scalar, as_vector
 from haptics.errors import DeviceCommandError, SimTimeError
@@ -118,19 +119,12 @@ class VirtualOmega7(HapticDevice):
 
     def step(self, dt_s: float) -> None:
         """Run the servo for dt_s [s] of simulated time."""
-        try:
-            t_s = self._t_s + float(dt_s)
-        except (TypeError, ValueError, OverflowError):
-            t_s = math.nan
-        self.advance_to(t_s)
+        self.advance_to(self._t_s + as_float(dt_s))
 
     def advance_to(self, t_s: float) -> None:
         """Run every servo tick up to and including t_s [s]."""
         self._require("advance_to")
-        try:
-            t_s = float(t_s)
-        except (TypeError, ValueError, OverflowError):
-            t_s = math.nan
+        t_s = as_float(t_s)
         if not math.isfinite(t_s) or t_s < self._t_s:
             raise SimTimeError(t_s, self._t_s)
         if t_s - self._t_s > MAX_ADVANCE_S:  # each servo tick is run: a jump of days never ends
