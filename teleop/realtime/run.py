@@ -12,7 +12,6 @@ The loop's modelled latency (`latency_s`) is replaced by the measured median.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Any, NamedTuple
 
 from teleop.metrics import summarize
@@ -21,6 +20,7 @@ from teleop.realtime.config import RealtimeConfig
 from teleop.realtime.events import EventLog
 from teleop.realtime.result import RealtimeResult, clean
 from teleop.realtime.session import RealtimeSession
+from teleop.run import check_model
 from teleop.trace import ESTIMATE_COLUMNS, TRACE_COLUMNS
 
 __all__ = ["RealtimeReport", "run_realtime"]
@@ -43,10 +43,7 @@ def run_realtime(
     events: EventLog | None = None,
 ) -> RealtimeReport:
     """Run `scenario` live for its duration (or `seconds` simulated) and summarise it."""
-    if model is not None and not Path(model).is_file():
-        from teleop.errors import CheckpointNotFound
-
-        raise CheckpointNotFound(str(model))
+    check_model(model)
     od = OutputDir(out).check() if out is not None else None  # made when written
     events = events or EventLog.to_stderr(prefix="silsim run --realtime")
     with RealtimeSession(

@@ -75,8 +75,8 @@ def run_session(
         raise ConfigError("scenarios", names, "scenarios of distinct names")
     check_run_options(estimator, seed, seconds, model)
     od = OutputDir(out).check() if out is not None else None  # made when written
-    if od is not None and od.path.is_dir():  # a report is of the runs beside it: an
-        for name in REPORT_FILES:  # earlier one goes before any run
+    if od is not None:  # a report is of the runs beside it: an earlier one goes before any run
+        for name in REPORT_FILES:
             (od.path / name).unlink(missing_ok=True)
     scores, summaries = [], []
     for sc in loaded:
