@@ -17,7 +17,16 @@ from pathlib import Path
 from teleop.errors import OutputNotWritable
 from teleop.trace import format_value
 
-__all__ = ["OutputDir"]
+__all__ = ["OutputDir", "first_existing"]
+
+
+def first_existing(path: Path) -> Path:
+    """path or its nearest ancestor that is there (a broken link counts: a folder cannot be
+    made in its place), for checking before a run where a folder can be made; OSError for a
+    name too long or a link loop."""
+    while not (path.exists() or path.is_symlink()):
+        path = path.parent
+    return path
 
 
 class OutputDir:
@@ -39,11 +48,9 @@ class OutputDir:
                 if not os.access(p, os.W_OK):
                     raise OutputNotWritable(str(p), "is not writable")
                 return self
-            base = p
-            while not base.exists():
-                if base.is_symlink():  # mkdir would fail on it, after the run
-                    raise OutputNotWritable(str(p), f"cannot be created ({base} is a broken link)")
-                base = base.parent
+            base = first_existing(p)
+            if not base.exists():  # mkdir would fail on it, after the run
+                raise OutputNotWritable(str(p), f"cannot be created ({base} is a broken link)")
         except OSError as exc:  # a name too long, a link loop
             raise OutputNotWritable(str(p), f"cannot be used ({exc.strerror})") from None
         if not base.is_dir():

@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from teleop.outputs import first_existing
 from teleop.view.config import ViewConfig
 from teleop.view.cue import BANDS, CUE_RGB
 from teleop.view.errors import InvalidViewOption
@@ -162,10 +163,14 @@ def check_html_path(path: Path | str) -> Path:
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
         raise InvalidViewOption("html path", str(path), "a file name ending in .html")
-    if path.is_dir():
+    try:
+        is_folder = path.is_dir()
+        folder = first_existing(path.absolute().parent)
+    except OSError as exc:  # a name too long, a link loop
+        raise InvalidViewOption("html path", str(path), f"a usable path ({exc.strerror})") from None
+    if is_folder:
         raise InvalidViewOption("html path", str(path), "a file name ending in .html, not a folder")
-    folder = next((p for p in path.absolute().parents if p.exists()), None)
-    if folder is not None and not folder.is_dir():  # under a file: no folder can be made
+    if not folder.is_dir():  # under a file or a broken link: no folder can be made
         raise InvalidViewOption("html path", str(path), f"a path whose {folder} is a folder")
     return path
 

@@ -114,6 +114,11 @@ def test_page_path_must_be_html(recorded, tmp_path):
     with pytest.raises(InvalidViewOption, match="not a folder"):
         write_page(load_replay(recorded[0]), tmp_path / "page.html")
     assert (tmp_path / "a_file").read_text() == "kept"
+    with pytest.raises(InvalidViewOption, match="too long"):  # a name the file system refuses
+        write_page(load_replay(recorded[0]), tmp_path / ("x" * 300) / "page.html")
+    (tmp_path / "gone").symlink_to(tmp_path / "nowhere")
+    with pytest.raises(InvalidViewOption, match="is a folder"):  # under a broken link
+        write_page(load_replay(recorded[0]), tmp_path / "gone" / "page.html")
 
 
 def run_cli(*args):
