@@ -285,19 +285,22 @@ def cross_correlation(y_true, y_pred, dt_s: float, max_lag: int | None = None) -
 
 
 class BinError(NamedTuple):
-    """Error within a true-force bin [lo, hi) [N]."""
+    """Error within a true-force bin [lo, hi) [N]; `bias_n` is the mean signed error
+    (estimate - truth), which MAE hides: a model can over-read one range and under-read the
+    next while its overall bias is near zero."""
 
     lo_n: float
     hi_n: float
     n: int
     mae_n: float
     rmse_n: float
+    bias_n: float
 
 
 def per_bin_errors(
     y_true, y_pred, edges_n: Sequence[float] = tuple(np.arange(0.0, 5.51, 0.5))
 ) -> list[BinError]:
-    """MAE/RMSE per bin of the true force; the last bin is closed at its top."""
+    """MAE/RMSE/bias per bin of the true force; the last bin is closed at its top."""
     y, p = _arrays(y_true, y_pred)
     out = []
     for i, (lo, hi) in enumerate(itertools.pairwise(edges_n)):
@@ -305,7 +308,8 @@ def per_bin_errors(
         e = p[m] - y[m]
         mae = float(np.abs(e).mean()) if m.any() else math.nan
         rmse = float(np.sqrt((e**2).mean())) if m.any() else math.nan
-        out.append(BinError(float(lo), float(hi), int(m.sum()), mae, rmse))
+        bias = float(e.mean()) if m.any() else math.nan
+        out.append(BinError(float(lo), float(hi), int(m.sum()), mae, rmse, bias))
     return out
 
 

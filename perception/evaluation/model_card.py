@@ -114,17 +114,20 @@ def _metrics_section(m: dict) -> list[str]:
             f"over {c['n_sequences_crossing']} crossing sequences, {c['n_missed']} "
             f"missed, {c['n_spurious']} spurious."
         )
+    bins = [b for b in cnn["per_bin"] if b["n"]]
+    signed = all("bias_n" in b for b in bins)  # files written before the bias have none
+    note = "; bias: mean of estimate - truth" if signed else ""
     lines += [
         "",
-        "Per-bin error (true force bins):",
+        f"Per-bin error (true force bins{note}):",
         "",
-        "| bin [N] | frames | MAE [N] | RMSE [N] |",
-        "|---|---|---|---|",
+        "| bin [N] | frames | MAE [N] | RMSE [N] |" + (" bias [N] |" if signed else ""),
+        "|---|---|---|---|" + ("---|" if signed else ""),
     ]
     lines += [
         f"| {b['lo_n']:.1f}-{b['hi_n']:.1f} | {b['n']} | {_f(b['mae_n'])} | {_f(b['rmse_n'])} |"
-        for b in cnn["per_bin"]
-        if b["n"]
+        + (f" {b['bias_n']:+.3f} |" if signed else "")
+        for b in bins
     ]
     lines += [
         "",

@@ -136,6 +136,8 @@ def plot_per_bin(bins: Sequence, path: str) -> str:
     width = (bins[0].hi_n - bins[0].lo_n) * 0.4 if bins else 0.2
     ax.bar(np.subtract(centres, width / 2), [b.mae_n for b in bins], width, label="MAE")
     ax.bar(np.add(centres, width / 2), [b.rmse_n for b in bins], width, label="RMSE")
+    ax.plot(centres, [b.bias_n for b in bins], "k.-", label="bias (estimate - truth)")
+    ax.axhline(0.0, color="k", lw=0.5)
     ax.set(
         xlabel="true force bin [N]", ylabel="error [N]", title="error per force bin", xlim=(0, 5.5)
     )

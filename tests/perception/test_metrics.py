@@ -128,5 +128,9 @@ def test_per_bin_and_per_sequence():
     assert bins[0].mae_n == pytest.approx(0.1)
     assert bins[1].mae_n == pytest.approx(0.3)
     assert bins[1].rmse_n == pytest.approx(math.sqrt((0.04 + 0.04 + 0.25) / 3))
+    # signed: -0.2, +0.2, +0.5 -> +0.5 / 3, where the MAE is 0.3
+    assert (bins[0].bias_n, bins[1].bias_n) == (pytest.approx(0.1), pytest.approx(0.5 / 3))
+    empty = per_bin_errors([0.2], [0.2], edges_n=(0, 0.5, 1.0))[1]
+    assert empty.n == 0 and math.isnan(empty.bias_n)
     per = per_sequence_metrics([1, 2, 3, 4], [1, 2, 4, 6], ["a", "a", "b", "b"])
     assert per["a"].mae == 0.0 and per["b"].mae == pytest.approx(1.5)

@@ -114,3 +114,18 @@ def test_the_card_gives_the_red_rates_as_the_interface_shows_them():
     (line,) = _warning_line({"miss_red": p, "false_warning": p})
     assert "withheld number warns" in line and line.count("5.0 % (2/40") == 2
     assert _warning_line(None) == []  # a metrics file written before these rates
+
+
+def test_the_card_gives_each_bins_signed_error_when_the_file_has_it():
+    """MAE hides the sign: a bias column per force bin, and none for a file written before it."""
+    from perception.evaluation.model_card import _metrics_section
+
+    m = json.loads((ROBOT_MODEL_DIR / "eval" / "metrics.json").read_text())
+    before = "\n".join(_metrics_section(m))
+    assert "| bin [N] | frames | MAE [N] | RMSE [N] |\n" in before and "bias [N]" not in before
+    for k, b in enumerate(m["cnn"]["per_bin"]):
+        b["bias_n"] = 0.25 if k == 5 else -0.1  # 2.5-3.0 N over-read, the rest under
+    text = "\n".join(_metrics_section(m))
+    assert "| MAE [N] | RMSE [N] | bias [N] |" in text
+    assert "| 2.5-3.0 | 472 | 0.241 | 0.282 | +0.250 |" in text
+    assert text.count("| -0.100 |") == sum(1 for b in m["cnn"]["per_bin"] if b["n"]) - 1
