@@ -11,7 +11,9 @@ squares slope of the difference on the mean) are sums over frames, so a replicat
 weighted sum of per-block sums: 2,000 replicates of a few thousand frames take milliseconds.
 The slope's interval here is the honest one for correlated frames; the normal-approximation
 interval beside the slope in perception.evaluation.metrics.bland_altman treats every frame as
-independent and is far narrower.
+independent and is far narrower. `block_bootstrap_ratio` gives the ratio of two sums over the
+same frames (the model's MAE over the depth oracle's) with both drawn from the same blocks,
+so their correlation stays in the interval.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 
 from perception.errors import InvalidConfig
 
-__all__ = ["STATISTICS", "BootstrapCI", "block_bootstrap_ci", "block_ids"]
+__all__ = ["STATISTICS", "BootstrapCI", "block_bootstrap_ci", "block_bootstrap_ratio", "block_ids"]
 
 STATISTICS = ("mae_n", "rmse_n", "r2", "bias_n", "prop_slope")
 
@@ -76,6 +78,34 @@ def _stats(sums: np.ndarray) -> dict[str, np.ndarray]:
         }
 
 
+def _checked(name: str, values) -> np.ndarray:
+    v = np.asarray(values, np.float64).ravel()
+    # one NaN would drop every replicate that drew its block: a biased, finite-looking CI
+    if not np.isfinite(v).all():
+        bad = int(np.count_nonzero(~np.isfinite(v)))
+        raise InvalidConfig(name, f"{bad} non-finite value(s)", "finite values only")
+    return v
+
+
+def _replicates(t, sequence_ids, per_frame, block_s, n_boot, level, seed):
+    """(sums over all frames, sums over each replicate's drawn blocks, number of blocks)."""
+    if not 0 < level < 1 or n_boot < 10:
+        raise InvalidConfig("level/n_boot", (level, n_boot), "in (0, 1) / >= 10")
+    blocks = block_ids(t, sequence_ids, block_s)
+    n_blocks = int(blocks.max()) + 1
+    block_sums = np.zeros((n_blocks, per_frame.shape[1]))
+    np.add.at(block_sums, blocks, per_frame)
+    draws = np.random.default_rng(seed).integers(0, n_blocks, size=(n_boot, n_blocks))
+    return block_sums.sum(axis=0), block_sums[draws].sum(axis=1), n_blocks
+
+
+def _interval(point, replicate, level, n_blocks, n_boot, block_s) -> BootstrapCI:
+    r = replicate[np.isfinite(replicate)]
+    a = (1.0 - level) / 2.0
+    lo, hi = np.quantile(r, [a, 1.0 - a]) if r.size else (math.nan, math.nan)
+    return BootstrapCI(float(point), float(lo), float(hi), level, n_blocks, n_boot, block_s)
+
+
 def block_bootstrap_ci(
     t_s,
     sequence_ids,
@@ -92,30 +122,39 @@ def block_bootstrap_ci(
     p = np.asarray(y_pred, np.float64).ravel()
     if y.shape != p.shape or y.size == 0:
         raise InvalidConfig("y_pred", p.shape, f"the shape of y_true {y.shape}, non-empty")
-    if not 0 < level < 1 or n_boot < 10:
-        raise InvalidConfig("level/n_boot", (level, n_boot), "in (0, 1) / >= 10")
-    t = np.asarray(t_s, np.float64).ravel()
-    for name, values in (("t_s", t), ("y_true", y), ("y_pred", p)):
-        # one NaN would drop every replicate that drew its block: a biased, finite-looking CI
-        if not np.isfinite(values).all():
-            bad = int(np.count_nonzero(~np.isfinite(values)))
-            raise InvalidConfig(name, f"{bad} non-finite value(s)", "finite values only")
-    blocks = block_ids(t, sequence_ids, block_s)
+    t, y, p = _checked("t_s", t_s), _checked("y_true", y), _checked("y_pred", p)
     e, m = p - y, (p + y) / 2.0
     per_frame = np.column_stack([np.ones_like(y), np.abs(e), e * e, e, y, y * y, m, m * m, e * m])
-    n_blocks = int(blocks.max()) + 1
-    block_sums = np.zeros((n_blocks, per_frame.shape[1]))
-    np.add.at(block_sums, blocks, per_frame)
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, n_blocks, size=(n_boot, n_blocks))
-    replicate = _stats(block_sums[draws].sum(axis=1))
-    point = _stats(block_sums.sum(axis=0))
-    a = (1.0 - level) / 2.0
-    out = {}
-    for name in STATISTICS:
-        r = replicate[name][np.isfinite(replicate[name])]
-        lo, hi = np.quantile(r, [a, 1.0 - a]) if r.size else (math.nan, math.nan)
-        out[name] = BootstrapCI(
-            float(point[name]), float(lo), float(hi), level, n_blocks, n_boot, block_s
-        )
-    return out
+    point, reps, n_blocks = _replicates(t, sequence_ids, per_frame, block_s, n_boot, level, seed)
+    point, reps = _stats(point), _stats(reps)
+    return {
+        name: _interval(point[name], reps[name], level, n_blocks, n_boot, block_s)
+        for name in STATISTICS
+    }
+
+
+def block_bootstrap_ratio(
+    t_s,
+    sequence_ids,
+    numerator,
+    denominator,
+    block_s: float = 1.0,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> BootstrapCI:
+    """sum(numerator) / sum(denominator) over the same frames (e.g. the model's absolute errors
+    over the depth oracle's: the ratio of their MAEs) with its block-bootstrap interval; each
+    replicate draws the same blocks for both, so it keeps what the two share (a sequence hard
+    for both moves both)."""
+    num, den = _checked("numerator", numerator), _checked("denominator", denominator)
+    if num.shape != den.shape or num.size == 0:
+        raise InvalidConfig("denominator", den.shape, f"the shape of numerator {num.shape}")
+    if not den.sum() > 0:
+        raise InvalidConfig("denominator", float(den.sum()), "a positive sum")
+    t = _checked("t_s", t_s)
+    per_frame = np.column_stack([num, den])
+    point, reps, n_blocks = _replicates(t, sequence_ids, per_frame, block_s, n_boot, level, seed)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = reps[:, 0] / reps[:, 1]
+    return _interval(point[0] / point[1], ratio, level, n_blocks, n_boot, block_s)

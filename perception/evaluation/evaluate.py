@@ -12,7 +12,9 @@ Top level of metrics.json (the contract): `mae_n`, `r2`, `miss_red`, `false_red`
 `median_seq_mae_n`, `regime` (the data set's tissue regime) and, for `cross-specimen`,
 `oracle_floor_mae_n` (the depth-oracle floor on the same frames,
 perception.evaluation.oracle_floor) beside them; `ci95` holds 1 s block-bootstrap intervals
-of MAE, RMSE, R2 and bias. A model trained on tip-centred crops is fed the runtime's ROI
+of MAE, RMSE, R2, bias, the proportional-bias slope and, where the frames record depth,
+`floor_ratio`: the model's MAE over the depth oracle's, both drawn from the same blocks.
+A model trained on tip-centred crops is fed the runtime's ROI
 crops; frames whose tip it cannot see are not estimated (Unknown) and are counted apart
 (`unknown_frames`).
 """
@@ -36,9 +38,9 @@ from perception.data.splits import make_split
 from perception.errors import InvalidConfig, SplitError, check_seed
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
-from perception.evaluation.bootstrap import block_bootstrap_ci
+from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio
 from perception.evaluation.calibrate import gate_report
-from perception.evaluation.oracle_floor import oracle_floor
+from perception.evaluation.oracle_floor import oracle_errors, oracle_floor
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import apply_guardrails
@@ -350,6 +352,9 @@ def evaluate(
         out["oracle_floor"] = floor
         if regime == "cross-specimen":
             out["oracle_floor_mae_n"] = floor.mae_n
+        ratio = _floor_ratio(ds, train_idx, idx, t, seq, np.abs(p - y), cfg.seed)
+        if ratio is not None:
+            out["ci95"]["floor_ratio"] = ratio
     if cfg.baselines and train_idx:
         size = cfg.baseline_size_px
         fit = [
@@ -443,18 +448,40 @@ def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bo
     )  # fmt: skip
 
 
-def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
-    """The depth-oracle floor on the evaluated frames, fitted on the training part (on the
-    evaluated frames themselves for `--split all`); None without a depth column."""
+def _oracle_fit(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]) -> list[int] | None:
+    """The frames the depth oracle is fitted on: the training part's (the evaluated frames
+    themselves for `--split all`); None when the evaluated frames have no depth."""
     depth = ds.depths_m
     if not np.isfinite(depth[eval_idx]).any():
         return None
-    fit = fit_idx if fit_idx and np.isfinite(depth[fit_idx]).sum() >= 2 else eval_idx
-    force = ds.forces_n
+    return fit_idx if fit_idx and np.isfinite(depth[fit_idx]).sum() >= 2 else eval_idx
+
+
+def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
+    """The depth-oracle floor on the evaluated frames; None without a depth column."""
+    fit = _oracle_fit(ds, fit_idx, eval_idx)
+    if fit is None:
+        return None
+    depth, force = ds.depths_m, ds.forces_n
     floor = oracle_floor(depth[fit], force[fit], depth[eval_idx], force[eval_idx])
     if fit is eval_idx:
         floor = floor._replace(method=floor.method.replace("the training part", "these frames"))
     return floor
+
+
+def _floor_ratio(ds: ForceDataset, fit_idx, eval_idx, t, seq, abs_err, seed: int):
+    """The model's MAE over the depth oracle's on the frames both read, with its block-bootstrap
+    interval (the cross-specimen target is a bound on this ratio); None when the oracle is
+    exact there (no ratio) or has no depth."""
+    fit = _oracle_fit(ds, fit_idx, eval_idx)
+    if fit is None:
+        return None
+    depth, force = ds.depths_m, ds.forces_n
+    oracle = np.abs(oracle_errors(depth[fit], force[fit], depth[eval_idx], force[eval_idx]))
+    both = np.isfinite(oracle)
+    if not oracle[both].sum() > 0:
+        return None
+    return block_bootstrap_ratio(t[both], seq[both], abs_err[both], oracle[both], seed=seed)
 
 
 def _stress(

@@ -36,6 +36,7 @@ __all__ = [
     "StiffnessFloor",
     "fit_depth_oracle",
     "force_depth_curves",
+    "oracle_errors",
     "oracle_floor",
     "stiffness_floor",
 ]
@@ -113,15 +114,29 @@ def _by_bin(y: np.ndarray, err: np.ndarray) -> dict[str, float]:
     return out
 
 
-def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> OracleFloor:
-    """Fit the oracle on one part's frames (training) and score it on another's [N]."""
+def _estimates(fit_depth_m, fit_force_n, eval_depth_m) -> np.ndarray:
+    """The oracle fitted on one part's frames: its force at each evaluated depth, NaN where
+    the depth is unknown."""
     oracle = fit_depth_oracle(fit_depth_m, fit_force_n)
     d = np.asarray(eval_depth_m, np.float64)
-    y = np.asarray(eval_force_n, np.float64)
-    keep = np.isfinite(d)
-    if not keep.any():
+    if not np.isfinite(d).any():
         raise InvalidConfig("eval_depth_m", "all NaN", "finite depths for the evaluated frames")
-    estimate = oracle.predict(d[keep])
+    return np.where(np.isfinite(d), oracle.predict(np.nan_to_num(d)), np.nan)
+
+
+def oracle_errors(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> np.ndarray:
+    """The oracle fitted on one part's frames (training): its signed error on each of
+    another's [N], NaN where that frame's depth is unknown (the model's errors over these,
+    frame by frame, give the ratio to the floor its interval)."""
+    return _estimates(fit_depth_m, fit_force_n, eval_depth_m) - np.asarray(eval_force_n, float)
+
+
+def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> OracleFloor:
+    """Fit the oracle on one part's frames (training) and score it on another's [N]."""
+    y = np.asarray(eval_force_n, np.float64)
+    every = _estimates(fit_depth_m, fit_force_n, eval_depth_m)
+    keep = np.isfinite(every)
+    estimate = every[keep]
     err = estimate - y[keep]
     bands = band_metrics(y[keep], estimate)
     return OracleFloor(

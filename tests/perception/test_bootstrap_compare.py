@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from perception.errors import InvalidConfig
-from perception.evaluation.bootstrap import block_bootstrap_ci, block_ids
+from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio, block_ids
 from perception.evaluation.compare import paired_wilcoxon
 
 
@@ -74,6 +74,23 @@ def test_a_constant_truth_has_no_r2_and_a_non_finite_frame_is_refused():
         args[k][5] = np.nan
         with pytest.raises(InvalidConfig, match=rf"{name}=.*1 non-finite"):
             block_bootstrap_ci(*args)
+
+
+def test_the_ratio_to_the_floor_draws_both_from_the_same_blocks():
+    """A model whose every error is 1.3 x the oracle's has the ratio 1.3 in every replicate;
+    drawn apart, the two sums would spread it. Non-finite input and a zero floor are refused."""
+    rng = np.random.default_rng(2)
+    t = np.tile(np.arange(120) / 6.0, 6)
+    seq = np.repeat([f"s{k}" for k in range(6)], 120)
+    oracle = np.abs(rng.normal(0.0, 0.1, t.size)) * np.repeat(rng.uniform(0.5, 2.0, 6), 120)
+    ci = block_bootstrap_ratio(t, seq, 1.3 * oracle, oracle, seed=1)
+    assert ci.estimate == pytest.approx(1.3) and ci.high - ci.low < 1e-9
+    noisy = block_bootstrap_ratio(t, seq, 1.3 * oracle + rng.uniform(0, 0.1, t.size), oracle)
+    assert noisy.low < noisy.estimate < noisy.high and noisy.n_blocks == 6 * 20
+    with pytest.raises(InvalidConfig, match="positive sum"):
+        block_bootstrap_ratio(t, seq, oracle, np.zeros_like(oracle))
+    with pytest.raises(InvalidConfig, match="non-finite"):
+        block_bootstrap_ratio(t, seq, np.where(t > 1, oracle, np.nan), oracle)
 
 
 def test_paired_wilcoxon_on_per_sequence_mae():

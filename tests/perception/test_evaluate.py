@@ -142,6 +142,11 @@ def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_pa
     assert m["regime"] == "cross-specimen"
     assert 0.05 < m["oracle_floor_mae_n"] == m["oracle_floor"]["mae_n"]
     assert m["oracle_floor"]["n_frames"] == m["n_frames"] == 16
+    # the target is a bound on this ratio: its interval, both errors from the same blocks
+    r = m["ci95"]["floor_ratio"]
+    assert r["estimate"] == pytest.approx(m["mae_n"] / m["oracle_floor_mae_n"])
+    assert r["low"] <= r["estimate"] <= r["high"]
+    assert r["n_blocks"] == m["ci95"]["mae_n"]["n_blocks"]
 
 
 def test_evaluate_notes_frames_of_another_scene_than_the_model_s(
