@@ -116,6 +116,10 @@ def main(args: argparse.Namespace) -> int:
         "uncertainty": rep.metrics["uncertainty"],
         "warning_bands": rep.metrics["warning_bands"],
         "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
+        # cross-specimen's target bounds this ratio; in specimen the floor is ~0 and it says little
+        "floor_ratio": rep.metrics["ci95"].get("floor_ratio")
+        if "oracle_floor_mae_n" in rep.metrics
+        else None,
         "depth_oracle": _oracle_summary(rep.metrics.get("oracle_floor")),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [
@@ -142,6 +146,12 @@ def main(args: argparse.Namespace) -> int:
         print(
             f"depth oracle on these frames: MAE {_fmt(o['mae_n'])} N, Miss-Red "
             f"{o['miss_red']['k']}/{o['miss_red']['n']}, False-Red {_fmt(o['false_red']['rate'])}"
+        )
+    if summary["floor_ratio"]:
+        r = summary["floor_ratio"]
+        print(
+            f"model MAE / the depth oracle's: {r['estimate']:.2f} x ({100 * r['level']:.0f} % CI "
+            f"{r['low']:.2f}-{r['high']:.2f}; the cross-specimen target: <= 1.2 x)"
         )
     for r in summary["comparators"]:
         print(

@@ -149,6 +149,26 @@ def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_pa
     assert r["n_blocks"] == m["ci95"]["mae_n"]["n_blocks"]
 
 
+def test_evaluate_prints_the_cross_specimen_ratio_to_the_floor_with_its_interval(
+    trained, tmp_path, capsys
+):
+    from tests.perception.synthetic import write_synthetic
+
+    cross = tmp_path / "cross"
+    write_synthetic(
+        cross, n_sequences=8, frames_per_sequence=8, size_px=48, regime="cross-specimen"
+    )
+    args = ["evaluate", "--data", str(cross), "--model", trained.checkpoint_path, "--quiet"]
+    args += ["--no-baselines", "--threads", "1", "--backend", "torch"]
+    assert silsim([*args, "--out", str(tmp_path / "a"), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)["floor_ratio"]
+    assert r["low"] <= r["estimate"] <= r["high"] and r["level"] == 0.95
+    assert silsim([*args, "--out", str(tmp_path / "b")]) == 0
+    text = capsys.readouterr().out
+    line = f"model MAE / the depth oracle's: {r['estimate']:.2f} x (95 % CI {r['low']:.2f}-"
+    assert line in text and "target: <= 1.2 x)" in text
+
+
 def test_evaluate_notes_frames_of_another_scene_than_the_model_s(
     tiny_dataset, trained, tmp_path, capsys
 ):
