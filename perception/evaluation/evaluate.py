@@ -14,9 +14,8 @@ Top level of metrics.json (the contract): `mae_n`, `r2`, `miss_red`, `false_red`
 perception.evaluation.oracle_floor) beside them; `ci95` holds 1 s block-bootstrap intervals
 of MAE, RMSE, R2, bias, the proportional-bias slope and, where the frames record depth,
 `floor_ratio`: the model's MAE over the depth oracle's, both drawn from the same blocks.
-A model trained on tip-centred crops is fed the runtime's ROI
-crops; frames whose tip it cannot see are not estimated (Unknown) and are counted apart
-(`unknown_frames`).
+A model trained on tip-centred crops is fed the runtime's ROI crops; frames whose tip it
+cannot see are not estimated (Unknown) and are counted apart (`unknown_frames`).
 """
 
 from __future__ import annotations
