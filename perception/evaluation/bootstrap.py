@@ -118,11 +118,9 @@ def block_bootstrap_ci(
 ) -> dict[str, BootstrapCI]:
     """MAE, RMSE [N], R2, bias [N] and the proportional-bias slope [N/N] with block-bootstrap
     percentile intervals."""
-    y = np.asarray(y_true, np.float64).ravel()
-    p = np.asarray(y_pred, np.float64).ravel()
+    t, y, p = _checked("t_s", t_s), _checked("y_true", y_true), _checked("y_pred", y_pred)
     if y.shape != p.shape or y.size == 0:
         raise InvalidConfig("y_pred", p.shape, f"the shape of y_true {y.shape}, non-empty")
-    t, y, p = _checked("t_s", t_s), _checked("y_true", y), _checked("y_pred", p)
     e, m = p - y, (p + y) / 2.0
     per_frame = np.column_stack([np.ones_like(y), np.abs(e), e * e, e, y, y * y, m, m * m, e * m])
     point, reps, n_blocks = _replicates(t, sequence_ids, per_frame, block_s, n_boot, level, seed)

@@ -39,7 +39,7 @@ from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio
 from perception.evaluation.calibrate import gate_report
-from perception.evaluation.oracle_floor import oracle_errors, oracle_floor
+from perception.evaluation.oracle_floor import oracle_estimates, score_oracle
 from perception.model.checkpoint import load_checkpoint
 from perception.runtime.estimator import ForceEstimator
 from perception.runtime.guardrails import apply_guardrails
@@ -346,12 +346,13 @@ def evaluate(
         "sigma_median_n": float(np.median(sigma)),
         "cnn": cnn,
     }
-    floor = _oracle_floor(ds, train_idx, idx)
-    if floor is not None:
+    oracle = _depth_oracle(ds, train_idx, idx)
+    if oracle is not None:
+        floor, oracle_n = oracle
         out["oracle_floor"] = floor
         if regime == "cross-specimen":
             out["oracle_floor_mae_n"] = floor.mae_n
-        ratio = _floor_ratio(ds, train_idx, idx, t, seq, np.abs(p - y), cfg.seed)
+        ratio = _floor_ratio(t, seq, y, p, oracle_n, cfg.seed)
         if ratio is not None:
             out["ci95"]["floor_ratio"] = ratio
     if cfg.baselines and train_idx:
@@ -447,40 +448,30 @@ def _comparators(est, ds: ForceDataset, ck, cfg: EvaluateConfig, idx, p, roi: bo
     )  # fmt: skip
 
 
-def _oracle_fit(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]) -> list[int] | None:
-    """The frames the depth oracle is fitted on: the training part's (the evaluated frames
-    themselves for `--split all`); None when the evaluated frames have no depth."""
-    depth = ds.depths_m
+def _depth_oracle(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
+    """(the depth-oracle floor on the evaluated frames, the oracle's force on each of them
+    [N], NaN without a depth), fitted on the training part (on the evaluated frames themselves
+    for `--split all`); None without a depth column."""
+    depth, force = ds.depths_m, ds.forces_n
     if not np.isfinite(depth[eval_idx]).any():
         return None
-    return fit_idx if fit_idx and np.isfinite(depth[fit_idx]).sum() >= 2 else eval_idx
-
-
-def _oracle_floor(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
-    """The depth-oracle floor on the evaluated frames; None without a depth column."""
-    fit = _oracle_fit(ds, fit_idx, eval_idx)
-    if fit is None:
-        return None
-    depth, force = ds.depths_m, ds.forces_n
-    floor = oracle_floor(depth[fit], force[fit], depth[eval_idx], force[eval_idx])
+    fit = fit_idx if fit_idx and np.isfinite(depth[fit_idx]).sum() >= 2 else eval_idx
+    estimates = oracle_estimates(depth[fit], force[fit], depth[eval_idx])
+    floor = score_oracle(estimates, force[eval_idx], int(np.isfinite(depth[fit]).sum()))
     if fit is eval_idx:
         floor = floor._replace(method=floor.method.replace("the training part", "these frames"))
-    return floor
+    return floor, estimates
 
 
-def _floor_ratio(ds: ForceDataset, fit_idx, eval_idx, t, seq, abs_err, seed: int):
+def _floor_ratio(t, seq, y, p, oracle_n, seed: int):
     """The model's MAE over the depth oracle's on the frames both read, with its block-bootstrap
     interval (the cross-specimen target is a bound on this ratio); None when the oracle is
-    exact there (no ratio) or has no depth."""
-    fit = _oracle_fit(ds, fit_idx, eval_idx)
-    if fit is None:
+    exact there (no ratio)."""
+    both = np.isfinite(oracle_n)
+    oracle_err = np.abs(oracle_n[both] - y[both])
+    if not oracle_err.sum() > 0:
         return None
-    depth, force = ds.depths_m, ds.forces_n
-    oracle = np.abs(oracle_errors(depth[fit], force[fit], depth[eval_idx], force[eval_idx]))
-    both = np.isfinite(oracle)
-    if not oracle[both].sum() > 0:
-        return None
-    return block_bootstrap_ratio(t[both], seq[both], abs_err[both], oracle[both], seed=seed)
+    return block_bootstrap_ratio(t[both], seq[both], np.abs(p - y)[both], oracle_err, seed=seed)
 
 
 def _stress(

@@ -36,8 +36,9 @@ __all__ = [
     "StiffnessFloor",
     "fit_depth_oracle",
     "force_depth_curves",
-    "oracle_errors",
+    "oracle_estimates",
     "oracle_floor",
+    "score_oracle",
     "stiffness_floor",
 ]
 
@@ -114,9 +115,9 @@ def _by_bin(y: np.ndarray, err: np.ndarray) -> dict[str, float]:
     return out
 
 
-def _estimates(fit_depth_m, fit_force_n, eval_depth_m) -> np.ndarray:
-    """The oracle fitted on one part's frames: its force at each evaluated depth, NaN where
-    the depth is unknown."""
+def oracle_estimates(fit_depth_m, fit_force_n, eval_depth_m) -> np.ndarray:
+    """The oracle fitted on one part's frames (training): its force [N] at each depth of
+    another's, NaN where that depth is unknown."""
     oracle = fit_depth_oracle(fit_depth_m, fit_force_n)
     d = np.asarray(eval_depth_m, np.float64)
     if not np.isfinite(d).any():
@@ -124,17 +125,11 @@ def _estimates(fit_depth_m, fit_force_n, eval_depth_m) -> np.ndarray:
     return np.where(np.isfinite(d), oracle.predict(np.nan_to_num(d)), np.nan)
 
 
-def oracle_errors(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> np.ndarray:
-    """The oracle fitted on one part's frames (training): its signed error on each of
-    another's [N], NaN where that frame's depth is unknown (the model's errors over these,
-    frame by frame, give the ratio to the floor its interval)."""
-    return _estimates(fit_depth_m, fit_force_n, eval_depth_m) - np.asarray(eval_force_n, float)
-
-
-def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> OracleFloor:
-    """Fit the oracle on one part's frames (training) and score it on another's [N]."""
+def score_oracle(estimates, eval_force_n, n_fit_frames: int) -> OracleFloor:
+    """The floor from the oracle's estimates on the evaluated frames (`oracle_estimates`;
+    a NaN estimate, an unknown depth, is not scored)."""
+    every = np.asarray(estimates, np.float64)
     y = np.asarray(eval_force_n, np.float64)
-    every = _estimates(fit_depth_m, fit_force_n, eval_depth_m)
     keep = np.isfinite(every)
     estimate = every[keep]
     err = estimate - y[keep]
@@ -143,12 +138,19 @@ def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> Oracle
         float(np.mean(np.abs(err))),
         float(math.sqrt(np.mean(err**2))),
         int(keep.sum()),
-        int(np.isfinite(np.asarray(fit_depth_m, np.float64)).sum()),
+        int(n_fit_frames),
         _by_bin(y[keep], err),
         "E[force | depth] from the training part (0.2 mm bins, non-decreasing), on these frames",
         bands.miss_red,
         bands.false_red,
     )
+
+
+def oracle_floor(fit_depth_m, fit_force_n, eval_depth_m, eval_force_n) -> OracleFloor:
+    """Fit the oracle on one part's frames (training) and score it on another's [N]."""
+    n_fit = int(np.isfinite(np.asarray(fit_depth_m, np.float64)).sum())
+    estimates = oracle_estimates(fit_depth_m, fit_force_n, eval_depth_m)
+    return score_oracle(estimates, eval_force_n, n_fit)
 
 
 # -- the bench-ramp version (examples/stiffness_floor.py) -------------------------------------
