@@ -80,8 +80,11 @@ def _check_every_module_agrees(f: float) -> None:
         cmd = map_force(e, HAPTIC).command
         assert (cmd.mode is Mode.WARNING) == e.withheld
         assert cmd.band.value == _expected(clipped)
-    else:
+    else:  # Unknown, not Red: the haptic side warns and its band (the trace's) is unknown
         assert e.withheld and e.band is guardrails.Band.HIGH_UNKNOWN
+        cmd = map_force(e, HAPTIC).command
+        assert cmd.mode is Mode.WARNING and cmd.band is Band.UNKNOWN
+        assert cmd.force_display_n is None
     # the plots shade [lo, hi) spans: the one holding f is the band's
     if 0.0 <= f < plots._BANDS[-1][1]:
         (name,) = [n for lo, hi, _, n in plots._BANDS if lo <= f < hi]

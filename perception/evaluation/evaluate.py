@@ -34,7 +34,7 @@ from haptics.bands import FORCE_RANGE_MAX_N, GREEN_MAX_N, RED_MIN_N
 from perception.data.dataset import ForceDataset, load_dataset
 from perception.data.perturb import PERTURBATIONS, perturb
 from perception.data.splits import make_split
-from perception.errors import InvalidConfig, SplitError, check_seed
+from perception.errors import CheckpointError, InvalidConfig, SplitError, check_seed
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
 from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio
@@ -254,7 +254,13 @@ def _predict(
             forces.append(g.force_n)
             sigmas.append(g.sigma_n)
             withheld.append(g.withheld)
-    return np.array(forces), np.array(sigmas), np.array(withheld, bool)
+    forces = np.array(forces)
+    if bad := int(np.count_nonzero(~np.isfinite(forces))):  # the guardrail's Unknown: NaN
+        raise CheckpointError(
+            est.checkpoint.path,
+            f"the network gave {bad} non-finite output(s) on {len(forces)} crops",
+        )
+    return forces, np.array(sigmas), np.array(withheld, bool)
 
 
 def training_split_spec(ck) -> tuple[str, int]:

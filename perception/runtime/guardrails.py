@@ -3,12 +3,13 @@
 (i) Numbers are clipped to [0, 5] N, the trained range. (ii) At >= 4.5 N (the edge of the Red
 band), or when sigma exceeds the checkpoint's gate, the value is withheld: band
 `high_unknown`, `withheld=True` (the interface shows "High/Unknown" and the haptic side
-warns). The sigma and its gate are the checkpoint's calibrated ones where it has them (the
-shipped model: a conformal fit on the embedding's Mahalanobis distance and the estimate, its
-gate set to catch errors > 0.5 N; perception.runtime.calibrated), else the head's MC-dropout
-sigma against its validation 95th percentile, the paper's gate. `force_n` still holds the
-clipped number for logging; consumers must not display or render it as a force while
-`withheld` is set.
+warns); `force_n` still holds the clipped number for logging, and consumers must not display
+or render it as a force while `withheld` is set. (iii) A non-finite output or sigma is
+Unknown, as a hidden tip is: force and sigma NaN, withheld, never a number (the haptic gate
+reads NaN as Unknown and warns). The sigma and its gate are the checkpoint's calibrated ones
+where it has them (the shipped model: a conformal fit on the embedding's Mahalanobis distance
+and the estimate, its gate set to catch errors > 0.5 N; perception.runtime.calibrated), else
+the head's MC-dropout sigma against its validation 95th percentile, the paper's gate.
 
 The band edges and the trained range are the project's one definition, haptics.bands (Green
 f < 3.0 N, Yellow 3.0 <= f < 4.5 N, Red f >= 4.5 N); GREEN_MAX_N and RED_MIN_N are re-exported
@@ -87,12 +88,10 @@ class GuardrailConfig:
 def apply_guardrails(
     raw_force_n: float, sigma_n: float, t_exposure_s: float, config: GuardrailConfig
 ) -> ForceEstimate:
-    """Clip, gate and band one raw estimate. A non-finite output is withheld at the maximum."""
+    """Clip, gate and band one raw estimate. A non-finite output is Unknown: NaN, withheld."""
     raw, sigma = float(raw_force_n), float(sigma_n)
     if not (math.isfinite(raw) and math.isfinite(sigma)):
-        return ForceEstimate(
-            config.max_force_n, math.inf, t_exposure_s, Band.HIGH_UNKNOWN, True, raw
-        )
+        return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, raw)
     force = min(max(raw, config.min_force_n), config.max_force_n)
     withheld = bool(force >= config.high_force_n or sigma > config.sigma_gate_n)
     band = Band.HIGH_UNKNOWN if withheld else band_of(force)

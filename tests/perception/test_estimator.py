@@ -41,8 +41,10 @@ def test_guardrails_clip_and_gate():
     assert apply_guardrails(3.2, 0.0, 0.0, g).band == Band.YELLOW
     e = apply_guardrails(1.0, 0.21, 0.0, g)  # sigma above the validation p95
     assert e.withheld and e.band == Band.HIGH_UNKNOWN
-    e = apply_guardrails(float("nan"), 0.0, 0.0, g)
-    assert e.withheld and e.force_n == 5.0 and math.isinf(e.sigma_n)
+    for raw, sigma in ((float("nan"), 0.0), (1.0, float("inf"))):  # Unknown, as a hidden tip
+        e = apply_guardrails(raw, sigma, 2.0, g)
+        assert e.withheld and e.band == Band.HIGH_UNKNOWN and e.t_exposure_s == 2.0
+        assert math.isnan(e.force_n) and math.isnan(e.sigma_n)
     with pytest.raises(InvalidConfig):
         GuardrailConfig(high_force_n=6.0)
 

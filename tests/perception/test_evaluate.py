@@ -208,3 +208,18 @@ def test_the_scene_of_a_set_made_before_the_scene_field_comes_from_its_generator
     assert "scene" not in bench and recorded_scene(bench) == "bench"
     assert recorded_scene(load_checkpoint(SHIPPED_CHECKPOINT).training["dataset_meta"]) == "robot"
     assert recorded_scene({"generator": "elsewhere"}) is None
+
+
+def test_a_network_giving_non_finite_outputs_is_named_not_scored(trained, monkeypatch):
+    from perception.errors import CheckpointError
+    from perception.evaluation import evaluate as E
+    from perception.runtime.estimator import ForceEstimator
+
+    est = ForceEstimator.from_checkpoint(trained.checkpoint_path, "torch", mc_samples=0)
+    images = [np.full((40, 40, 3), 90, np.uint8)] * 3
+    _, sigma, _ = E._predict(est, images, 2, "estimate", False)  # the real network: finite
+    assert np.isfinite(sigma).all()
+    first_nan = np.array([np.nan, 1.0])  # per batch of 2: the first output NaN
+    monkeypatch.setattr(est, "raw", lambda x: (first_nan[: len(x)], np.full(len(x), 0.1)))
+    with pytest.raises(CheckpointError, match=r"2 non-finite output\(s\) on 3 crops"):
+        E._predict(est, images, 2, "estimate", False)

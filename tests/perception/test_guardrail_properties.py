@@ -17,10 +17,14 @@ GATE = GuardrailConfig(sigma_gate_n=0.15)
     st.floats(allow_nan=True, allow_infinity=True, width=32),
     st.floats(min_value=0, allow_nan=False, allow_infinity=True, width=32) | st.just(math.nan),
 )
-def test_guarded_force_always_in_range_and_gated(raw, sigma):
+def test_guarded_force_in_range_and_gated_or_unknown(raw, sigma):
     e = apply_guardrails(raw, sigma, 0.0, GATE)
+    if not (math.isfinite(raw) and math.isfinite(sigma)):  # Unknown, as a hidden tip: no number
+        assert e.withheld and e.band == Band.HIGH_UNKNOWN
+        assert math.isnan(e.force_n) and math.isnan(e.sigma_n)
+        return
     assert 0.0 <= e.force_n <= 5.0
-    if e.force_n >= 4.5 or not math.isfinite(raw) or not (sigma <= 0.15):
+    if e.force_n >= 4.5 or not (sigma <= 0.15):
         assert e.withheld and e.band == Band.HIGH_UNKNOWN
     else:
         assert not e.withheld and e.band in (Band.GREEN, Band.YELLOW)
