@@ -51,6 +51,8 @@ def block_ids(t_s, sequence_ids, block_s: float = 1.0) -> np.ndarray:
         raise InvalidConfig("block_s", block_s, "> 0 [s]")
     t = np.asarray(t_s, np.float64)
     seq = np.asarray(sequence_ids)
+    if t.shape != seq.shape:
+        raise InvalidConfig("sequence_ids", f"{seq.size} id(s)", f"one per time stamp ({t.size})")
     out = np.empty(t.size, np.int64)
     next_id = 0
     for s in dict.fromkeys(seq.tolist()):
@@ -91,6 +93,8 @@ def _replicates(t, sequence_ids, per_frame, block_s, n_boot, level, seed):
     """(sums over all frames, sums over each replicate's drawn blocks, number of blocks)."""
     if not 0 < level < 1 or n_boot < 10:
         raise InvalidConfig("level/n_boot", (level, n_boot), "in (0, 1) / >= 10")
+    if len(t) != len(per_frame):
+        raise InvalidConfig("t_s", f"{len(t)} time stamp(s)", f"one per value ({len(per_frame)})")
     blocks = block_ids(t, sequence_ids, block_s)
     n_blocks = int(blocks.max()) + 1
     block_sums = np.zeros((n_blocks, per_frame.shape[1]))

@@ -74,6 +74,13 @@ def test_a_constant_truth_has_no_r2_and_a_non_finite_frame_is_refused():
         args[k][5] = np.nan
         with pytest.raises(InvalidConfig, match=rf"{name}=.*1 non-finite"):
             block_bootstrap_ci(*args)
+    # time stamps and sequence ids not one per value: named, not a numpy broadcasting error
+    with pytest.raises(InvalidConfig, match=r"t_s='59 time stamp\(s\)'.*one per value \(60\)"):
+        block_bootstrap_ci(t[:-1], seq[:-1], y, y + 0.05)
+    with pytest.raises(InvalidConfig, match=r"sequence_ids='59 id\(s\)'.*\(60\)"):
+        block_bootstrap_ci(t, seq[:-1], y, y + 0.05)
+    with pytest.raises(InvalidConfig, match="one per value"):
+        block_bootstrap_ratio(t[:-1], seq[:-1], y, y)
 
 
 def test_the_ratio_to_the_floor_draws_both_from_the_same_blocks():
