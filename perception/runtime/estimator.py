@@ -40,7 +40,12 @@ import numpy as np
 from perception.errors import CheckpointError, InvalidConfig, InvalidTimestamp, UnknownChoice
 from perception.model.checkpoint import Checkpoint, load_checkpoint
 from perception.runtime.calibrated import CalibratedUncertainty
-from perception.runtime.guardrails import Band, ForceEstimate, GuardrailConfig, apply_guardrails
+from perception.runtime.guardrails import (
+    ForceEstimate,
+    GuardrailConfig,
+    apply_guardrails,
+    unknown_estimate,
+)
 from perception.runtime.preprocess import check_frame, preprocess_frame
 from perception.runtime.quantize import (
     CHECKPOINT_SHA256_KEY,
@@ -65,11 +70,6 @@ def onnx_path_for(checkpoint_path: str) -> str:
     digest = hashlib.sha1(os.path.abspath(checkpoint_path).encode()).hexdigest()[:16]
     name = f"silsim_{digest}.onnx"
     return os.path.join(tempfile.gettempdir(), name)
-
-
-def unknown_estimate(t_exposure_s: float) -> ForceEstimate:
-    """The estimate of a tip that cannot be seen: no number (NaN), withheld, High/Unknown."""
-    return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, math.nan)
 
 
 def _uncertainty_for(checkpoint: Checkpoint, mirror: bool) -> dict:

@@ -36,6 +36,7 @@ __all__ = [
     "GuardrailConfig",
     "apply_guardrails",
     "band_of",
+    "unknown_estimate",
 ]
 
 
@@ -85,13 +86,21 @@ class GuardrailConfig:
             raise InvalidConfig("sigma_gate_n", self.sigma_gate_n, "> 0 (inf: no gate)")
 
 
+def unknown_estimate(t_exposure_s: float, raw_force_n: float = math.nan) -> ForceEstimate:
+    """An estimate with no number (NaN), withheld, High/Unknown: a tip that cannot be seen, or
+    a network output that is not finite (`raw_force_n` keeps it for logging)."""
+    return ForceEstimate(
+        math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, raw_force_n
+    )
+
+
 def apply_guardrails(
     raw_force_n: float, sigma_n: float, t_exposure_s: float, config: GuardrailConfig
 ) -> ForceEstimate:
     """Clip, gate and band one raw estimate. A non-finite output is Unknown: NaN, withheld."""
     raw, sigma = float(raw_force_n), float(sigma_n)
     if not (math.isfinite(raw) and math.isfinite(sigma)):
-        return ForceEstimate(math.nan, math.nan, float(t_exposure_s), Band.HIGH_UNKNOWN, True, raw)
+        return unknown_estimate(t_exposure_s, raw)
     force = min(max(raw, config.min_force_n), config.max_force_n)
     withheld = bool(force >= config.high_force_n or sigma > config.sigma_gate_n)
     band = Band.HIGH_UNKNOWN if withheld else band_of(force)
