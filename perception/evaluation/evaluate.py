@@ -15,7 +15,8 @@ perception.evaluation.oracle_floor) beside them; `ci95` holds 1 s block-bootstra
 of MAE, RMSE, R2, bias, the proportional-bias slope and, where the frames record depth,
 `floor_ratio`: the model's MAE over the depth oracle's, both drawn from the same blocks.
 A model trained on tip-centred crops is fed the runtime's ROI crops; frames whose tip it
-cannot see are not estimated (Unknown) and are counted apart (`unknown_frames`).
+cannot see are not estimated (Unknown) and are counted apart (`unknown_frames`). OUT is
+written once everything is measured: a run that fails or is interrupted leaves it as it was.
 """
 
 from __future__ import annotations
@@ -24,7 +25,8 @@ import json
 import math
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -309,111 +311,128 @@ def evaluate(
     est = ForceEstimator(
         ck, cfg.backend, seed=cfg.seed, threads=cfg.threads, test_time_mirror=cfg.test_time_mirror
     )
+    with _out_folder(out_dir):
+        roi = ck.roi_half_width_m > 0
+        idx, images, unknown = _inputs(est, ds, idx, roi, cfg.progress)
+        if not idx:
+            raise SplitError(f"no frame of the {cfg.part} part shows its tip (all Unknown)")
+        rec = [ds.records[i] for i in idx]
+        y = np.array([r.force_n for r in rec])
+        t = np.array([r.t_s for r in rec])
+        seq = np.array([r.sequence_id for r in rec])
+        track = np.array([r.track_id for r in rec])
+        p, sigma, withheld = _predict(est, images, cfg.batch_size, "estimate", cfg.progress)
+        cnn = summarise(t, y, p, seq, track)
+        regime = dataset_regime(ds)
+        out: dict[str, Any] = {
+            "mae_n": cnn["regression"].mae,
+            "r2": cnn["regression"].r2,
+            "miss_red": cnn["bands"].miss_red.rate,
+            "false_red": cnn["bands"].false_red.rate,
+            "median_seq_mae_n": cnn["median_across_sequences"]["mae_n"],
+            "regime": regime,
+            "scene": {
+                "data": recorded_scene(ds.manifest.get("meta", {})),
+                "trained_on": recorded_scene(ck.training.get("dataset_meta", {})),
+            },
+            "ci95": block_bootstrap_ci(t, seq, y, p, seed=cfg.seed),
+            "checkpoint": os.path.abspath(checkpoint_path),
+            "dataset": os.path.abspath(data_root),
+            "split": split_info,
+            "n_frames": len(idx),
+            "unknown_frames": len(unknown),
+            "roi_half_width_m": ck.roi_half_width_m,
+            "backend": est.backend,
+            "test_time_mirror": est.test_time_mirror,
+            "input_size_px": ck.input_size_px,
+            "sigma_gate_n": est.guardrails.sigma_gate_n,  # the gate applied: calibrated if fitted
+            "withheld_fraction": float(withheld.mean()),
+            "warning_bands": M.warning_rates(y, withheld),
+            "sigma_median_n": float(np.median(sigma)),
+            "cnn": cnn,
+        }
+        oracle = _depth_oracle(ds, train_idx, idx)
+        if oracle is not None:
+            floor, oracle_n = oracle
+            out["oracle_floor"] = floor
+            if regime == "cross-specimen":
+                out["oracle_floor_mae_n"] = floor.mae_n
+            ratio = _floor_ratio(t, seq, y, p, oracle_n, cfg.seed)
+            if ratio is not None:
+                out["ci95"]["floor_ratio"] = ratio
+        if cfg.baselines and train_idx:
+            size = cfg.baseline_size_px
+            fit = [
+                (i, image_features(im, size))
+                for i, im in _progress(
+                    _iter_inputs(est, ds, train_idx, roi),
+                    len(train_idx),
+                    "baseline features",
+                    cfg.progress,
+                )
+                if im is not None
+            ]
+            f_train = np.array([f for _, f in fit])
+            f_eval = np.array([image_features(im, size) for im in images])
+            y_train = np.array([ds.records[i].force_n for i, _ in fit])
+            out["baselines"] = {}
+            for name, degree in BASELINES.items():
+                model = fit_baseline(f_train, y_train, degree)
+                pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
+                out["baselines"][name] = summarise(t, y, pb, seq, track)
+        out["uncertainty"] = {
+            "method": est.checkpoint.uncertainty["method"]
+            if est.calibrated is not None
+            else "mc-dropout-p95",
+            "held_out": _gate(est, p, sigma, y, cfg),
+        }
+        if ood is not None:
+            out["uncertainty"]["ood"] = _ood(est, ood, cfg, roi)
+        if cfg.comparators:
+            out["comparators"] = _comparators(est, ds, ck, cfg, idx, p, roi)
+        if cfg.perturb:
+            out["perturbations"] = _stress(est, images, y, cfg)
+        # written once everything is measured: a run that fails on the way leaves OUT as it was
+        figs = [
+            plots.plot_pred_vs_true(y, p, os.path.join(out_dir, "pred_vs_true.png")),
+            plots.plot_calibration(cnn["calibration"], os.path.join(out_dir, "calibration.png")),
+            plots.plot_bland_altman(
+                y, p, cnn["bland_altman"], os.path.join(out_dir, "bland_altman.png")
+            ),
+            plots.plot_per_bin(cnn["per_bin"], os.path.join(out_dir, "per_bin_error.png")),
+            plots.plot_residual_over_time(t, y, p, seq, os.path.join(out_dir, "residual_time.png")),
+        ]
+        if cfg.perturb:
+            figs.append(
+                plots.plot_perturbations(
+                    out["perturbations"],
+                    os.path.join(out_dir, "perturbations.png"),
+                    cnn["regression"].mae,
+                )
+            )
+        out["table"] = _table(out)
+        path = os.path.join(out_dir, "metrics.json")
+        data = to_jsonable(out)
+        with open(path, "w") as f:
+            json.dump(data, f, indent=1, allow_nan=False)
+        return EvaluationReport(path, figs, data)
+
+
+@contextmanager
+def _out_folder(out_dir: str) -> Iterator[None]:
+    """OUT made before the work (a bad --out fails at once); one made here and left empty by
+    a failed run is removed again."""
+    made = not os.path.isdir(out_dir)
     try:
         os.makedirs(out_dir, exist_ok=True)
     except OSError as exc:  # a file there, or a folder that cannot be made
         raise InvalidConfig("--out", out_dir, f"a folder that can be made ({exc})") from exc
-    roi = ck.roi_half_width_m > 0
-    idx, images, unknown = _inputs(est, ds, idx, roi, cfg.progress)
-    if not idx:
-        raise SplitError(f"no frame of the {cfg.part} part shows its tip (all Unknown)")
-    rec = [ds.records[i] for i in idx]
-    y = np.array([r.force_n for r in rec])
-    t = np.array([r.t_s for r in rec])
-    seq = np.array([r.sequence_id for r in rec])
-    track = np.array([r.track_id for r in rec])
-    p, sigma, withheld = _predict(est, images, cfg.batch_size, "estimate", cfg.progress)
-    cnn = summarise(t, y, p, seq, track)
-    regime = dataset_regime(ds)
-    out: dict[str, Any] = {
-        "mae_n": cnn["regression"].mae,
-        "r2": cnn["regression"].r2,
-        "miss_red": cnn["bands"].miss_red.rate,
-        "false_red": cnn["bands"].false_red.rate,
-        "median_seq_mae_n": cnn["median_across_sequences"]["mae_n"],
-        "regime": regime,
-        "scene": {
-            "data": recorded_scene(ds.manifest.get("meta", {})),
-            "trained_on": recorded_scene(ck.training.get("dataset_meta", {})),
-        },
-        "ci95": block_bootstrap_ci(t, seq, y, p, seed=cfg.seed),
-        "checkpoint": os.path.abspath(checkpoint_path),
-        "dataset": os.path.abspath(data_root),
-        "split": split_info,
-        "n_frames": len(idx),
-        "unknown_frames": len(unknown),
-        "roi_half_width_m": ck.roi_half_width_m,
-        "backend": est.backend,
-        "test_time_mirror": est.test_time_mirror,
-        "input_size_px": ck.input_size_px,
-        "sigma_gate_n": est.guardrails.sigma_gate_n,  # the gate applied: calibrated if fitted
-        "withheld_fraction": float(withheld.mean()),
-        "warning_bands": M.warning_rates(y, withheld),
-        "sigma_median_n": float(np.median(sigma)),
-        "cnn": cnn,
-    }
-    oracle = _depth_oracle(ds, train_idx, idx)
-    if oracle is not None:
-        floor, oracle_n = oracle
-        out["oracle_floor"] = floor
-        if regime == "cross-specimen":
-            out["oracle_floor_mae_n"] = floor.mae_n
-        ratio = _floor_ratio(t, seq, y, p, oracle_n, cfg.seed)
-        if ratio is not None:
-            out["ci95"]["floor_ratio"] = ratio
-    if cfg.baselines and train_idx:
-        size = cfg.baseline_size_px
-        fit = [
-            (i, image_features(im, size))
-            for i, im in _progress(
-                _iter_inputs(est, ds, train_idx, roi),
-                len(train_idx),
-                "baseline features",
-                cfg.progress,
-            )
-            if im is not None
-        ]
-        f_train = np.array([f for _, f in fit])
-        f_eval = np.array([image_features(im, size) for im in images])
-        y_train = np.array([ds.records[i].force_n for i, _ in fit])
-        out["baselines"] = {}
-        for name, degree in BASELINES.items():
-            model = fit_baseline(f_train, y_train, degree)
-            pb = np.clip(model.predict(f_eval), 0.0, FORCE_RANGE_MAX_N)
-            out["baselines"][name] = summarise(t, y, pb, seq, track)
-    out["uncertainty"] = {
-        "method": est.checkpoint.uncertainty["method"]
-        if est.calibrated is not None
-        else "mc-dropout-p95",
-        "held_out": _gate(est, p, sigma, y, cfg),
-    }
-    if ood is not None:
-        out["uncertainty"]["ood"] = _ood(est, ood, cfg, roi)
-    if cfg.comparators:
-        out["comparators"] = _comparators(est, ds, ck, cfg, idx, p, roi)
-    figs = [
-        plots.plot_pred_vs_true(y, p, os.path.join(out_dir, "pred_vs_true.png")),
-        plots.plot_calibration(cnn["calibration"], os.path.join(out_dir, "calibration.png")),
-        plots.plot_bland_altman(
-            y, p, cnn["bland_altman"], os.path.join(out_dir, "bland_altman.png")
-        ),
-        plots.plot_per_bin(cnn["per_bin"], os.path.join(out_dir, "per_bin_error.png")),
-        plots.plot_residual_over_time(t, y, p, seq, os.path.join(out_dir, "residual_time.png")),
-    ]
-    if cfg.perturb:
-        rows = _stress(est, images, y, cfg)
-        out["perturbations"] = rows
-        figs.append(
-            plots.plot_perturbations(
-                rows, os.path.join(out_dir, "perturbations.png"), cnn["regression"].mae
-            )
-        )
-    out["table"] = _table(out)
-    path = os.path.join(out_dir, "metrics.json")
-    data = to_jsonable(out)
-    with open(path, "w") as f:
-        json.dump(data, f, indent=1, allow_nan=False)
-    return EvaluationReport(path, figs, data)
+    try:
+        yield
+    except BaseException:
+        if made and not os.listdir(out_dir):
+            os.rmdir(out_dir)
+        raise
 
 
 def _gate(est: ForceEstimator, p, sigma, y, cfg: EvaluateConfig):

@@ -223,3 +223,24 @@ def test_a_network_giving_non_finite_outputs_is_named_not_scored(trained, monkey
     monkeypatch.setattr(est, "raw", lambda x: (first_nan[: len(x)], np.full(len(x), 0.1)))
     with pytest.raises(CheckpointError, match=r"2 non-finite output\(s\) on 3 crops"):
         E._predict(est, images, 2, "estimate", False)
+
+
+def test_a_run_that_fails_on_the_way_leaves_its_out_folder_as_it_was(
+    tiny_dataset, trained, tmp_path, monkeypatch
+):
+    from perception.evaluation import evaluate as E
+
+    def interrupted(*args):
+        raise KeyboardInterrupt  # Ctrl-C during the stress tests, the longest part
+
+    monkeypatch.setattr(E, "_stress", interrupted)
+    cfg = EvaluateConfig(perturb=True, perturb_max_frames=4, progress=False, threads=1)
+    fresh, earlier = tmp_path / "fresh", tmp_path / "earlier"
+    earlier.mkdir()
+    (earlier / "metrics.json").write_text('{"mae_n": 0.1}')
+    for out in (fresh, earlier):
+        with pytest.raises(KeyboardInterrupt):
+            evaluate(tiny_dataset, trained.checkpoint_path, out, cfg)
+    assert not fresh.exists()  # no empty folder made by the failed run
+    assert os.listdir(earlier) == ["metrics.json"]  # no plots of a run that did not end
+    assert (earlier / "metrics.json").read_text() == '{"mae_n": 0.1}'
