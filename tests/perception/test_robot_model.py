@@ -120,7 +120,8 @@ def test_the_card_gives_each_bins_signed_error_when_the_file_has_it():
     """MAE hides the sign: a bias column per force bin, and none for a file written before it."""
     from perception.evaluation.model_card import _metrics_section
 
-    m = json.loads((ROBOT_MODEL_DIR / "eval" / "metrics.json").read_text())
+    # the 2026-12-17 weights' card file, written before the bias column
+    m = json.loads((ROBOT_MODEL_DIR / "eval" / "before_longer_fine_tune_metrics.json").read_text())
     before = "\n".join(_metrics_section(m))
     assert "| bin [N] | frames | MAE [N] | RMSE [N] |\n" in before and "bias [N]" not in before
     for k, b in enumerate(m["cnn"]["per_bin"]):
