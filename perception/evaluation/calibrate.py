@@ -10,7 +10,8 @@ tolerance that the gate withholds (with its Wilson interval).
 
     python -m perception.evaluation.calibrate --model IN.pt --data DATA --out OUT.pt \\
         [--level 0.9] [--tolerance 0.5] [--cues mc_sigma_n,mahalanobis,residual]
-        [--ood-false-alarm 0.01] [--test-time-mirror on|off] [--nuisance-copies] [--json]
+        [--ood-false-alarm 0.01] [--test-time-mirror on|off] [--nuisance-copies]
+        [--calibration-data DIR] [--json]
 
 `--test-time-mirror` sets the written checkpoint's test-time mirror (perception.runtime.
 estimator) and fits on embeddings made that way; without it the input checkpoint's is kept.
@@ -23,6 +24,11 @@ cut-outs), so the cue model, the conformal factor and the gate see what such a n
 to the error; the out-of-distribution cut stays on the clean calibration frames (the
 nuisance copies would push it out). The stress perturbations are drawn by other generators
 and stay unseen.
+
+`--calibration-data DIR` adds every frame of a second recording (the same scene, regime and
+frame size as DATA, a new seed) to the calibration half. Where a frame's error depends on what
+its sequence drew (cross-specimen: the stiffness), the factor that covers a sequence varies a
+lot between sequences, and the split's few calibration sequences fix the pooled one poorly.
 """
 
 from __future__ import annotations
@@ -216,9 +222,11 @@ def _embed_part(
     progress: bool,
     desc: str,
     nuisance_seed: int | None = None,
+    sequence_prefix: str = "",
 ):
-    """Embeddings, MC sigma [N], clipped estimates [N] and truth [N] of the estimable frames;
-    with `nuisance_seed`, of their nuisance copies (`NUISANCE`, drawn from that seed)."""
+    """Embeddings, MC sigma [N], clipped estimates [N], truth [N] and sequence ids (after
+    `sequence_prefix`) of the estimable frames; with `nuisance_seed`, of their nuisance copies
+    (`NUISANCE`, drawn from that seed)."""
     from tqdm import tqdm
 
     from perception.evaluation.evaluate import _iter_inputs
@@ -244,7 +252,7 @@ def _embed_part(
             im = randomize_appearance(im, rng, NUISANCE)
         batch.append(preprocess_frame(im, est.size_px))
         ys.append(ds.records[i].force_n)
-        seqs.append(ds.records[i].sequence_id)
+        seqs.append(sequence_prefix + ds.records[i].sequence_id)
         if len(batch) == 32:
             flush()
     flush()
@@ -261,6 +269,26 @@ def components_sample(train: Sequence[int], seed: int = 0) -> list[int]:
     return [train[k] for k in sorted(pick.tolist())]
 
 
+def check_calibration_data(ds, extra) -> None:
+    """InvalidConfig unless `extra` was recorded as `ds` was (scene, tissue regime, image
+    size): its frames join the calibration half, so they must come from the same distribution."""
+    from perception.evaluation.evaluate import dataset_regime, recorded_scene
+
+    def kind(d) -> tuple:
+        shape = d.image(0).shape if len(d) else None
+        return recorded_scene(d.manifest.get("meta", {})), dataset_regime(d), shape
+
+    def said(k: tuple) -> str:
+        return f"scene {k[0] or 'not recorded'}, regime {k[1]}, frames {k[2]}"
+
+    if kind(extra) != kind(ds):
+        raise InvalidConfig(
+            "--calibration-data",
+            f"{extra.root} ({said(kind(extra))})",
+            f"a recording like --data ({said(kind(ds))})",
+        )
+
+
 def _fit_parts(
     model_path: str,
     data_root: str,
@@ -269,12 +297,15 @@ def _fit_parts(
     progress: bool,
     test_time_mirror: bool | None = None,
     nuisance_copies: bool = False,
+    calibration_data: str = "",
 ):
     """What a fit needs, on the checkpoint's own split: (checkpoint, dataset, split,
     estimator, roi, training embeddings, selection half, calibration half), each half an
     `_embed_part` result, followed by its nuisance copies with `nuisance_copies`. The halves
     are those training cut (validation_halves): the calibration half took no part in model
-    selection, so factors fitted there hold on the test part. `test_time_mirror` (None: the
+    selection, so factors fitted there hold on the test part. `calibration_data` (a second
+    recording, every sequence new) adds all its frames to the calibration half: the factors
+    vary by sequence, so more sequences pin them down. `test_time_mirror` (None: the
     checkpoint's) sets how the frames are embedded."""
     import dataclasses
 
@@ -290,6 +321,9 @@ def _fit_parts(
             ck, test_time_mirror=test_time_mirror, uncertainty={}, uncertainty_unmirrored={}
         )
     ds = load_dataset(data_root)
+    extra = load_dataset(calibration_data) if calibration_data else None
+    if extra is not None:
+        check_calibration_data(ds, extra)
     split = make_split(ds.records, *training_split_spec(ck))
     sel_idx, cal_idx = validation_halves(
         ds.records, list(split.val), int(ck.training.get("config", {}).get("seed", 0))
@@ -298,16 +332,25 @@ def _fit_parts(
     roi = ck.roi_half_width_m > 0
     train_emb = _embed_part(est, ds, components_sample(split.train), roi, progress, "train")[0]
     sel = _embed_part(est, ds, sel_idx, roi, progress, "val (selection half)")
-    held = _embed_part(est, ds, cal_idx, roi, progress, "val (calibration half)")
-    if nuisance_copies:
+    cal_parts = [(ds, cal_idx, "val (calibration half)", "")]
+    if extra is not None:  # its sequence ids would repeat the split's: named after its folder
+        name = os.path.basename(os.path.normpath(calibration_data)) + "/"
+        cal_parts.append((extra, list(range(len(extra))), "calibration data", name))
+    held = _union(*(_embed_part(est, d, i, roi, progress, desc, None, pre)
+                    for d, i, desc, pre in cal_parts))  # fmt: skip
+    if nuisance_copies:  # the copies follow every clean row
         sel = _union(sel, _embed_part(est, ds, sel_idx, roi, progress, "nuisance", seed + 1))
-        held = _union(held, _embed_part(est, ds, cal_idx, roi, progress, "nuisance", seed + 2))
+        held = _union(
+            held,
+            *(_embed_part(est, d, i, roi, progress, "nuisance", seed + 2 + k, pre)
+              for k, (d, i, _, pre) in enumerate(cal_parts)),
+        )  # fmt: skip
     return ck, ds, split, est, roi, train_emb, sel, held
 
 
-def _union(part, copies):
-    """An `_embed_part` result followed by its copies' rows, array by array."""
-    return tuple(np.concatenate([a, b]) for a, b in zip(part, copies, strict=True))
+def _union(*parts):
+    """`_embed_part` results' rows one after the other, array by array."""
+    return tuple(np.concatenate(arrays) for arrays in zip(*parts, strict=True))
 
 
 def _cue_part(part):
@@ -329,18 +372,21 @@ def calibrate_checkpoint(
     ood_false_alarm: float = 0.01,
     test_time_mirror: bool | None = None,
     nuisance_copies: bool = False,
+    calibration_data: str = "",
 ) -> dict[str, Any]:
     """Fit on the checkpoint's own training part and the validation halves its training cut
-    (`_fit_parts`, with their nuisance copies if asked); write OUT with the parameters (and
-    `test_time_mirror`, None: the input checkpoint's); return the figures."""
+    (`_fit_parts`, with their nuisance copies if asked, and `calibration_data`'s frames in the
+    calibration half); write OUT with the parameters (and `test_time_mirror`, None: the input
+    checkpoint's); return the figures."""
     import torch
 
     from perception.model.checkpoint import check_checkpoint_path
 
     check_checkpoint_path(out_path)  # before any embedding
     ck, *_, train_emb, sel, held = _fit_parts(
-        model_path, data_root, seed, threads, progress, test_time_mirror, nuisance_copies
-    )
+        model_path, data_root, seed, threads, progress, test_time_mirror, nuisance_copies,
+        calibration_data,
+    )  # fmt: skip
     clean_held = len(held[0]) // 2 if nuisance_copies else None  # the copies follow the clean
     cal = fit_calibration(
         train_emb, _cue_part(sel), _cue_part(held), level, tolerance_n, cues=cues,
@@ -372,6 +418,7 @@ def calibrate_checkpoint(
         "ood_false_alarm": ood_false_alarm,
         "test_time_mirror": ck.test_time_mirror,
         "nuisance_copies": nuisance_copies,
+        "calibration_data": calibration_data,
         "val_frames_fit": int(sel[0].shape[0]),
         "val_frames_calibrate": int(held[0].shape[0]),
         "calibration_sequences": sorted(set(held[4].tolist())),
@@ -492,6 +539,12 @@ def _main(argv: Sequence[str] | None) -> int:
         "nuisance (haze, stains, highlights, cut-outs)",
     )
     parser.add_argument(
+        "--calibration-data",
+        default="",
+        help="a second recording (same scene, regime and frame size; no sequence of it trained "
+        "on or tested) whose frames join the calibration half",
+    )
+    parser.add_argument(
         "--test-time-mirror",
         choices=("on", "off"),
         help="average each crop with its left-right mirror (default: the checkpoint's)",
@@ -512,6 +565,8 @@ def _main(argv: Sequence[str] | None) -> int:
         raise InvalidConfig("--perturb-frames", args.perturb_frames, "an integer >= 1")
     cues = tuple(c for c in args.cues.split(",") if c)
     check_fit_options(args.level, args.tolerance, args.ood_false_alarm, cues)  # before any work
+    if args.compare and args.calibration_data:
+        raise InvalidConfig("--calibration-data", args.calibration_data, "a fit's, not --compare's")
     if args.compare:
         from perception.evaluation.evaluate import to_jsonable
 
@@ -535,6 +590,7 @@ def _main(argv: Sequence[str] | None) -> int:
         ood_false_alarm=args.ood_false_alarm,
         test_time_mirror=None if args.test_time_mirror is None else args.test_time_mirror == "on",
         nuisance_copies=args.nuisance_copies,
+        calibration_data=args.calibration_data,
     )
     print(json.dumps(res) if args.json else "\n".join(f"{k}: {v}" for k, v in res.items()))
     return 0

@@ -1,6 +1,7 @@
 """Calibrated uncertainty: conformal coverage, the gate on large errors, OOD, the checkpoint."""
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -411,3 +412,39 @@ def test_compare_measures_every_method_on_every_set(tiny_dataset, trained, tmp_p
         for report in sets.values():
             assert 0.0 <= report.coverage <= 1.0 and 0.0 <= report.withheld_share <= 1.0, name
             assert report.n > 0 and report.caught.k <= report.n_error_above_tolerance
+
+
+def test_a_second_recording_joins_the_calibration_half(tiny_dataset, tmp_path, capsys):
+    from perception.evaluation.calibrate import main
+    from perception.model.checkpoint import load_checkpoint
+    from tests.perception.synthetic import write_synthetic
+
+    data, src = _responsive_checkpoint(tiny_dataset, tmp_path)
+    more = tmp_path / "more"
+    write_synthetic(more, n_sequences=4, frames_per_sequence=8, size_px=48, seed=1)
+    with pytest.raises(InvalidConfig, match="calibration frames"):  # 8 frames can't certify 90 %
+        calibrate_checkpoint(src, data, str(tmp_path / "a.pt"), progress=False)
+    out = str(tmp_path / "m.pt")
+    res = calibrate_checkpoint(src, data, out, progress=False, calibration_data=str(more))
+    alone = calibrate_checkpoint(src, data, str(tmp_path / "p.pt"), level=0.8, progress=False)
+    assert alone["val_frames_calibrate"] == 8 and res["val_frames_calibrate"] == 8 + 32
+    assert res["val_frames_fit"] == alone["val_frames_fit"]  # the cue model's half is unchanged
+    # its sequences are named after its folder: their ids repeat the split's
+    assert len(res["calibration_sequences"]) == 1 + 4
+    assert sum(s.startswith("more/") for s in res["calibration_sequences"]) == 4
+    assert load_checkpoint(out).uncertainty["level"] == 0.9
+    copied = calibrate_checkpoint(src, data, str(tmp_path / "n.pt"), progress=False,
+                                  calibration_data=str(more), nuisance_copies=True)  # fmt: skip
+    assert copied["val_frames_calibrate"] == 2 * 40
+    assert copied["ood_distance"] == pytest.approx(res["ood_distance"])  # the clean frames only
+    # a recording unlike DATA (its frames 64 px) or with --compare: one line, nothing written
+    other = tmp_path / "other"
+    write_synthetic(other, n_sequences=2, frames_per_sequence=8, size_px=64, seed=2)
+    bad = str(tmp_path / "bad.pt")
+    argv = ["--model", src, "--data", data, "--out", bad, "--calibration-data", str(other)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--calibration-data" in err and "(64, 64, 3)" in err and "(48, 48, 3)" in err
+    assert main([*argv[:-1], str(more), "--compare"]) == 2
+    assert "--compare" in capsys.readouterr().err
+    assert not os.path.exists(bad)
