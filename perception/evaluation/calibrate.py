@@ -281,11 +281,12 @@ def check_calibration_data(ds, extra) -> None:
     def said(k: tuple) -> str:
         return f"scene {k[0] or 'not recorded'}, regime {k[1]}, frames {k[2]}"
 
-    if kind(extra) != kind(ds):
+    want, got = kind(ds), kind(extra)  # each reads a frame: once
+    if got != want:
         raise InvalidConfig(
             "--calibration-data",
-            f"{extra.root} ({said(kind(extra))})",
-            f"a recording like --data ({said(kind(ds))})",
+            f"{extra.root} ({said(got)})",
+            f"a recording like --data ({said(want)})",
         )
 
 
