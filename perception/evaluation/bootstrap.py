@@ -13,7 +13,9 @@ The slope's interval here is the honest one for correlated frames; the normal-ap
 interval beside the slope in perception.evaluation.metrics.bland_altman treats every frame as
 independent and is far narrower. `block_bootstrap_ratio` gives the ratio of two sums over the
 same frames (the model's MAE over the depth oracle's) with both drawn from the same blocks,
-so their correlation stays in the interval.
+so their correlation stays in the interval. `sequence_bootstrap_ratio` draws whole sequences
+instead: where each sequence draws its own condition (a stiffness the model cannot see), the
+ratio moves from one set of sequences to the next more than its frames' noise moves it.
 """
 
 from __future__ import annotations
@@ -25,7 +27,14 @@ import numpy as np
 
 from perception.errors import InvalidConfig
 
-__all__ = ["STATISTICS", "BootstrapCI", "block_bootstrap_ci", "block_bootstrap_ratio", "block_ids"]
+__all__ = [
+    "STATISTICS",
+    "BootstrapCI",
+    "block_bootstrap_ci",
+    "block_bootstrap_ratio",
+    "block_ids",
+    "sequence_bootstrap_ratio",
+]
 
 STATISTICS = ("mae_n", "rmse_n", "r2", "bias_n", "prop_slope")
 
@@ -160,3 +169,21 @@ def block_bootstrap_ratio(
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = reps[:, 0] / reps[:, 1]
     return _interval(point[0] / point[1], ratio, level, n_blocks, n_boot, block_s)
+
+
+def sequence_bootstrap_ratio(
+    t_s,
+    sequence_ids,
+    numerator,
+    denominator,
+    n_boot: int = 2000,
+    level: float = 0.95,
+    seed: int = 0,
+) -> BootstrapCI:
+    """`block_bootstrap_ratio` with whole sequences as the blocks: its interval carries how much
+    the ratio depends on which sequences were drawn (in cross-specimen, which stiffnesses).
+    Its `block_s` is the longest time span plus 1 s, a block no sequence outlasts."""
+    span_s = float(np.ptp(_checked("t_s", t_s))) if np.size(t_s) else 0.0
+    return block_bootstrap_ratio(
+        t_s, sequence_ids, numerator, denominator, span_s + 1.0, n_boot, level, seed
+    )

@@ -120,6 +120,9 @@ def main(args: argparse.Namespace) -> int:
         "floor_ratio": rep.metrics["ci95"].get("floor_ratio")
         if "oracle_floor_mae_n" in rep.metrics
         else None,
+        "floor_ratio_by_sequence": rep.metrics["ci95"].get("floor_ratio_by_sequence")
+        if "oracle_floor_mae_n" in rep.metrics
+        else None,
         "depth_oracle": _oracle_summary(rep.metrics.get("oracle_floor")),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [
@@ -152,6 +155,12 @@ def main(args: argparse.Namespace) -> int:
         print(
             f"model MAE / the depth oracle's: {r['estimate']:.2f} x ({100 * r['level']:.0f} % CI "
             f"{r['low']:.2f}-{r['high']:.2f}; the cross-specimen target: <= 1.2 x)"
+        )
+    if summary["floor_ratio_by_sequence"]:
+        r = summary["floor_ratio_by_sequence"]
+        print(
+            f"  resampling whole sequences ({r['n_blocks']}, each its own draw): "
+            f"{100 * r['level']:.0f} % CI {r['low']:.2f}-{r['high']:.2f}"
         )
     for r in summary["comparators"]:
         print(

@@ -13,7 +13,9 @@ Top level of metrics.json (the contract): `mae_n`, `r2`, `miss_red`, `false_red`
 `oracle_floor_mae_n` (the depth-oracle floor on the same frames,
 perception.evaluation.oracle_floor) beside them; `ci95` holds 1 s block-bootstrap intervals
 of MAE, RMSE, R2, bias, the proportional-bias slope and, where the frames record depth,
-`floor_ratio`: the model's MAE over the depth oracle's, both drawn from the same blocks.
+`floor_ratio`: the model's MAE over the depth oracle's, both drawn from the same blocks, and
+`floor_ratio_by_sequence`, the same ratio resampling whole sequences (each its own stiffness
+draw in cross-specimen, so the spread between test sets, which 1 s blocks do not carry).
 A model trained on tip-centred crops is fed the runtime's ROI crops; frames whose tip it
 cannot see are not estimated (Unknown) and are counted apart (`unknown_frames`). OUT is
 written once everything is measured: a run that fails or is interrupted leaves it as it was.
@@ -39,7 +41,11 @@ from perception.data.splits import make_split
 from perception.errors import CheckpointError, InvalidConfig, SplitError, check_seed
 from perception.evaluation import metrics as M
 from perception.evaluation.baselines import BASELINES, fit_baseline, image_features
-from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio
+from perception.evaluation.bootstrap import (
+    block_bootstrap_ci,
+    block_bootstrap_ratio,
+    sequence_bootstrap_ratio,
+)
 from perception.evaluation.calibrate import gate_report
 from perception.evaluation.oracle_floor import oracle_estimates, score_oracle
 from perception.model.checkpoint import load_checkpoint
@@ -357,9 +363,9 @@ def evaluate(
             out["oracle_floor"] = floor
             if regime == "cross-specimen":
                 out["oracle_floor_mae_n"] = floor.mae_n
-            ratio = _floor_ratio(t, seq, y, p, oracle_n, cfg.seed)
-            if ratio is not None:
-                out["ci95"]["floor_ratio"] = ratio
+            ratios = _floor_ratios(t, seq, y, p, oracle_n, cfg.seed)
+            if ratios is not None:
+                out["ci95"]["floor_ratio"], out["ci95"]["floor_ratio_by_sequence"] = ratios
         if cfg.baselines and train_idx:
             size = cfg.baseline_size_px
             fit = [
@@ -488,15 +494,16 @@ def _depth_oracle(ds: ForceDataset, fit_idx: list[int], eval_idx: list[int]):
     return floor, estimates
 
 
-def _floor_ratio(t, seq, y, p, oracle_n, seed: int):
-    """The model's MAE over the depth oracle's on the frames both read, with its block-bootstrap
-    interval (the cross-specimen target is a bound on this ratio); None when the oracle is
-    exact there (no ratio)."""
+def _floor_ratios(t, seq, y, p, oracle_n, seed: int):
+    """The model's MAE over the depth oracle's on the frames both read, with its 1 s block and
+    its whole-sequence bootstrap intervals (the cross-specimen target is a bound on this
+    ratio); None when the oracle is exact there (no ratio)."""
     both = np.isfinite(oracle_n)
     oracle_err = np.abs(oracle_n[both] - y[both])
     if not oracle_err.sum() > 0:
         return None
-    return block_bootstrap_ratio(t[both], seq[both], np.abs(p - y)[both], oracle_err, seed=seed)
+    frames = (t[both], seq[both], np.abs(p - y)[both], oracle_err)
+    return block_bootstrap_ratio(*frames, seed=seed), sequence_bootstrap_ratio(*frames, seed=seed)
 
 
 def _stress(

@@ -4,7 +4,12 @@ import numpy as np
 import pytest
 
 from perception.errors import InvalidConfig
-from perception.evaluation.bootstrap import block_bootstrap_ci, block_bootstrap_ratio, block_ids
+from perception.evaluation.bootstrap import (
+    block_bootstrap_ci,
+    block_bootstrap_ratio,
+    block_ids,
+    sequence_bootstrap_ratio,
+)
 from perception.evaluation.compare import paired_wilcoxon
 
 
@@ -98,6 +103,28 @@ def test_the_ratio_to_the_floor_draws_both_from_the_same_blocks():
         block_bootstrap_ratio(t, seq, oracle, np.zeros_like(oracle))
     with pytest.raises(InvalidConfig, match="non-finite"):
         block_bootstrap_ratio(t, seq, np.where(t > 1, oracle, np.nan), oracle)
+
+
+def test_whole_sequences_carry_the_spread_between_sequences_that_blocks_do_not():
+    """Each sequence errs at its own multiple of the oracle (a stiffness the model cannot see):
+    1 s blocks, many per sequence, pin the pooled ratio tightly; drawing whole sequences shows
+    how far another set of sequences would move it."""
+    rng = np.random.default_rng(3)
+    t = np.tile(np.arange(120) / 6.0, 12)
+    seq = np.repeat([f"s{k}" for k in range(12)], 120)
+    oracle = np.abs(rng.normal(0.0, 0.1, t.size)) + 0.01
+    model = oracle * np.repeat(np.linspace(0.8, 2.0, 12), 120) + rng.uniform(0, 0.02, t.size)
+    blocks = block_bootstrap_ratio(t, seq, model, oracle, seed=1)
+    whole = sequence_bootstrap_ratio(t, seq, model, oracle, seed=1)
+    assert whole.estimate == pytest.approx(blocks.estimate)
+    assert whole.n_blocks == 12 and blocks.n_blocks == 12 * 20 and whole.block_s > 20.0
+    assert whole.low < whole.estimate < whole.high
+    assert whole.high - whole.low > 2.0 * (blocks.high - blocks.low)
+    # one ratio shared by every sequence: no spread to carry
+    same = sequence_bootstrap_ratio(t, seq, 1.4 * oracle, oracle)
+    assert same.high - same.low < 1e-9
+    with pytest.raises(InvalidConfig, match="non-finite"):
+        sequence_bootstrap_ratio(np.where(t > 1, t, np.nan), seq, model, oracle)
 
 
 def test_paired_wilcoxon_on_per_sequence_mae():

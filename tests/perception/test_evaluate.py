@@ -147,6 +147,10 @@ def test_metrics_top_level_regime_and_oracle_floor(tiny_dataset, trained, tmp_pa
     assert r["estimate"] == pytest.approx(m["mae_n"] / m["oracle_floor_mae_n"])
     assert r["low"] <= r["estimate"] <= r["high"]
     assert r["n_blocks"] == m["ci95"]["mae_n"]["n_blocks"]
+    # the same ratio resampling whole sequences: one block per test sequence
+    w = m["ci95"]["floor_ratio_by_sequence"]
+    assert w["estimate"] == pytest.approx(r["estimate"]) and w["low"] <= w["estimate"] <= w["high"]
+    assert w["n_blocks"] == len(m["cnn"]["per_sequence"]) < r["n_blocks"]
 
 
 def test_evaluate_prints_the_cross_specimen_ratio_to_the_floor_with_its_interval(
@@ -167,6 +171,9 @@ def test_evaluate_prints_the_cross_specimen_ratio_to_the_floor_with_its_interval
     text = capsys.readouterr().out
     line = f"model MAE / the depth oracle's: {r['estimate']:.2f} x (95 % CI {r['low']:.2f}-"
     assert line in text and "target: <= 1.2 x)" in text
+    w = json.loads((tmp_path / "b" / "metrics.json").read_text())["ci95"]
+    w = w["floor_ratio_by_sequence"]
+    assert f"resampling whole sequences ({w['n_blocks']}, each its own draw): 95 % CI" in text
 
 
 def test_evaluate_notes_frames_of_another_scene_than_the_model_s(
