@@ -218,11 +218,14 @@ def _data_section(tr: dict, meta: dict) -> str:
     )
 
 
-def _ratio_interval(ci: dict | None) -> str:
-    """' (95 % CI a-b)' of the ratio to the floor; '' for a file written before it."""
+def _ratio_interval(ci95: dict) -> str:
+    """' (95 % CI a-b; whole sequences c-d)' of the ratio to the floor, each part only where
+    the file has it ('' for a file written before either)."""
+    ci, whole = ci95.get("floor_ratio"), ci95.get("floor_ratio_by_sequence")
     if not ci:
         return ""
-    return f" ({100 * ci['level']:.0f} % CI {_f(ci['low'], 2)}-{_f(ci['high'], 2)})"
+    tail = f"; whole sequences {_f(whole['low'], 2)}-{_f(whole['high'], 2)}" if whole else ""
+    return f" ({100 * ci['level']:.0f} % CI {_f(ci['low'], 2)}-{_f(ci['high'], 2)}{tail})"
 
 
 def _regime_section(m: dict) -> list[str]:
@@ -239,7 +242,7 @@ def _regime_section(m: dict) -> list[str]:
             f"Depth oracle on the same frames (`oracle_floor_mae_n`, {floor['method']}): MAE "
             f"{_f(floor['mae_n'])} N (by 1 N bin {floor.get('mae_by_1n_bin')}); the model's "
             f"MAE is {_f(m['mae_n'] / floor['mae_n'], 2)} x that floor"
-            + _ratio_interval(m.get("ci95", {}).get("floor_ratio"))
+            + _ratio_interval(m.get("ci95", {}))
             + (" (target <= 1.2 x)." if m.get("regime") == "cross-specimen" else "."),
         ]
     if floor.get("miss_red"):

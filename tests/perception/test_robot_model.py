@@ -132,10 +132,14 @@ def test_the_card_gives_each_bins_signed_error_when_the_file_has_it():
     assert text.count("| -0.100 |") == sum(1 for b in m["cnn"]["per_bin"] if b["n"]) - 1
 
 
-def test_the_card_gives_the_ratio_to_the_floor_its_interval_when_the_file_has_it():
+def test_the_card_gives_the_ratio_to_the_floor_its_intervals_when_the_file_has_them():
     from perception.evaluation.model_card import _regime_section
 
     m = json.loads((ROBOT_MODEL_DIR / "eval" / "cross_specimen_metrics.json").read_text())
     assert "x that floor (target <= 1.2 x)." in "\n".join(_regime_section(m))  # no interval
     m["ci95"]["floor_ratio"] = {"estimate": 1.27, "low": 1.181, "high": 1.346, "level": 0.95}
     assert "x that floor (95 % CI 1.18-1.35) (target <= 1.2 x)." in "\n".join(_regime_section(m))
+    # and over whole sequences, where the file has that too (the spread between test sets)
+    m["ci95"]["floor_ratio_by_sequence"] = {"estimate": 1.27, "low": 1.04, "high": 1.412}
+    text = "\n".join(_regime_section(m))
+    assert "x that floor (95 % CI 1.18-1.35; whole sequences 1.04-1.41) (target <= 1.2 x)." in text
