@@ -108,6 +108,9 @@ def main(args: argparse.Namespace) -> int:
             f"and these frames are the {scene['data']} scene's: out of its distribution",
             file=sys.stderr,
         )
+    # cross-specimen's target bounds the ratio to the floor; in specimen the floor is ~0 and
+    # the ratio says little
+    ratios = rep.metrics["ci95"] if "oracle_floor_mae_n" in rep.metrics else {}
     summary = {
         "metrics": rep.metrics_path,
         "plots": rep.plots,
@@ -116,13 +119,8 @@ def main(args: argparse.Namespace) -> int:
         "uncertainty": rep.metrics["uncertainty"],
         "warning_bands": rep.metrics["warning_bands"],
         "oracle_floor_mae_n": rep.metrics.get("oracle_floor_mae_n"),
-        # cross-specimen's target bounds this ratio; in specimen the floor is ~0 and it says little
-        "floor_ratio": rep.metrics["ci95"].get("floor_ratio")
-        if "oracle_floor_mae_n" in rep.metrics
-        else None,
-        "floor_ratio_by_sequence": rep.metrics["ci95"].get("floor_ratio_by_sequence")
-        if "oracle_floor_mae_n" in rep.metrics
-        else None,
+        "floor_ratio": ratios.get("floor_ratio"),
+        "floor_ratio_by_sequence": ratios.get("floor_ratio_by_sequence"),
         "depth_oracle": _oracle_summary(rep.metrics.get("oracle_floor")),
         "comparators": rep.metrics.get("comparators", {}).get("table", []),
         "perturbations": [
